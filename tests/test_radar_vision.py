@@ -482,3 +482,87 @@ def test_normalized_cost_bad_inputs():
         associate_rank_constrained([10.0], boxes, CAR_CONST, pair_cost=[[1.0, 2.0]])
     with pytest.raises(InputError, match="cost"):
         associate_hungarian([10.0], boxes, CAR_CONST, cost="normalized")
+
+
+# --------------------------------------------------------------------------- amplitude cue (RcsPrior)
+
+
+def test_apparent_rcs_db_follows_the_radar_equation():
+    from algorithms.radar_vision import apparent_rcs_db
+
+    # the same target at twice the range: amplitude^2 falls 16-fold (R^-4), apparent RCS unchanged
+    a = np.array([4.0, 1.0])
+    r = np.array([10.0, 20.0])
+    d = apparent_rcs_db(a, r)
+    assert d[0] == pytest.approx(d[1])
+    # ten times the RCS at the same range: +10 dB
+    assert apparent_rcs_db([np.sqrt(10.0)], [10.0])[0] - apparent_rcs_db([1.0], [10.0])[0] == pytest.approx(10.0)
+    with pytest.raises(InputError, match="amplitudes"):
+        apparent_rcs_db([0.0], [10.0])
+    with pytest.raises(InputError, match="one amplitude per range"):
+        apparent_rcs_db([1.0, 2.0], [10.0])
+
+
+def _prior_samples(rng, n=400, spread_db=1.5):
+    """Cars 1.5 m tall at 10 dB, trucks 3.5 m at 20 dB (arbitrary dB offset 37), heights 3 % noisy."""
+    truck = rng.random(n) < 0.3
+    h = np.where(truck, 3.5, 1.5) * (1.0 + 0.03 * rng.standard_normal(n))
+    d = 37.0 + np.where(truck, 20.0, 10.0) + spread_db * rng.standard_normal(n)
+    return h, d
+
+
+def test_rcs_prior_learns_a_monotone_height_to_rcs_relation():
+    from algorithms.radar_vision import RcsPrior
+
+    rng = np.random.default_rng(0)
+    h, d = _prior_samples(rng)
+    prior = RcsPrior().fit(h, d)
+    car, truck = prior.predict([1.5, 3.5])
+    assert truck - car == pytest.approx(10.0, abs=0.5)
+    assert car == pytest.approx(47.0, abs=0.5)
+    assert np.all(np.diff(prior.predict(np.linspace(1.0, 4.0, 50))) >= 0)  # taller is never weaker
+    assert prior.sigma_db_ == pytest.approx(1.5, rel=0.2)
+    # a round trip through the JSON form predicts the same
+    again = RcsPrior.from_dict(prior.to_dict())
+    assert np.allclose(again.predict([1.2, 2.5, 4.0]), prior.predict([1.2, 2.5, 4.0]))
+
+
+def test_rcs_prior_pair_cost_tells_a_car_from_a_truck_at_the_same_range():
+    from algorithms.radar_vision import RcsPrior
+
+    rng = np.random.default_rng(1)
+    prior = RcsPrior(cap=9.0).fit(*_prior_samples(rng))
+    fy, r = 900.0, np.array([30.0, 31.0])
+    # a car's return (47 dB) and a truck's (57 dB) as amplitudes: 10 log10(a^2 R^4) = dB
+    amp = np.sqrt(10 ** (np.array([47.0, 57.0]) / 10.0) / r**4)
+    car_box = [0.0, 100.0, 60.0, 100.0 + 1.5 * fy / 30.0]
+    truck_box = [100.0, 50.0, 180.0, 50.0 + 3.5 * fy / 31.0]
+    pc = prior.pair_cost([car_box, truck_box], r, amp, fy)
+    assert pc.shape == (2, 2)
+    assert pc[0, 0] < 1.0 and pc[1, 1] < 1.0
+    assert pc[0, 1] == pytest.approx(9.0) and pc[1, 0] == pytest.approx(9.0)  # capped
+    # one truck box, two returns: a hidden car's at 30 m and the truck's own at 33 m; the box-bottom depth
+    # (30.5 m) alone takes the car's, the amplitude cue the truck's
+    r2 = np.array([30.0, 33.0])
+    amp2 = np.sqrt(10 ** (np.array([47.0, 57.0]) / 10.0) / r2**4)
+    kw = dict(depth_m=[30.5], cost="normalized", sigma_m=[2.0], skip_cost=25.0)
+    assert associate_rank_constrained(r2, [truck_box], None, **kw).detection_to_return.tolist() == [0]
+    pc2 = prior.pair_cost([truck_box], r2, amp2, fy)
+    assert associate_rank_constrained(r2, [truck_box], None, pair_cost=pc2, **kw).detection_to_return.tolist() == [1]
+
+
+def test_rcs_prior_bad_inputs():
+    from algorithms.radar_vision import RcsPrior
+
+    with pytest.raises(InputError, match="not fitted"):
+        RcsPrior().predict([1.5])
+    with pytest.raises(InputError, match="at least 2"):
+        RcsPrior().fit([1.5], [10.0])
+    with pytest.raises(InputError, match="one value per height"):
+        RcsPrior().fit([1.5, 2.0], [10.0])
+    with pytest.raises(InputError, match="heights > 0"):
+        RcsPrior().fit([1.5, float("nan")], [10.0, 11.0])
+    with pytest.raises(InputError, match="NaN"):
+        RcsPrior().fit([1.5, 2.0], [10.0, float("nan")])
+    with pytest.raises(InputError, match="keys of RcsPrior.to_dict"):
+        RcsPrior.from_dict({"heights_m": [1.0]})

@@ -181,19 +181,21 @@ def test_range_dependent_and_amplitude_candidates_compete(small_run):
     assert ext["grid"][0]["cost"] == "log" and ext["grid"][0]["amp_weight"] == 0.0
 
 
-def test_amplitude_pair_cost_known_answer():
-    from sim.highway.config import default_rig
-    from sim.radar import RadarModel, RadarParams
+def test_rcs_prior_is_learned_on_calibration_scenes_and_recovers_the_class_table(small_run):
+    """The amplitude cue's prior comes from the calibration scenes, not from ``sim.radar.RCS_M2``; learned
+    there it recovers the simulator's class RCS: a truck-high vehicle ~10 dB above a car-high one."""
+    from algorithms.radar_vision import RcsPrior
+    from sim.radar import RCS_M2
 
-    model = RadarModel(RadarParams.from_dict(default_rig().radar[0].params))
-    fy = 500.0
-    r = np.array([30.0, 30.0])
-    amp = np.sqrt(model.snr(r, np.array([10.0, 100.0])))  # a car's (10 m^2) and a truck's (100 m^2) echo
-    # a car-high box (1.5 m at 30 m = 25 px) and a truck-high one (3.5 m = 58.3 px)
-    boxes = np.array([[0.0, 100.0, 30.0, 125.0], [0.0, 100.0, 40.0, 100.0 + 3.5 * fy / 30.0]])
-    pc = rv.amplitude_pair_cost(boxes, r, amp, fy)
-    assert pc[0, 0] == pytest.approx(0.0, abs=1e-6) and pc[1, 1] == pytest.approx(0.0, abs=1e-6)
-    assert pc[0, 1] == pytest.approx(rv.AMP_CAP) and pc[1, 0] == pytest.approx(rv.AMP_CAP)
+    prior = small_run["extension"]["rcs_prior"]
+    assert prior is not None and prior["n_samples"] >= 50
+    p = RcsPrior.from_dict(prior)
+    car, truck = p.predict([1.5, 3.5])
+    assert truck - car == pytest.approx(10.0 * np.log10(RCS_M2["truck"] / RCS_M2["car"]), abs=1.5)
+    assert p.sigma_db_ < 3.0  # Swerling 0: class-mean RCS, only the height estimate is noisy
+    # with fluctuating (Swerling-1) returns the learned spread is several dB
+    fl = small_run["fluctuation_check"]["extension"]["rcs_prior"]
+    assert fl["sigma_db"] > 3.0
 
 
 def test_fluctuation_check_reported(small_run, small_report):

@@ -40,9 +40,11 @@ ranges to detections (:mod:`algorithms.radar_vision`) by three methods -> score:
   st. dev. ``sigma(z) = sigma_px z^2 / (f h) + sigma_0`` (``ground_plane_sigma``: one
   pixel of box bottom is ``z^2 / (f h)`` metres), a gate in sigmas -- and, with
   ``amp_weight > 0``, an **amplitude cue**: each return's apparent RCS
-  ``amplitude^2 R^4 / unit`` (radar equation) against the RCS expected of the box's
-  physical height at that range (``amplitude_pair_cost``), a weighted log-RCS
-  residual added to every pair's cost. The simulated radar's RCS is class-mean and
+  ``amplitude^2 R^4`` (radar equation, dB) against the RCS expected of the box's
+  physical height at that range, a weighted log-RCS residual added to every pair's
+  cost; the height-to-RCS relation is *learned* on the same calibration scenes
+  (``fit_rcs_prior``: isotonic regression, :class:`algorithms.radar_vision.RcsPrior`),
+  not read off the simulator. The simulated radar's RCS is class-mean and
   constant (Swerling 0) by default, which makes that cue unrealistically clean, so
   the run repeats the truth-detector scenes with Swerling-1 returns
   (``fluctuation_check``, ``--fluctuation-check-scenes``), the extension re-selected
@@ -140,7 +142,7 @@ _NORMALIZED = ([{"cost": "normalized", "sigma_px": sp, "sigma_0_m": s0, "skip_co
 between return range and cue in units of the cue's expected st. dev. ``sigma(z) = sigma_px z^2 / (f h) +
 sigma_0_m`` (``ground_plane_sigma``: ``sigma_px`` px of box-bottom noise, ``f h`` from the intrinsics and the
 camera height; gate ``k^2`` = ``k`` sigmas); with ``amp_weight`` > 0 plus the amplitude cue
-(:func:`amplitude_pair_cost`)."""
+(``RcsPrior.pair_cost``, the prior learned by :func:`fit_rcs_prior` on the calibration scenes)."""
 GP_GRID = ([{"cue": c, "rank_by": rb, **GP_DEFAULTS, **cg} for c, rb in GP_CUES for cg in _COST_GATES]
            + [{"cue": c, "rank_by": rb, **GP_DEFAULTS, **cg} for c, rb in GP_CUES for cg in _NORMALIZED])
 """Candidate (cue, rank order, cost, gate) sets for the extension; ``skip_cost`` is in the unit of the cost
@@ -148,16 +150,6 @@ GP_GRID = ([{"cue": c, "rank_by": rb, **GP_DEFAULTS, **cg} for c, rb in GP_CUES 
 gate (exactly min(n, m) pairs, as Eq. 29). The first version's candidates (cue depth, bottom rank) come
 first, so a tie keeps them."""
 GP_KEYS = ("cue", "rank_by", "cost", "skip_cost", "sigma_px", "sigma_0_m", "amp_weight")
-AMP_SIGMA_DB = 3.0
-"""Amplitude cue: st. dev. (dB) of apparent against expected RCS; a pair's term is ``amp_weight *
-min((delta / AMP_SIGMA_DB)^2, AMP_CAP)``."""
-AMP_CAP = 9.0
-AMP_HEIGHT_M = (1.5, 2.1, 3.2)
-AMP_RCS_DBSM = (10.0, 13.0, 20.0)
-"""Class-free expected RCS (dBsm) against a box's physical height (m, box height in px times the candidate
-return's range over ``fy``), interpolated linearly and held constant outside: a car-high box (1.5 m) 10 dBsm
-(10 m^2), a van-high one (2.1 m) 13 dBsm, a truck or bus (>= 3.2 m) 20 dBsm (100 m^2). Note: read off the
-simulator's own class table (``sim.radar.RCS_M2`` and the vehicle heights), so it is a strong prior."""
 GP_CALIBRATION_STREAM = 3
 """Random stream of the extension's calibration scenes: ``default_rng([seed, 40, 3])``, disjoint from the
 reported truth scenes (stream 1) and the HOG scenes (stream 2)."""
@@ -443,39 +435,39 @@ def ground_plane_depths(boxes: np.ndarray, size_const: float, intrinsics, extrin
     return np.maximum(d, 0.1)
 
 
-_RCS_UNIT: list = []
+def fit_rcs_prior(samples, fy: float):
+    """:class:`algorithms.radar_vision.RcsPrior` learned from labelled scenes ``samples`` -- ``(scene, boxes,
+    sources)`` triples with ground truth -- on every detected vehicle that has its own return: physical height
+    ``box height x own return's range / fy`` (m) against that return's apparent RCS (dB). ``None`` when fewer
+    than 2 such pairs exist (then the amplitude-cue candidates are not offered)."""
+    from algorithms.radar_vision import RcsPrior, apparent_rcs_db
+
+    heights, rcs = [], []
+    for scene, boxes, srcs in samples:
+        dets = scene.scan.detections
+        if not dets:
+            continue
+        ranges = np.array([d.range_m for d in dets], dtype=float)
+        amps = np.array([d.amplitude for d in dets], dtype=float)
+        owners = return_owners(ranges, scene.radar_true_ranges_m, scene.radar_ids)
+        owner_of = {o: j for j, o in enumerate(owners) if o is not None}
+        b = np.asarray(boxes, dtype=float).reshape(-1, 4)
+        for i, s_ in enumerate(srcs):
+            j = owner_of.get(s_, -1) if s_ is not None else -1
+            if j >= 0 and amps[j] > 0:
+                heights.append(float(b[i, 3] - b[i, 1]) * ranges[j] / float(fy))
+                rcs.append(float(apparent_rcs_db(amps[j:j + 1], ranges[j:j + 1])[0]))
+    if len(heights) < 2:
+        return None
+    return RcsPrior().fit(np.array(heights), np.array(rcs))
 
 
-def _rcs_unit() -> float:
-    """Peak SNR (power ratio) of a 1 m^2 target at 1 m for the default rig's radar: apparent RCS (m^2) =
-    amplitude^2 * R^4 / this (the profile is normalised to unit noise power, amplitude = sqrt(SNR))."""
-    if not _RCS_UNIT:
-        from sim.highway.config import default_rig
-        from sim.radar import RadarModel, RadarParams
-
-        model = RadarModel(RadarParams.from_dict(default_rig().radar[0].params))
-        _RCS_UNIT.append(float(np.asarray(model.snr(np.array([1.0]), np.array([1.0])), dtype=float)[0]))
-    return _RCS_UNIT[0]
-
-
-def amplitude_pair_cost(boxes: np.ndarray, ranges_m: np.ndarray, amplitudes: np.ndarray, fy: float) -> np.ndarray:
-    """(n, m) amplitude-cue term (before ``amp_weight``): ``min((dB_apparent_j - dB_expected_ij)^2 /
-    AMP_SIGMA_DB^2, AMP_CAP)``. ``dB_apparent_j = 10 log10(amp_j^2 R_j^4 / unit)`` is return ``j``'s apparent
-    RCS by the radar equation; ``dB_expected_ij`` the RCS expected of box ``i``'s physical height if it were at
-    range ``R_j`` (``AMP_HEIGHT_M`` -> ``AMP_RCS_DBSM``)."""
-    b = np.asarray(boxes, dtype=float).reshape(-1, 4)
-    r = np.maximum(np.asarray(ranges_m, dtype=float), 0.5)
-    a = np.maximum(np.asarray(amplitudes, dtype=float), 1e-9)
-    app = 10.0 * np.log10(a * a * r**4 / _rcs_unit())
-    height = (b[:, 3] - b[:, 1])[:, None] * r[None, :] / float(fy)
-    exp = np.interp(height, AMP_HEIGHT_M, AMP_RCS_DBSM)
-    return np.minimum(((app[None, :] - exp) / AMP_SIGMA_DB) ** 2, AMP_CAP)
-
-
-def extension_kwargs(par: dict, depth: np.ndarray, boxes: np.ndarray, scan, intrinsics, extrinsics) -> dict:
+def extension_kwargs(par: dict, depth: np.ndarray, boxes: np.ndarray, scan, intrinsics, extrinsics,
+                     rcs_prior=None) -> dict:
     """Keyword arguments of ``associate_rank_constrained`` for extension parameters ``par`` (a ``GP_GRID``
-    entry) given the cue's depths ``depth`` (m)."""
-    from algorithms.radar_vision import ground_plane_sigma
+    entry) given the cue's depths ``depth`` (m); the amplitude cue (``amp_weight`` > 0) needs ``rcs_prior``
+    (an ``RcsPrior`` or its ``to_dict()``), learned on calibration scenes by :func:`fit_rcs_prior`."""
+    from algorithms.radar_vision import RcsPrior, ground_plane_sigma
 
     kw = {"depth_m": depth, "rank_by": par["rank_by"], "cost": par["cost"], "skip_cost": par["skip_cost"]}
     if par["cost"] == "normalized":
@@ -483,9 +475,13 @@ def extension_kwargs(par: dict, depth: np.ndarray, boxes: np.ndarray, scan, intr
                                            sigma_px=par["sigma_px"], sigma_0_m=par["sigma_0_m"])
     w = par.get("amp_weight") or 0.0
     if w > 0:
+        if rcs_prior is None:
+            raise ValueError("the amplitude cue (amp_weight > 0) needs a fitted RcsPrior")
+        prior = rcs_prior if isinstance(rcs_prior, RcsPrior) else RcsPrior.from_dict(rcs_prior)
         ranges = np.array([d.range_m for d in scan.detections], dtype=float)
         amps = np.array([d.amplitude for d in scan.detections], dtype=float)
-        kw["pair_cost"] = w * amplitude_pair_cost(boxes, ranges, amps, intrinsics.fy)
+        kw["pair_cost"] = (w * prior.pair_cost(boxes, ranges, amps, intrinsics.fy) if len(boxes) and len(ranges)
+                           else np.zeros((len(boxes), len(ranges))))
     return kw
 
 
@@ -507,7 +503,7 @@ def score_scene(scene: Scene, boxes: np.ndarray, sources: list[str | None], size
     runs = (("rank_constrained", associate_rank_constrained, {"skip_cost": skip_cost}),
             ("hungarian", associate_hungarian, {"skip_cost": skip_cost}),
             (EXTENSION, associate_rank_constrained, extension_kwargs(ext, gp, boxes, scene.scan, intrinsics,
-                                                                     extrinsics)))
+                                                                     extrinsics, ext.get("rcs_prior"))))
 
     tally = _Tally(scenes=1)
     ranges = np.array([d.range_m for d in scene.scan.detections], dtype=float)
@@ -627,22 +623,27 @@ def select_extension(n_scenes: int, seed: int, *, box_noise_px=1.0, miss_rate=0.
     calib = calibrate(sim, rng)
     k = sim.camera.intrinsics
     det = TruthBoxDetector(box_noise_px=box_noise_px, miss_rate=miss_rate, false_alarm_rate=false_alarm_rate, rng=rng)
-    grid = _GridScore()
+    samples = []
     for st in _progress(_scene_type_cycle(n_scenes), n_scenes, "radar-vision (extension calibration)", progress):
         scene = sim.next_scene(st)
         dets, srcs = det.detect_with_sources(scene.truths, (k.width, k.height))
-        boxes = np.array([d.box_xyxy for d in dets], dtype=float).reshape(-1, 4)
-        grid.add(scene, boxes, srcs, calib["size_constant_px2_m2"], k, sim.camera.extrinsics, sim.radar_spec.position_m)
+        samples.append((scene, np.array([d.box_xyxy for d in dets], dtype=float).reshape(-1, 4), srcs))
     sim.close()
+    grid = _GridScore(fit_rcs_prior(samples, k.fy))
+    for scene, boxes, srcs in samples:
+        grid.add(scene, boxes, srcs, calib["size_constant_px2_m2"], k, sim.camera.extrinsics, sim.radar_spec.position_m)
     return grid.best(f"{n_scenes} calibration scenes, rng stream [seed, 40, {GP_CALIBRATION_STREAM}] "
                      "(not the reported scenes)", n_scenes, time.perf_counter() - t0)
 
 
 class _GridScore:
-    """Accuracy of every ``GP_GRID`` candidate over the scenes added; :meth:`best` picks the first maximum."""
+    """Accuracy of every ``GP_GRID`` candidate over the scenes added; :meth:`best` picks the first maximum.
+    ``rcs_prior``: the amplitude cue's learned prior (``None``: amplitude-cue candidates are skipped)."""
 
-    def __init__(self):
-        self.correct = np.zeros(len(GP_GRID), dtype=int)
+    def __init__(self, rcs_prior=None):
+        self.rcs_prior = rcs_prior
+        self.grid = [par for par in GP_GRID if rcs_prior is not None or not par.get("amp_weight")]
+        self.correct = np.zeros(len(self.grid), dtype=int)
         self.vehicles = 0
 
     def add(self, scene: Scene, boxes, srcs, size_const, intrinsics, extrinsics, radar_position_m) -> None:
@@ -657,16 +658,17 @@ class _GridScore:
         self.vehicles += int(real.sum())
         gp = {c: ground_plane_depths(boxes, size_const, intrinsics, extrinsics, radar_position_m, c)
               for c in {c for c, _ in GP_CUES}}
-        for g, par in enumerate(GP_GRID):
+        for g, par in enumerate(self.grid):
             a = associate_rank_constrained(ranges, boxes, None, **extension_kwargs(
-                {**GP_DEFAULTS, **par}, gp[par["cue"]], boxes, scene.scan, intrinsics, extrinsics))
+                {**GP_DEFAULTS, **par}, gp[par["cue"]], boxes, scene.scan, intrinsics, extrinsics, self.rcs_prior))
             self.correct[g] += int(np.sum((np.asarray(a.detection_to_return, dtype=int) == want) & real))
 
     def best(self, selected_on: str, n_scenes: int, seconds: float) -> dict:
         b = int(np.argmax(self.correct))  # first maximum
         v = self.vehicles
-        grid = [{**par, "accuracy": float(c / v) if v else None} for par, c in zip(GP_GRID, self.correct)]
-        return {**GP_GRID[b], "selected_on": selected_on, "calibration_scenes": n_scenes, "calibration_vehicles": v,
+        grid = [{**par, "accuracy": float(c / v) if v else None} for par, c in zip(self.grid, self.correct)]
+        prior = None if self.rcs_prior is None else self.rcs_prior.to_dict()
+        return {**GP_DEFAULTS, **self.grid[b], "rcs_prior": prior, "selected_on": selected_on, "calibration_scenes": n_scenes, "calibration_vehicles": v,
                 "seconds": round(seconds, 2), "grid": grid}
 
 
@@ -717,7 +719,8 @@ def _extension_info(extension: dict) -> dict:
     return {"method": EXTENSION, "depth": depth, "cue": ext["cue"], "rank_by": ext["rank_by"],
             "cost": ext["cost"], "skip_cost": ext["skip_cost"], "sigma_px": ext["sigma_px"],
             "sigma_0_m": ext["sigma_0_m"], "amp_weight": ext["amp_weight"],
-            **{k: extension[k] for k in ("selected_on", "calibration_scenes", "calibration_vehicles", "seconds", "grid")
+            **{k: extension[k] for k in ("rcs_prior", "selected_on", "calibration_scenes", "calibration_vehicles",
+                                         "seconds", "grid")
                if k in extension}}
 
 
@@ -839,10 +842,14 @@ def run_hog(n_scenes: int, seed: int, *, cfar="os", progress=False, train_episod
     det.threshold = _pick_threshold(det, val_frames)
     if extension is None:
         t1 = time.perf_counter()
-        grid = _GridScore()
+        samples = []
         for scene in val_frames:
             vb = np.array([d.box_xyxy for d in det.detect(scene.image)], dtype=float).reshape(-1, 4)
-            grid.add(scene, vb, _match_detections(vb, scene.truths), calib["size_constant_px2_m2"],
+            samples.append((scene, vb, _match_detections(vb, scene.truths)))
+        # the amplitude cue's prior from the HOG boxes themselves (square boxes misstate heights)
+        grid = _GridScore(fit_rcs_prior(samples, sim.camera.intrinsics.fy))
+        for scene, vb, srcs in samples:
+            grid.add(scene, vb, srcs, calib["size_constant_px2_m2"],
                      sim.camera.intrinsics, sim.camera.extrinsics, sim.radar_spec.position_m)
         extension = grid.best(f"{len(val_frames)} HOG validation frames (separately seeded training episodes, "
                               "not the reported scenes)", len(val_frames), time.perf_counter() - t1)
@@ -904,7 +911,7 @@ def fluctuation_check(n_scenes: int, n_calibration: int, seed: int, *, cfar="os"
     best = {k: max((g["accuracy"] for g in ext["grid"] if f(g) and g["accuracy"] is not None), default=None)
             for k, f in fams.items()}
     return {"swerling": 1, "scenes": r["scenes"], "detected_vehicles": r["detected_vehicles"],
-            "extension": {k: ext[k] for k in GP_KEYS}, "accuracy": r["accuracy"],
+            "extension": {**{k: ext[k] for k in GP_KEYS}, "rcs_prior": ext.get("rcs_prior")}, "accuracy": r["accuracy"],
             "by_scene_type": {st: b["accuracy"] for st, b in r["by_scene_type"].items()},
             "best_calibration_accuracy": best}
 
@@ -1109,20 +1116,18 @@ def report(result: dict, outdir) -> str:
                   "| cue | rank order | cost | gate | calibration accuracy |", "| --- | --- | --- | --- | --- |"]
         dflt = {**GP_FIXED, **GP_DEFAULTS}
         sel = tuple(ext.get(k, dflt[k]) for k in GP_KEYS)
-        rows = [g for g in ext["grid"] if g.get("cost") != "normalized"]
-        fam: dict = {}  # normalized candidates: the best of each (cue, rank order, amplitude cue or not), and the selected
+        fam: dict = {}  # the best candidate of each (cue, rank order, cost family), then the selected one
         for g in ext["grid"]:
-            if g.get("cost") == "normalized":
-                key = (g.get("cue"), g.get("rank_by"), bool(g.get("amp_weight")))
-                if key not in fam or (g["accuracy"] or 0.0) > (fam[key]["accuracy"] or 0.0):
-                    fam[key] = g
-        rows += list(fam.values())
+            key = (g.get("cue"), g.get("rank_by"), g.get("cost"), bool(g.get("amp_weight")))
+            if key not in fam or (g["accuracy"] or 0.0) > (fam[key]["accuracy"] or 0.0):
+                fam[key] = g
+        rows = list(fam.values())
         rows += [g for g in ext["grid"] if tuple(g.get(k, dflt[k]) for k in GP_KEYS) == sel and g not in rows]
         if len(rows) < len(ext["grid"]):
             lines[-4] = lines[-4].rstrip(":") + (
-                f" (all {len(ext['grid'])} candidates are in the JSON; of the range-normalized ones -- sigma = "
-                "sigma_px z^2 / (f h) + sigma_0, gate in sigmas -- the table shows the best per cue, rank order and "
-                "with or without the amplitude cue):")
+                f" (all {len(ext['grid'])} candidates are in the JSON; the table shows the best gate and sigma of "
+                "each cue, rank order and cost -- log, metric, range-normalized with sigma = sigma_px z^2 / (f h) "
+                "+ sigma_0 and the gate in sigmas, the same plus the amplitude cue -- and the selected one):")
         for g in rows:
             mark = " (selected)" if tuple(g.get(k, dflt[k]) for k in GP_KEYS) == sel else ""
             lines.append(f"| {_cue(g)} | {_rank_name(g)} | {_cost_name(g)} | {_gate(g)}{mark} | "
@@ -1234,12 +1239,24 @@ def _cost_family_comment(ext: dict) -> str:
            "range-normalized plus the amplitude cue (apparent RCS amplitude^2 R^4 by the radar equation against the "
            "RCS expected of the box's physical height at that range, a log-RCS residual with a weight) "
            f"{best(lambda g: bool(g.get('amp_weight')))}.")
-    if ext.get("amp_weight"):
-        out += (" The amplitude cue is informative here because the simulated radar uses class-mean RCS without "
-                "fluctuation (Swerling 0: a return's apparent RCS is its class's within a fraction of a dB) and "
-                "the height-to-RCS prior is read off the simulator's own class table, so this gain is an upper "
-                "bound; real rear-view RCS varies by about +-10 dB with aspect.")
+    prior = ext.get("rcs_prior")
+    if ext.get("amp_weight") and prior:
+        out += (f" The amplitude cue's height-to-RCS relation is learned, not given: isotonic regression of the "
+                f"apparent RCS on the physical height over the calibration scenes' {prior['n_samples']} labelled "
+                f"returns ({_rcs_prior_summary(prior)}; residual st. dev. {prior['sigma_db']:.1f} dB). It is "
+                "informative because the simulated radar gives each class one mean RCS without fluctuation "
+                "(Swerling 0, as the issue's radar model states: car 10 m^2, truck 100 m^2), so a return's "
+                "apparent RCS tells a car from a truck almost exactly; real rear-view RCS varies by about +-10 dB "
+                "with aspect, which the Swerling-1 check below imitates.")
     return out
+
+
+def _rcs_prior_summary(prior: dict) -> str:
+    """The learned prior at van and truck heights relative to car height (dB), for the text."""
+    h, d = np.asarray(prior["heights_m"], dtype=float), np.asarray(prior["rcs_db"], dtype=float)
+    car, van, truck = (float(np.interp(x, h, d)) for x in (1.5, 2.0, 3.5))
+    return (f"against a 1.5 m tall vehicle, a 2.0 m one {van - car:+.1f} dB and a 3.5 m one {truck - car:+.1f} dB; "
+            "the simulator's class table, never read by the method: van +3.0 dB, truck +10.0 dB")
 
 
 def _fluctuation_comment(r: dict) -> str:
@@ -1252,7 +1269,10 @@ def _fluctuation_comment(r: dict) -> str:
     return (f" Robustness check with fluctuating returns (Swerling 1, Rayleigh amplitude per scan; {fc['scenes']} "
             f"scenes, the extension re-selected on fluctuating calibration scenes): best calibration accuracy "
             f"log/metric {_pct(b['log_or_squared'])}, range-normalized {_pct(b['normalized'])}, with the amplitude "
-            f"cue {_pct(b['normalized_with_amplitude'])}; selected {_cost_name(e)}, gate {_gate(e)}; "
+            f"cue {_pct(b['normalized_with_amplitude'])}"
+            + (f" (the learned prior's residual st. dev. is {e['rcs_prior']['sigma_db']:.1f} dB with fluctuation)"
+               if e.get("rcs_prior") else "")
+            + f"; selected {_cost_name(e)}, gate {_gate(e)}; "
             f"mixed_cars_trucks Eq. 29 {_pct(mix.get('rank_constrained'))}, Hungarian {_pct(mix.get('hungarian'))}, "
             f"extension {_pct(mix.get(EXTENSION))}; all scenes extension {_pct(fc['accuracy'].get(EXTENSION))}"
             + (" -- with realistic RCS fluctuation the 98 % target is not met." if mix.get(EXTENSION) is not None
@@ -1323,8 +1343,10 @@ def _extension_comment(r: dict) -> str:
             if meets else " Target (>= 98 % on mixed_cars_trucks, truth detector): met by none of the three methods.")
     if "the ground-plane extension" in meets and ext.get("amp_weight"):
         fc = (r.get("fluctuation_check") or {}).get("by_scene_type", {}).get("mixed_cars_trucks", {}).get(EXTENSION)
-        out += (" The selected variant leans on the amplitude cue, which is clean only with the simulator's "
-                "non-fluctuating class-mean RCS" + (f"; with Swerling-1 returns it reaches {_pct(fc)} (check above)." if fc is not None else "."))
+        out += (" The selected variant leans on the amplitude cue (its prior learned on the calibration scenes), "
+                "which is this clean only with the issue's non-fluctuating class-mean RCS"
+                + (f"; with Swerling-1 returns the extension reaches {_pct(fc)} (check above)." if fc is not None
+                   else "."))
     return out
 
 
