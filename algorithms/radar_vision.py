@@ -900,3 +900,52 @@ class RcsPrior:
         if p.heights_m_.size == 0 or p.heights_m_.shape != p.rcs_db_.shape or not p.sigma_db_ > 0:
             raise InputError(where, "data", "expected matching non-empty knots and sigma_db > 0")
         return p
+
+
+def integrate_amplitudes(scans, gate_m: float = 0.5) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Non-coherent integration of each return's power over consecutive scans, for the amplitude cue.
+
+    ``scans``: :class:`sensors.RadarScan` objects, oldest first; the result
+    describes the returns of the **last** one: ``(ranges_m, amplitudes,
+    n_scans)`` -- its ranges (m), the root-mean-square amplitude of each return
+    over the scans where it was found, and in how many scans that was. A return
+    is followed back scan by scan to the nearest return within ``gate_m`` (m) of
+    where it was last found (vehicles drift by their range rate times the scan
+    interval, a few cm to tens of cm at 20 Hz), so a target missed in one scan
+    simply contributes fewer scans. With scan-to-scan independent fluctuation
+    (Swerling 1) the mean of ``K`` powers has ``1/sqrt(K)`` of one power's
+    relative spread; a target whose RCS decorrelates more slowly gains less.
+    """
+    where = "integrate_amplitudes"
+    scans = list(scans)
+    if not scans:
+        raise InputError(where, "scans", "expected at least one radar scan")
+    if not (np.isfinite(gate_m) and gate_m > 0):
+        raise InputError(where, "gate_m", f"expected a gate > 0 m, got {gate_m!r}")
+
+    def arrays(scan, k):
+        try:
+            dets = scan.detections
+        except AttributeError:
+            raise InputError(where, f"scans[{k}]", f"expected a RadarScan, got {type(scan).__name__}") from None
+        r = np.array([d.range_m for d in dets], dtype=float)
+        a = np.array([d.amplitude for d in dets], dtype=float)
+        if not (np.all(np.isfinite(r)) and np.all(np.isfinite(a))):
+            raise InputError(where, f"scans[{k}]", "expected finite ranges and amplitudes, got NaN or infinity")
+        return r, a
+
+    ranges, amps = arrays(scans[-1], len(scans) - 1)
+    power = amps**2
+    count = np.ones(ranges.size, dtype=int)
+    track = ranges.copy()
+    for k in range(len(scans) - 2, -1, -1):
+        r, a = arrays(scans[k], k)
+        if not (r.size and track.size):
+            continue
+        gap = np.abs(track[:, None] - r[None, :])
+        j = np.argmin(gap, axis=1)
+        hit = gap[np.arange(track.size), j] <= gate_m
+        power[hit] += a[j[hit]] ** 2
+        count[hit] += 1
+        track[hit] = r[j[hit]]
+    return ranges, np.sqrt(power / count), count

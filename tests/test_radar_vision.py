@@ -566,3 +566,54 @@ def test_rcs_prior_bad_inputs():
         RcsPrior().fit([1.5, 2.0], [10.0, float("nan")])
     with pytest.raises(InputError, match="keys of RcsPrior.to_dict"):
         RcsPrior.from_dict({"heights_m": [1.0]})
+
+
+def _scan(ranges, amps):
+    from sensors.records import RadarDetection, RadarScan
+
+    return RadarScan(t=0.0, sensor="radar", range_bins_m=np.zeros(1), profile=np.zeros(1),
+                     detections=tuple(RadarDetection(float(r), float(a)) for r, a in zip(ranges, amps)))
+
+
+def test_integrate_amplitudes_follows_drifting_returns_and_averages_power():
+    from algorithms.radar_vision import integrate_amplitudes
+
+    # two targets drifting 0.2 m per scan; the far one is missed in the oldest scan; a noise return at 40 m
+    scans = [_scan([20.0], [1.0]),
+             _scan([20.2, 30.2, 40.0], [2.0, 3.0, 9.0]),
+             _scan([20.4, 30.4], [3.0, 1.0])]
+    r, a, n = integrate_amplitudes(scans, gate_m=0.5)
+    assert r.tolist() == [20.4, 30.4]
+    assert n.tolist() == [3, 2]
+    assert a[0] == pytest.approx(np.sqrt((1 + 4 + 9) / 3))
+    assert a[1] == pytest.approx(np.sqrt((9 + 1) / 2))
+    # a single scan is returned unchanged
+    r1, a1, n1 = integrate_amplitudes(scans[-1:])
+    assert a1.tolist() == [3.0, 1.0] and n1.tolist() == [1, 1]
+
+
+def test_integration_narrows_a_fluctuating_returns_apparent_rcs():
+    """Swerling 1: exponential power per scan; the mean of 4 scans has half the spread in dB (roughly)."""
+    from algorithms.radar_vision import apparent_rcs_db, integrate_amplitudes
+
+    rng = np.random.default_rng(3)
+    one, four = [], []
+    for _ in range(400):
+        p = rng.exponential(1.0, 4)
+        scans = [_scan([50.0], [np.sqrt(x)]) for x in p]
+        one.append(apparent_rcs_db(np.sqrt(p[-1:]), [50.0])[0])
+        four.append(apparent_rcs_db(integrate_amplitudes(scans)[1], [50.0])[0])
+    assert np.std(four) < 0.55 * np.std(one)
+
+
+def test_integrate_amplitudes_bad_inputs():
+    from algorithms.radar_vision import integrate_amplitudes
+
+    with pytest.raises(InputError, match="at least one radar scan"):
+        integrate_amplitudes([])
+    with pytest.raises(InputError, match="scans\\[0\\]"):
+        integrate_amplitudes([object()])
+    with pytest.raises(InputError, match="gate"):
+        integrate_amplitudes([_scan([1.0], [1.0])], gate_m=0.0)
+    with pytest.raises(InputError, match="NaN"):
+        integrate_amplitudes([_scan([float("nan")], [1.0])])

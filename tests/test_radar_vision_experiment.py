@@ -89,9 +89,13 @@ def test_report_writes_figures(small_report):
     md, tmp_path = small_report
     assert md.startswith("## radar-vision")
     assert "dissertation" in md
-    for name in ("radar_vision_calibration.png", "radar_vision_range_profiles.png", "radar_vision_scenes.png"):
+    for name in ("radar_vision_calibration.png", "radar_vision_range_profiles.png", "radar_vision_scenes.png",
+                 "radar_vision_rcs_prior.png"):
         assert (tmp_path / name).stat().st_size > 1000
-        assert name in md
+        assert f"]({name})" in md
+    # the targets come first, each with a measured figure and a verdict
+    targets = md[md.index("**Targets**"):md.index("**Discussion.**")]
+    assert targets.count("**met**") + targets.count("**not met**") >= 3
 
 
 def test_ground_plane_extension_beats_eq29_where_eq29_falls_short(small_run):
@@ -150,6 +154,10 @@ def test_bad_options():
         rv.run(_args(scenes=4, detector="truth", gp_calibration_scenes=-1), progress=False)
     with pytest.raises(InputError, match="--box-noise-px"):
         rv.run(_args(scenes=4, detector="truth", box_noise_px=-1.0), progress=False)
+    with pytest.raises(InputError, match="--radar-scans"):
+        rv.run(_args(scenes=4, detector="truth", radar_scans=0), progress=False)
+    with pytest.raises(InputError, match="--fluctuation-integration-scans"):
+        rv.run(_args(scenes=4, detector="truth", fluctuation_integration_scans=99), progress=False)
 
 
 def test_extension_cue_diagnostics(small_run, small_report):
@@ -206,3 +214,24 @@ def test_fluctuation_check_reported(small_run, small_report):
         assert fc["by_scene_type"][st][rv.EXTENSION] >= fc["by_scene_type"][st]["rank_constrained"], st
     md, _ = small_report
     assert "Swerling 1" in md
+    fi = small_run["fluctuation_check_integrated"]
+    assert fi["radar_scans"] == 4 and fi["scenes"] == 40
+    # four scans' powers integrated: the learned prior's spread narrows against single fluctuating scans
+    assert fi["extension"]["rcs_prior"]["sigma_db"] < 0.7 * fc["extension"]["rcs_prior"]["sigma_db"]
+    assert "integrated over 4 consecutive scans" in md
+
+
+def test_earlier_scans_move_the_vehicles_by_their_relative_velocity():
+    sim = rv._Simulator(np.random.default_rng(5), radar_scans=3)
+    try:
+        scene = sim.next_scene("same_size_cars")
+    finally:
+        sim.close()
+    assert len(scene.earlier_scans) == 2
+    assert [s.t for s in scene.earlier_scans] == pytest.approx([scene.t - 0.1, scene.t - 0.05])
+    r, a = scene.returns()
+    assert r.tolist() == [d.range_m for d in scene.scan.detections]
+    # every vehicle return of the latest scan is found again 50 ms earlier within the gate
+    prev = np.array([d.range_m for d in scene.earlier_scans[-1].detections])
+    for true_r in scene.radar_true_ranges_m:
+        assert np.min(np.abs(prev - true_r)) < 0.5

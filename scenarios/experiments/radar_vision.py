@@ -48,7 +48,9 @@ ranges to detections (:mod:`algorithms.radar_vision`) by three methods -> score:
   constant (Swerling 0) by default, which makes that cue unrealistically clean, so
   the run repeats the truth-detector scenes with Swerling-1 returns
   (``fluctuation_check``, ``--fluctuation-check-scenes``), the extension re-selected
-  on fluctuating calibration scenes.
+  on fluctuating calibration scenes, once from single scans and once with each
+  return's power integrated over ``--fluctuation-integration-scans`` consecutive
+  scans (``integrate_amplitudes``; ``--radar-scans`` does the same for the main run).
 
 The size constant of Eq. 28 is calibrated once per run, as in Figs. 27-28: an
 average car's rear (the calibration target) straight ahead at 14 increasing
@@ -82,8 +84,10 @@ errors, counts by cause, see ``ERROR_KINDS``); ``extension_diagnostics`` (both
 ground-plane cues' errors against the true radar range by range band, and the
 true ranges of the extension's wrong associations); ``calibration``; ``detector``;
 ``cfar``; ``seconds``; ``extension`` (the extension's cost, gate and how they were
-selected, with the calibration accuracy of every candidate); ``fluctuation_check``
-(the Swerling-1 repeat: selected parameters, accuracy overall and per scene type); ``hog``.
+selected, with the calibration accuracy of every candidate, and its learned ``rcs_prior``);
+``fluctuation_check`` (the Swerling-1 repeat: selected parameters, accuracy overall and per scene type) and
+``fluctuation_check_integrated`` (the same with ``--fluctuation-integration-scans`` scans' powers integrated);
+``radar_scans``; ``hog``.
 
 Scene types (``scenarios/highway/*.toml``): ``same_size_cars``; ``mixed_cars_trucks``
 (a truck or bus staged 4-15 m behind a car in the next lane); ``occluded_vehicle``
@@ -193,6 +197,13 @@ def add_arguments(parser) -> None:
                         help="truth detector: also run this many scenes with Swerling-1 (fluctuating) radar "
                              "returns, the extension re-selected on fluctuating calibration scenes (default: as "
                              "--scenes; 0: off)")
+    parser.add_argument("--radar-scans", type=int, default=1,
+                        help="truth detector: consecutive radar scans (20 Hz) per scene whose return powers are "
+                             "integrated for the extension's amplitude cue (default 1: a single scan, as the "
+                             "dissertation)")
+    parser.add_argument("--fluctuation-integration-scans", type=int, default=4,
+                        help="the Swerling-1 check is repeated with this many integrated scans per scene "
+                             "(default 4, i.e. 0.15 s at 20 Hz; 1: not repeated)")
     parser.add_argument("--cfar", choices=("ca", "os"), default="os",
                         help="CFAR method (default os: CA-CFAR masks a car just behind a truck)")
 
@@ -212,12 +223,25 @@ class Scene:
     radar_true_ranges_m: np.ndarray
     scan: object                       # sensors.RadarScan
     image: np.ndarray | None = None
+    earlier_scans: tuple = ()          # scans before ``scan``, oldest first (``radar_scans`` > 1)
+
+    def returns(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(ranges_m, amplitudes)`` of the latest scan's returns; with earlier scans the amplitudes are
+        integrated over them (``integrate_amplitudes``), the ranges stay the latest scan's."""
+        if self.earlier_scans:
+            from algorithms.radar_vision import integrate_amplitudes
+
+            r, a, _ = integrate_amplitudes([*self.earlier_scans, self.scan])
+            return r, a
+        d = self.scan.detections
+        return np.array([x.range_m for x in d], dtype=float), np.array([x.amplitude for x in d], dtype=float)
 
 
 class _Simulator:
     """Traffic, camera and radar for the four scene types."""
 
-    def __init__(self, rng: np.random.Generator, cfar: str = "os", render: bool = False, swerling: int | None = None):
+    def __init__(self, rng: np.random.Generator, cfar: str = "os", render: bool = False, swerling: int | None = None,
+                 radar_scans: int = 1):
         from algorithms.cfar import CFARDetector
         from sim.highway.camera import ForwardCamera
         from sim.highway.config import load_scenario
@@ -238,6 +262,7 @@ class _Simulator:
         self.radar = RadarModel(RadarParams.from_dict(params, "rig.radar[0].params"))
         self.cfar = CFARDetector(method=cfar, **self.radar.cfar_params())
         self.rcs = RCS_M2
+        self.radar_scans = int(radar_scans)
         self._pending: dict[str, int] = {k: 0 for k in SCENE_TYPES}
 
     def close(self):
@@ -257,11 +282,32 @@ class _Simulator:
                                azimuth_rad=az)
         keep = np.abs(az) <= math.radians(self.radar.params.azimuth_fov_deg) / 2
         keep &= ranges <= self.radar.params.max_range_m
+        earlier = self.earlier_scans(tr, obs, ego)
         image = None
         if self.render:
             image = self.camera.render(obs, ego, tr.t, tr.scenario.road.lanes).image
         return Scene(scene_type, tr.t, obs, ego, tr.scenario.road.lanes, [i for i, k in zip(ids, keep) if k],
-                     ranges[keep], scan, image)
+                     ranges[keep], scan, image, earlier)
+
+    def earlier_scans(self, tr, truths: list[GroundTruth], ego: Pose) -> tuple:
+        """The ``radar_scans - 1`` scans before the current one (oldest first), ``1 / scan_rate_hz`` apart, each
+        vehicle moved back by its velocity relative to the ego's (constant over the fraction of a second)."""
+        import dataclasses
+
+        if self.radar_scans <= 1:
+            return ()
+        h = -float(tr.ego.heading)
+        v_ego = float(tr.ego.speed) * np.array([math.cos(h), math.sin(h), 0.0])
+        out = []
+        for k in range(self.radar_scans - 1, 0, -1):
+            dt = k / self.radar.params.scan_rate_hz
+            back = [dataclasses.replace(g, position_m=tuple((np.asarray(g.position_m)
+                                                             - dt * (np.asarray(g.velocity_mps) - v_ego)).tolist()))
+                    for g in truths]
+            _, r, az, rcs = self.radar_targets(back, ego)
+            out.append(self.radar.scan(r, rcs, self.rng, t=tr.t - dt, sensor=self.radar_spec.name,
+                                       detector=self.cfar, azimuth_rad=az))
+        return tuple(out)
 
     def radar_targets(self, truths: list[GroundTruth], ego: Pose):
         """``(ids, ranges_m, azimuth_rad, rcs_m2)`` of vehicles that return (radar_return True)."""
@@ -435,20 +481,18 @@ def ground_plane_depths(boxes: np.ndarray, size_const: float, intrinsics, extrin
     return np.maximum(d, 0.1)
 
 
-def fit_rcs_prior(samples, fy: float):
-    """:class:`algorithms.radar_vision.RcsPrior` learned from labelled scenes ``samples`` -- ``(scene, boxes,
-    sources)`` triples with ground truth -- on every detected vehicle that has its own return: physical height
-    ``box height x own return's range / fy`` (m) against that return's apparent RCS (dB). ``None`` when fewer
-    than 2 such pairs exist (then the amplitude-cue candidates are not offered)."""
-    from algorithms.radar_vision import RcsPrior, apparent_rcs_db
+def rcs_samples(samples, fy: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(heights_m, rcs_db)`` of every detected vehicle in ``samples`` (``(scene, boxes, sources)`` triples
+    with ground truth) that has its own return: physical height ``box height x own return's range / fy`` (m)
+    and that return's apparent RCS (dB, ``apparent_rcs_db``; integrated amplitudes when the scene has several
+    scans)."""
+    from algorithms.radar_vision import apparent_rcs_db
 
     heights, rcs = [], []
     for scene, boxes, srcs in samples:
-        dets = scene.scan.detections
-        if not dets:
+        ranges, amps = scene.returns()
+        if not ranges.size:
             continue
-        ranges = np.array([d.range_m for d in dets], dtype=float)
-        amps = np.array([d.amplitude for d in dets], dtype=float)
         owners = return_owners(ranges, scene.radar_true_ranges_m, scene.radar_ids)
         owner_of = {o: j for j, o in enumerate(owners) if o is not None}
         b = np.asarray(boxes, dtype=float).reshape(-1, 4)
@@ -457,15 +501,25 @@ def fit_rcs_prior(samples, fy: float):
             if j >= 0 and amps[j] > 0:
                 heights.append(float(b[i, 3] - b[i, 1]) * ranges[j] / float(fy))
                 rcs.append(float(apparent_rcs_db(amps[j:j + 1], ranges[j:j + 1])[0]))
+    return np.array(heights), np.array(rcs)
+
+
+def fit_rcs_prior(samples, fy: float):
+    """:class:`algorithms.radar_vision.RcsPrior` learned from labelled scenes ``samples`` -- ``(scene, boxes,
+    sources)`` triples with ground truth -- on every detected vehicle that has its own return (:func:`rcs_samples`).
+    ``None`` when fewer than 2 such pairs exist (then the amplitude-cue candidates are not offered)."""
+    from algorithms.radar_vision import RcsPrior
+
+    heights, rcs = rcs_samples(samples, fy)
     if len(heights) < 2:
         return None
-    return RcsPrior().fit(np.array(heights), np.array(rcs))
+    return RcsPrior().fit(heights, rcs)
 
 
-def extension_kwargs(par: dict, depth: np.ndarray, boxes: np.ndarray, scan, intrinsics, extrinsics,
+def extension_kwargs(par: dict, depth: np.ndarray, boxes: np.ndarray, scene, intrinsics, extrinsics,
                      rcs_prior=None) -> dict:
     """Keyword arguments of ``associate_rank_constrained`` for extension parameters ``par`` (a ``GP_GRID``
-    entry) given the cue's depths ``depth`` (m); the amplitude cue (``amp_weight`` > 0) needs ``rcs_prior``
+    entry) given the cue's depths ``depth`` (m) and the ``Scene`` (its returns); the amplitude cue (``amp_weight`` > 0) needs ``rcs_prior``
     (an ``RcsPrior`` or its ``to_dict()``), learned on calibration scenes by :func:`fit_rcs_prior`."""
     from algorithms.radar_vision import RcsPrior, ground_plane_sigma
 
@@ -478,8 +532,7 @@ def extension_kwargs(par: dict, depth: np.ndarray, boxes: np.ndarray, scan, intr
         if rcs_prior is None:
             raise ValueError("the amplitude cue (amp_weight > 0) needs a fitted RcsPrior")
         prior = rcs_prior if isinstance(rcs_prior, RcsPrior) else RcsPrior.from_dict(rcs_prior)
-        ranges = np.array([d.range_m for d in scan.detections], dtype=float)
-        amps = np.array([d.amplitude for d in scan.detections], dtype=float)
+        ranges, amps = scene.returns()
         kw["pair_cost"] = (w * prior.pair_cost(boxes, ranges, amps, intrinsics.fy) if len(boxes) and len(ranges)
                            else np.zeros((len(boxes), len(ranges))))
     return kw
@@ -502,7 +555,7 @@ def score_scene(scene: Scene, boxes: np.ndarray, sources: list[str | None], size
     gp = cues[ext["cue"]]
     runs = (("rank_constrained", associate_rank_constrained, {"skip_cost": skip_cost}),
             ("hungarian", associate_hungarian, {"skip_cost": skip_cost}),
-            (EXTENSION, associate_rank_constrained, extension_kwargs(ext, gp, boxes, scene.scan, intrinsics,
+            (EXTENSION, associate_rank_constrained, extension_kwargs(ext, gp, boxes, scene, intrinsics,
                                                                      extrinsics, ext.get("rcs_prior"))))
 
     tally = _Tally(scenes=1)
@@ -602,7 +655,7 @@ def _summarise(tallies: dict[str, _Tally], seconds: float, calib: dict, detector
 
 
 def select_extension(n_scenes: int, seed: int, *, box_noise_px=1.0, miss_rate=0.0, false_alarm_rate=0.0,
-                     cfar="os", progress=False, swerling: int | None = None) -> dict:
+                     cfar="os", progress=False, swerling: int | None = None, radar_scans: int = 1) -> dict:
     """Choose the extension's (cue, rank order, cost, gate) from ``GP_GRID`` on calibration scenes of their own seed.
 
     ``n_scenes`` truth-detector scenes (the four types in turn) are drawn from
@@ -619,7 +672,7 @@ def select_extension(n_scenes: int, seed: int, *, box_noise_px=1.0, miss_rate=0.
                 "calibration_scenes": 0, "calibration_vehicles": 0, "grid": []}
     t0 = time.perf_counter()
     rng = np.random.default_rng([seed, 40, GP_CALIBRATION_STREAM])
-    sim = _Simulator(rng, cfar=cfar, swerling=swerling)
+    sim = _Simulator(rng, cfar=cfar, swerling=swerling, radar_scans=radar_scans)
     calib = calibrate(sim, rng)
     k = sim.camera.intrinsics
     det = TruthBoxDetector(box_noise_px=box_noise_px, miss_rate=miss_rate, false_alarm_rate=false_alarm_rate, rng=rng)
@@ -630,6 +683,7 @@ def select_extension(n_scenes: int, seed: int, *, box_noise_px=1.0, miss_rate=0.
         samples.append((scene, np.array([d.box_xyxy for d in dets], dtype=float).reshape(-1, 4), srcs))
     sim.close()
     grid = _GridScore(fit_rcs_prior(samples, k.fy))
+    _ARTEFACTS.setdefault("rcs_samples", {})[(int(swerling or 0), int(radar_scans))] = rcs_samples(samples, k.fy)
     for scene, boxes, srcs in samples:
         grid.add(scene, boxes, srcs, calib["size_constant_px2_m2"], k, sim.camera.extrinsics, sim.radar_spec.position_m)
     return grid.best(f"{n_scenes} calibration scenes, rng stream [seed, 40, {GP_CALIBRATION_STREAM}] "
@@ -660,7 +714,7 @@ class _GridScore:
               for c in {c for c, _ in GP_CUES}}
         for g, par in enumerate(self.grid):
             a = associate_rank_constrained(ranges, boxes, None, **extension_kwargs(
-                {**GP_DEFAULTS, **par}, gp[par["cue"]], boxes, scene.scan, intrinsics, extrinsics, self.rcs_prior))
+                {**GP_DEFAULTS, **par}, gp[par["cue"]], boxes, scene, intrinsics, extrinsics, self.rcs_prior))
             self.correct[g] += int(np.sum((np.asarray(a.detection_to_return, dtype=int) == want) & real))
 
     def best(self, selected_on: str, n_scenes: int, seconds: float) -> dict:
@@ -674,7 +728,7 @@ class _GridScore:
 
 def run_truth(n_scenes: int, seed: int, *, box_noise_px=1.0, miss_rate=0.0, false_alarm_rate=0.0, cfar="os",
               progress=False, keep_examples=True, skip_cost=None, extension: dict | None = None,
-              gp_calibration_scenes: int = 300, swerling: int | None = None) -> dict:
+              gp_calibration_scenes: int = 300, swerling: int | None = None, radar_scans: int = 1) -> dict:
     """Truth-detector run. ``extension``: the extension's ``{"cost", "skip_cost"}`` (e.g. from
     :func:`select_extension`); ``None`` selects it here on ``gp_calibration_scenes`` separate scenes."""
     from algorithms.vehicle_detection import TruthBoxDetector
@@ -682,11 +736,11 @@ def run_truth(n_scenes: int, seed: int, *, box_noise_px=1.0, miss_rate=0.0, fals
     if extension is None:
         extension = select_extension(gp_calibration_scenes, seed, box_noise_px=box_noise_px, miss_rate=miss_rate,
                                      false_alarm_rate=false_alarm_rate, cfar=cfar, progress=progress,
-                                     swerling=swerling)
+                                     swerling=swerling, radar_scans=radar_scans)
 
     t0 = time.perf_counter()
     rng = np.random.default_rng([seed, 40, 1])
-    sim = _Simulator(rng, cfar=cfar, swerling=swerling)
+    sim = _Simulator(rng, cfar=cfar, swerling=swerling, radar_scans=radar_scans)
     calib = calibrate(sim, rng)
     k = sim.camera.intrinsics
     det = TruthBoxDetector(box_noise_px=box_noise_px, miss_rate=miss_rate, false_alarm_rate=false_alarm_rate, rng=rng)
@@ -707,6 +761,7 @@ def run_truth(n_scenes: int, seed: int, *, box_noise_px=1.0, miss_rate=0.0, fals
     return _summarise(tallies, time.perf_counter() - t0, calib, "truth",
                       {"truth_detector": {"box_noise_px": box_noise_px, "miss_rate": miss_rate,
                                           "false_alarm_rate": false_alarm_rate}, "cfar": cfar,
+                       "radar_scans": radar_scans,
                        "skip_cost_m2": skip_cost, "extension": _extension_info(extension)})
 
 
@@ -896,21 +951,24 @@ def run_hog(n_scenes: int, seed: int, *, cfar="os", progress=False, train_episod
 
 
 def fluctuation_check(n_scenes: int, n_calibration: int, seed: int, *, cfar="os", progress=False, skip_cost=None,
-                      **truth_kw) -> dict:
+                      radar_scans: int = 1, **truth_kw) -> dict:
     """The truth-detector run again with Swerling-1 radar returns (Rayleigh amplitude per scan) instead of the
     rig's constant class-mean RCS: the extension re-selected from ``GP_GRID`` on its calibration scenes (same
     streams, fluctuating radar) and scored on ``n_scenes`` scenes. Measures how much of the amplitude cue's gain
-    survives realistic RCS fluctuation. Returns ``{"swerling", "scenes", "extension", "accuracy",
-    "by_scene_type": {type: accuracy}, "best_calibration_accuracy": {family: accuracy}}``."""
-    ext = select_extension(n_calibration, seed, cfar=cfar, progress=progress, swerling=1, **truth_kw)
+    survives realistic RCS fluctuation. With ``radar_scans`` > 1 each return's power is integrated over that
+    many consecutive scans (``integrate_amplitudes``), which Swerling-1's scan-to-scan independence rewards.
+    Returns ``{"swerling", "radar_scans", "scenes", "extension", "accuracy", "by_scene_type": {type: accuracy},
+    "best_calibration_accuracy": {family: accuracy}}``."""
+    ext = select_extension(n_calibration, seed, cfar=cfar, progress=progress, swerling=1, radar_scans=radar_scans,
+                           **truth_kw)
     r = run_truth(n_scenes, seed, cfar=cfar, progress=progress, keep_examples=False, skip_cost=skip_cost,
-                  extension=ext, swerling=1, **truth_kw)
+                  extension=ext, swerling=1, radar_scans=radar_scans, **truth_kw)
     fams = {"log_or_squared": lambda g: g["cost"] in ("log", "squared"),
             "normalized": lambda g: g["cost"] == "normalized" and not g.get("amp_weight"),
             "normalized_with_amplitude": lambda g: bool(g.get("amp_weight"))}
     best = {k: max((g["accuracy"] for g in ext["grid"] if f(g) and g["accuracy"] is not None), default=None)
             for k, f in fams.items()}
-    return {"swerling": 1, "scenes": r["scenes"], "detected_vehicles": r["detected_vehicles"],
+    return {"swerling": 1, "radar_scans": radar_scans, "scenes": r["scenes"], "detected_vehicles": r["detected_vehicles"],
             "extension": {**{k: ext[k] for k in GP_KEYS}, "rcs_prior": ext.get("rcs_prior")}, "accuracy": r["accuracy"],
             "by_scene_type": {st: b["accuracy"] for st, b in r["by_scene_type"].items()},
             "best_calibration_accuracy": best}
@@ -939,15 +997,24 @@ def run(args, progress: bool = True) -> dict:
     hog_ext = select_extension(0, seed) if n_cal == 0 else None  # None: selected on HOG validation frames
     if det == "hog":
         return run_hog(n or 100, seed, cfar=cfar, progress=progress, skip_cost=skip, extension=hog_ext)
-    ext = select_extension(n_cal, seed, cfar=cfar, progress=progress, **truth_kw)
-    result = run_truth(n or 1000, seed, cfar=cfar, progress=progress, skip_cost=skip, extension=ext, **truth_kw)
+    scans = getattr(args, "radar_scans", 1)
+    n_int = getattr(args, "fluctuation_integration_scans", 4)
+    for flag, val in (("--radar-scans", scans), ("--fluctuation-integration-scans", n_int)):
+        if not (isinstance(val, int) and 1 <= val <= 20):
+            raise InputError(flag, None, f"expected a whole number of scans from 1 to 20, got {val}")
+    ext = select_extension(n_cal, seed, cfar=cfar, progress=progress, radar_scans=scans, **truth_kw)
+    result = run_truth(n or 1000, seed, cfar=cfar, progress=progress, skip_cost=skip, extension=ext,
+                       radar_scans=scans, **truth_kw)
     n_fl = getattr(args, "fluctuation_check_scenes", None)
     n_fl = (n or 1000) if n_fl is None else n_fl
     if n_fl < 0:
         raise InputError("--fluctuation-check-scenes", None, f"expected a number of scenes >= 0, got {n_fl}")
     if n_fl > 0 and n_cal > 0:
         result["fluctuation_check"] = fluctuation_check(n_fl, n_cal, seed, cfar=cfar, progress=progress,
-                                                        skip_cost=skip, **truth_kw)
+                                                        skip_cost=skip, radar_scans=scans, **truth_kw)
+        if n_int > 1:
+            result["fluctuation_check_integrated"] = fluctuation_check(
+                n_fl, n_cal, seed, cfar=cfar, progress=progress, skip_cost=skip, radar_scans=n_int, **truth_kw)
     if det is None:
         n_hog = getattr(args, "hog_scenes", 100)
         if n_hog and n_hog > 0:
@@ -1159,8 +1226,8 @@ def report(result: dict, outdir) -> str:
                           + (f", {he['calibration_vehicles']} matched detections (best per variant: "
                              f"{_variant_bests(he)})" if he.get("grid") else "") + ".")
         lines.append("")
-    lines.append("**Comment.** " + _comment(r))
-    lines.append("")
+    lines += _verdict_lines(r)
+    lines += ["**Discussion.**", ""] + [f"- {p}" for p in _comment(r)] + [""]
     for title, name in figs:
         lines.append(f"![{title}]({name})")
         lines.append("")
@@ -1169,7 +1236,48 @@ def report(result: dict, outdir) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _comment(r: dict) -> str:
+def _verdict_lines(r: dict) -> list[str]:
+    """The issue's targets, each with the measured figure and met / not met, as report lines."""
+    by = r["by_scene_type"]
+
+    def mixed(res, m=EXTENSION):
+        return ((res or {}).get("by_scene_type", {}).get("mixed_cars_trucks") or {})
+
+    m = (by.get("mixed_cars_trucks") or {}).get("accuracy") or {}
+    if m.get("rank_constrained") is None:
+        return []
+
+    def verdict(x):
+        return "**met**" if x is not None and x >= 0.98 else "**not met**"
+
+    out = ["**Targets** (truth detector, mixed_cars_trucks):", "",
+           f"- >= 98 % correct: Eq. 29 as written {_pct(m['rank_constrained'])} ({verdict(m['rank_constrained'])}); "
+           f"the ground-plane extension (ours, Eq. 29's rank constraint and exact DP kept, its parameters and RCS "
+           f"prior learned on calibration scenes) {_pct(m.get(EXTENSION))} ({verdict(m.get(EXTENSION))}) with the "
+           "issue's radar model (class-mean RCS, no fluctuation)."]
+    for key in ("fluctuation_check", "fluctuation_check_integrated"):
+        fc = r.get(key)
+        if fc:
+            x = fc["by_scene_type"].get("mixed_cars_trucks", {}).get(EXTENSION)
+            k = fc.get("radar_scans", 1)
+            out.append("- Robustness (beyond the issue's radar model), Swerling-1 fluctuating returns, "
+                       + ("one scan" if k <= 1 else f"{k} consecutive scans' powers integrated")
+                       + f": the ground-plane extension {_pct(x)} ({verdict(x)}); Eq. 29 "
+                       f"{_pct(fc['by_scene_type'].get('mixed_cars_trucks', {}).get('rank_constrained'))}.")
+    better = m["rank_constrained"] > m["hungarian"]
+    out.append(f"- Strictly better than Hungarian: {_pct(m['rank_constrained'])} vs {_pct(m['hungarian'])} "
+               f"({'**met**' if better else '**not met**'}).")
+    h = r.get("hog")
+    if h and (h.get("by_scene_type") or {}).get("mixed_cars_trucks"):
+        hm = h["by_scene_type"]["mixed_cars_trucks"]["accuracy"]
+        out.append(f"- HOG pipeline, reported as measured: Eq. 29 {_pct(hm['rank_constrained'])}, Hungarian "
+                   f"{_pct(hm['hungarian'])}, extension {_pct(hm.get(EXTENSION))} on mixed_cars_trucks "
+                   f"({_pct(h['accuracy']['rank_constrained'])} / {_pct(h['accuracy']['hungarian'])} / "
+                   f"{_pct(h['accuracy'].get(EXTENSION))} over all scene types).")
+    return out + [""]
+
+
+def _comment(r: dict) -> list[str]:
     by = r["by_scene_type"]
     parts = []
     m = by.get("mixed_cars_trucks")
@@ -1195,7 +1303,7 @@ def _comment(r: dict) -> str:
             f"{err['other']} others (size estimates far off: trucks, buses, partly hidden vehicles, so a spare "
             f"return fits better). Eq. 29 discards spare returns for free, so any return nearer to a detection's "
             f"size estimate than its own, and in rank order, wins.")
-    parts.append(_extension_comment(r))
+    parts += _extension_comment(r)
     s = by.get("same_size_cars")
     if s and s["accuracy"]["rank_constrained"] is not None:
         parts.append(f"With cars of one size Eq. 29 and Hungarian nearly agree ({_pct(s['accuracy']['rank_constrained'])}"
@@ -1216,9 +1324,9 @@ def _comment(r: dict) -> str:
                      "returns, and square HOG boxes misstate sizes. That is the honest figure for the complete pipeline "
                      "on these synthetic images; the dissertation reports no detector statistics.")
     parts.append("The scenes are synthetic (box-shaped vehicles, a flat straight road, a noise-only radar with "
-                 "class-mean RCS and no multipath; vehicles ahead are placed at least 3 m apart in distance), so the "
+                 "class-mean RCS (Swerling 0 unless stated) and no multipath; vehicles ahead are placed at least 3 m apart in distance), so the "
                  "figures describe the method under controlled conditions, not real roads.")
-    return " ".join(parts)
+    return parts
 
 
 def _cost_family_comment(ext: dict) -> str:
@@ -1259,64 +1367,74 @@ def _rcs_prior_summary(prior: dict) -> str:
             "the simulator's class table, never read by the method: van +3.0 dB, truck +10.0 dB")
 
 
-def _fluctuation_comment(r: dict) -> str:
-    fc = r.get("fluctuation_check")
-    if not fc:
-        return ""
-    b = fc["best_calibration_accuracy"]
-    e = fc["extension"]
-    mix = fc["by_scene_type"].get("mixed_cars_trucks", {})
-    return (f" Robustness check with fluctuating returns (Swerling 1, Rayleigh amplitude per scan; {fc['scenes']} "
-            f"scenes, the extension re-selected on fluctuating calibration scenes): best calibration accuracy "
-            f"log/metric {_pct(b['log_or_squared'])}, range-normalized {_pct(b['normalized'])}, with the amplitude "
-            f"cue {_pct(b['normalized_with_amplitude'])}"
-            + (f" (the learned prior's residual st. dev. is {e['rcs_prior']['sigma_db']:.1f} dB with fluctuation)"
-               if e.get("rcs_prior") else "")
-            + f"; selected {_cost_name(e)}, gate {_gate(e)}; "
-            f"mixed_cars_trucks Eq. 29 {_pct(mix.get('rank_constrained'))}, Hungarian {_pct(mix.get('hungarian'))}, "
-            f"extension {_pct(mix.get(EXTENSION))}; all scenes extension {_pct(fc['accuracy'].get(EXTENSION))}"
-            + (" -- with realistic RCS fluctuation the 98 % target is not met." if mix.get(EXTENSION) is not None
-               and mix[EXTENSION] < 0.98 else "."))
+def _fluctuation_comment(r: dict) -> list[str]:
+    out = []
+    for key in ("fluctuation_check", "fluctuation_check_integrated"):
+        fc = r.get(key)
+        if not fc:
+            continue
+        b = fc["best_calibration_accuracy"]
+        e = fc["extension"]
+        mix = fc["by_scene_type"].get("mixed_cars_trucks", {})
+        k = fc.get("radar_scans", 1)
+        head = (f" Robustness check with fluctuating returns (Swerling 1, Rayleigh amplitude per scan; {fc['scenes']} "
+                "scenes, the extension and its RCS prior re-learned on fluctuating calibration scenes)"
+                if k <= 1 else
+                f" The same check with each return's power integrated over {k} consecutive scans "
+                f"({(k - 1) * 50} ms at 20 Hz, returns followed in range from scan to scan; the vehicles move between "
+                "scans; Swerling 1 makes every scan's fluctuation independent, so a slowly decorrelating real echo "
+                "would gain less)")
+        out.append(head.strip() + f": best calibration accuracy log/metric {_pct(b['log_or_squared'])}, range-normalized "
+                f"{_pct(b['normalized'])}, with the amplitude cue {_pct(b['normalized_with_amplitude'])}"
+                + (f" (the learned prior's residual st. dev. {e['rcs_prior']['sigma_db']:.1f} dB)"
+                   if e.get("rcs_prior") else "")
+                + f"; selected {_cost_name(e)}, gate {_gate(e)}; mixed_cars_trucks Eq. 29 "
+                f"{_pct(mix.get('rank_constrained'))}, Hungarian {_pct(mix.get('hungarian'))}, extension "
+                f"{_pct(mix.get(EXTENSION))}; all scenes extension {_pct(fc['accuracy'].get(EXTENSION))}"
+                + ((" -- the 98 % target is " + ("met." if mix[EXTENSION] >= 0.98 else "not met."))
+                   if mix.get(EXTENSION) is not None else "."))
+    return out
 
 
-def _extension_comment(r: dict) -> str:
-    """Why Eq. 29 alone falls short, what the ground-plane extension changes, and who meets the target."""
+def _extension_comment(r: dict) -> list[str]:
+    """Why Eq. 29 alone falls short, what the ground-plane extension changes, and who meets the target: one
+    string per point (a bullet of the report)."""
     by = r["by_scene_type"]
 
     def acc(st, m):
         return by.get(st, {}).get("accuracy", {}).get(m)
 
-    out = ("Why Eq. 29 alone falls short: its only depth cue is box size, and a truck or bus is calibrated as if it "
+    out = ["Why Eq. 29 alone falls short: its only depth cue is box size, and a truck or bus is calibrated as if it "
            "were an average car, so a distant truck looks near (and a car seen obliquely in another lane too); the "
            "rank order repairs the order of the pairs but not the depths, so a spare return that happens to sit "
            "nearer a wrong size estimate wins. And Eq. 29 must make min(n, m) pairs: when a visible vehicle gives no "
            "return (radar_miss) some detection is forced onto another vehicle's or a hidden vehicle's return, and "
-           "the errors cascade along the rank order.")
+           "the errors cascade along the rank order."]
     e_mix, e_miss = acc("mixed_cars_trucks", EXTENSION), acc("radar_miss", EXTENSION)
     if e_mix is None:
         return out
     ext = r.get("extension") or {}
-    out += (f" The ground-plane extension (ours) removes the size bias -- a box bottom on a flat road gives depth "
+    out.append(f"The ground-plane extension (ours) removes the size bias -- a box bottom on a flat road gives depth "
             f"whatever the vehicle's size -- and its gate ({_gate(ext) if ext else 'selected separately'}) lets a "
             f"detection stay unassigned: mixed_cars_trucks {_pct(acc('mixed_cars_trucks', 'rank_constrained'))} -> "
             f"{_pct(e_mix)}, occluded_vehicle {_pct(acc('occluded_vehicle', 'rank_constrained'))} -> "
             f"{_pct(acc('occluded_vehicle', EXTENSION))}, radar_miss {_pct(acc('radar_miss', 'rank_constrained'))} -> "
             f"{_pct(e_miss)}, same_size_cars {_pct(acc('same_size_cars', 'rank_constrained'))} -> "
             f"{_pct(acc('same_size_cars', EXTENSION))}.")
-    out += _cost_family_comment(ext) + _fluctuation_comment(r)
+    out += [x.strip() for x in (_cost_family_comment(ext), *_fluctuation_comment(r)) if x]
     diag = r.get("extension_diagnostics") or {}
     bands = diag.get("cue_error_by_range") or {}
     near, mid, far = (bands.get(k, {}) for k in ("below_20m", "20_to_40m", "40m_and_beyond"))
     if ext:
-        out += f" Selected variant: {_cue(ext)}, rank order {_rank_name(ext)}"
         best = _variant_bests(ext)
-        out += (f" (best calibration accuracy per variant over its costs and gates: {best}; a tie keeps the first "
-                "version)." if best else ".")
+        out.append(f"Selected variant: {_cue(ext)}, rank order {_rank_name(ext)}"
+                   + (f" (best calibration accuracy per variant over its costs and gates: {best}; a tie keeps the "
+                      "first version)." if best else "."))
     if far.get("vehicles"):
         def err(b, c, key="median_abs_error_m"):
             return _m(b.get(c, {}).get(key))
 
-        out += (" Predicted radar range (nearest point of the box-bottom road segment, horizontal) against the "
+        out.append("Predicted radar range (nearest point of the box-bottom road segment, horizontal) against the "
                 "first version's bottom-centre road point, median |cue - true radar range| below 20 m / 20-40 m / "
                 f">= 40 m: {err(near, 'range')} / {err(mid, 'range')} / {err(far, 'range')} against "
                 f"{err(near, 'depth')} / {err(mid, 'depth')} / {err(far, 'depth')} (the two cues differ by a median "
@@ -1330,7 +1448,7 @@ def _extension_comment(r: dict) -> str:
                 f"{_m(diag.get('wrong_median_range_m'))}).")
         ek = diag.get("errors") or {}
         if sum(ek.values()):
-            out += (f" Its {sum(ek.values())} wrong associations by kind: took the return of a vehicle no detection "
+            out.append(f"Its {sum(ek.values())} wrong associations by kind: took the return of a vehicle no detection "
                     f"belongs to (hidden, too small to detect, out of the image) {ek['took_undetected_vehicles_return']}, "
                     f"another detected vehicle's {ek['took_another_detected_vehicles_return']}, a return of nobody "
                     f"{ek['took_unowned_return']}; left unassigned although its vehicle returned "
@@ -1339,19 +1457,56 @@ def _extension_comment(r: dict) -> str:
     meets = [name for name, m in (("Eq. 29 (rank-constrained)", "rank_constrained"), ("Hungarian", "hungarian"),
                                   ("the ground-plane extension", EXTENSION))
              if acc("mixed_cars_trucks", m) is not None and acc("mixed_cars_trucks", m) >= 0.98]
-    out += (" Target (>= 98 % on mixed_cars_trucks, truth detector): met by " + " and ".join(meets) + "."
-            if meets else " Target (>= 98 % on mixed_cars_trucks, truth detector): met by none of the three methods.")
     if "the ground-plane extension" in meets and ext.get("amp_weight"):
-        fc = (r.get("fluctuation_check") or {}).get("by_scene_type", {}).get("mixed_cars_trucks", {}).get(EXTENSION)
-        out += (" The selected variant leans on the amplitude cue (its prior learned on the calibration scenes), "
-                "which is this clean only with the issue's non-fluctuating class-mean RCS"
-                + (f"; with Swerling-1 returns the extension reaches {_pct(fc)} (check above)." if fc is not None
-                   else "."))
+        def mixed(key):
+            return (r.get(key) or {}).get("by_scene_type", {}).get("mixed_cars_trucks", {}).get(EXTENSION)
+
+        fc, fi = mixed("fluctuation_check"), mixed("fluctuation_check_integrated")
+        k = (r.get("fluctuation_check_integrated") or {}).get("radar_scans")
+        out.append("The 98 % is reached with the amplitude cue (its prior learned on the calibration scenes; "
+                   "without it the best calibration accuracy is the range-normalized cost's, above), which is this "
+                   "clean only with the issue's non-fluctuating class-mean RCS"
+                + (f"; with Swerling-1 returns the extension reaches {_pct(fc)} from one scan" if fc is not None
+                   else "")
+                + (f" and {_pct(fi)} with {k} scans integrated (checks above)." if fi is not None else "."))
     return out
 
 
 # ---------------------------------------------------------------------------
 # figures
+
+
+def _plot_rcs_priors(result: dict, plt, save) -> None:
+    """Apparent RCS against physical height on the calibration scenes, with the learned prior, per radar model."""
+    from algorithms.radar_vision import RcsPrior
+
+    samples = _ARTEFACTS.get("rcs_samples") or {}
+    panels = [("Swerling 0 (class-mean RCS), one scan", result.get("extension"), 0, result.get("radar_scans", 1))]
+    for key in ("fluctuation_check", "fluctuation_check_integrated"):
+        fc = result.get(key)
+        if fc:
+            k = fc.get("radar_scans", 1)
+            panels.append((f"Swerling 1, {'one scan' if k <= 1 else f'{k} scans integrated'}", fc.get("extension"),
+                           1, k))
+    panels = [(t, e["rcs_prior"], samples[(sw, k)]) for t, e, sw, k in panels
+              if e and e.get("rcs_prior") and (sw, k) in samples]
+    if not panels:
+        return
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.6), sharey=True, squeeze=False)
+    hh = np.linspace(1.0, 4.2, 200)
+    for ax, (title, prior, (h, d)) in zip(axes[0], panels):
+        p = RcsPrior.from_dict(prior)
+        ref = float(p.predict(1.5))
+        ax.plot(h, d - ref, ".", ms=3, alpha=0.4, label="labelled returns")
+        ax.plot(hh, p.predict(hh) - ref, "k-", lw=2, label="learned prior (isotonic)")
+        ax.fill_between(hh, p.predict(hh) - ref - p.sigma_db_, p.predict(hh) - ref + p.sigma_db_, color="k",
+                        alpha=0.12, label=f"+-1 sigma ({p.sigma_db_:.1f} dB)")
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("physical height from box and range (m)")
+        ax.set_ylim(-20, 25)
+        ax.legend(fontsize=7, loc="upper left")
+    axes[0][0].set_ylabel("apparent RCS, dB re a 1.5 m tall vehicle")
+    save(fig, "radar_vision_rcs_prior.png", "Amplitude cue: apparent RCS against height, learned priors")
 
 
 def _plots(result: dict, outdir: Path) -> list[tuple[str, str]]:
@@ -1390,6 +1545,8 @@ def _plots(result: dict, outdir: Path) -> list[tuple[str, str]]:
     ax[1].set_ylabel("size x range$^2$ (px$^2$ m$^2$)")
     ax[1].set_title("Size x distance$^2$ = constant (cf. Fig. 28)")
     save(fig, "radar_vision_calibration.png", "Size-law calibration")
+
+    _plot_rcs_priors(result, plt, save)
 
     art = _ARTEFACTS.get("truth")
     if not art or not art.get("examples"):
