@@ -12,9 +12,15 @@
       rgbd/<sensor>/     index.csv (frame, t, color, depth), color/NNNNNN.png (8-bit),
                          depth/NNNNNN.png (16-bit, mm, 0 = invalid)   (see sensors.rgbd_io)
 
-Later sensors add their own streams (radar profiles as .npy) and list them under
-``streams`` in the manifest; RGB-D streams are listed under ``streams.rgbd.<sensor>``
-with their intrinsics and extrinsics. Writers go through :func:`sensors.atomic.atomic_dir`,
+      camera/<sensor>/   index.csv (frame, t, color), color/NNNNNN.png (8-bit),
+                         detections.csv (frame, t, x0, y0, x1, y1, score, label)
+                                                              (see sensors.camera_io)
+      radar/<sensor>/    index.csv (scan, t), range_bins_m.npy, profiles.npy (scans x bins),
+                         detections.csv (scan, t, range_m, amplitude)   (see sensors.radar_io)
+
+Every stream is listed under ``streams`` in the manifest; RGB-D and camera streams
+under ``streams.rgbd.<sensor>`` / ``streams.camera.<sensor>`` with their intrinsics and
+extrinsics, radar streams under ``streams.radar.<sensor>``. Writers go through :func:`sensors.atomic.atomic_dir`,
 so a failed or interrupted run leaves no directory that looks complete.
 """
 
@@ -31,7 +37,7 @@ from typing import Iterable, Iterator, Sequence
 
 from sensors.errors import InputError
 from sensors.irlog import IRLog, format_ir_csv, read_ir_csv
-from sensors.records import GroundTruth, IRReading, RGBDFrame, Record
+from sensors.records import CameraFrame, GroundTruth, IRReading, RadarScan, RGBDFrame, Record
 from sensors.rig import Rig
 from sensors.validation import open_csv
 
@@ -61,6 +67,13 @@ def _f(x) -> str:
     return "" if x is None or (isinstance(x, float) and math.isnan(x)) else repr(float(x))
 
 
+def _json_scalar(x):
+    """numpy scalars and arrays in a record's ``extra`` as plain JSON values."""
+    if hasattr(x, "tolist"):
+        return x.tolist()
+    raise TypeError(f"Object of type {type(x).__name__} is not JSON serializable")
+
+
 def format_groundtruth_csv(truth: Iterable[GroundTruth]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -73,7 +86,7 @@ def format_groundtruth_csv(truth: Iterable[GroundTruth]) -> str:
             repr(float(g.t)), g.object_id, g.cls,
             *(_f(v) for v in g.position_m), _f(g.heading_rad), *(_f(v) for v in g.velocity_mps),
             *(_f(v) for v in g.size_m), *(_f(v) for v in rig), *(_f(v) for v in lo), *(_f(v) for v in hi),
-            json.dumps(g.extra, sort_keys=True, separators=(",", ":")) if g.extra else "",
+            json.dumps(g.extra, sort_keys=True, separators=(",", ":"), default=_json_scalar) if g.extra else "",
         ])
     return buf.getvalue()
 
@@ -137,6 +150,10 @@ class DatasetContents:
     rgbd_streams: dict[str, dict] = field(default_factory=dict)
     """RGB-D streams already written into the directory (sensor -> manifest entry,
     from :class:`sensors.rgbd_io.RGBDStreamWriter`)."""
+    camera: list[CameraFrame] = field(default_factory=list)
+    """Colour frames (with their detections) to write, any number of cameras."""
+    radar: list[RadarScan] = field(default_factory=list)
+    """Radar scans to write, any number of radars."""
     generator: dict = field(default_factory=dict)
     """What produced the data (e.g. ``{"sim_source_sha256": ...}``), so caches can tell a
     dataset made by other simulator code from a current one."""
@@ -158,6 +175,18 @@ def write_dataset_files(directory: Path, contents: DatasetContents) -> None:
     if rgbd:
         streams["rgbd"] = rgbd
         counts["rgbd"] = {k: v.get("count", 0) for k, v in rgbd.items()}
+    if contents.camera:
+        from sensors.camera_io import write_camera_stream
+
+        streams["camera"] = {s: write_camera_stream(directory, s, [f for f in contents.camera if f.sensor == s])
+                             for s in dict.fromkeys(f.sensor for f in contents.camera)}
+        counts["camera"] = {k: v["count"] for k, v in streams["camera"].items()}
+    if contents.radar:
+        from sensors.radar_io import write_radar_stream
+
+        streams["radar"] = {s: write_radar_stream(directory, s, [x for x in contents.radar if x.sensor == s])
+                            for s in dict.fromkeys(x.sensor for x in contents.radar)}
+        counts["radar"] = {k: v["count"] for k, v in streams["radar"].items()}
     manifest = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
@@ -247,6 +276,39 @@ class Dataset:
         sensor, entry = self._rgbd_entry(sensor)
         return iter_rgbd_stream(self.path, sensor, entry)
 
+    def _entry(self, kind: str, sensor: str | None) -> tuple[str, dict]:
+        streams = self.manifest.get("streams", {}).get(kind, {}) or {}
+        where = str(self.path / "manifest.json")
+        if sensor is None:
+            if not streams:
+                raise InputError(where, f"streams.{kind}", f"the dataset has no {kind} stream")
+            sensor = next(iter(streams))
+        if sensor not in streams:
+            raise InputError(where, f"streams.{kind}", f"no {kind} stream {sensor!r}; have: {', '.join(streams) or '(none)'}")
+        return sensor, streams[sensor]
+
+    def camera_sensors(self) -> list[str]:
+        """Names of the colour cameras with a stream."""
+        return list(self.manifest.get("streams", {}).get("camera", {}) or {})
+
+    def camera_frames(self, sensor: str | None = None) -> Iterator[CameraFrame]:
+        """The frames of one colour camera (default: the first), read lazily, with their detections."""
+        from sensors.camera_io import iter_camera_stream
+
+        sensor, entry = self._entry("camera", sensor)
+        return iter_camera_stream(self.path, sensor, entry)
+
+    def radar_sensors(self) -> list[str]:
+        """Names of the radars with a stream."""
+        return list(self.manifest.get("streams", {}).get("radar", {}) or {})
+
+    def radar_scans(self, sensor: str | None = None) -> list[RadarScan]:
+        """The scans of one radar (default: the first), validated."""
+        from sensors.radar_io import read_radar_stream
+
+        sensor, entry = self._entry("radar", sensor)
+        return read_radar_stream(self.path, sensor, entry)
+
     def ground_truth(self) -> list[GroundTruth]:
         if self._truth is None:
             name = self.manifest.get("streams", {}).get("groundtruth")
@@ -258,6 +320,8 @@ class Dataset:
         """Rewind to the first record (a recorded dataset ignores ``seed``)."""
         streams = [self.ir_readings(), self.ground_truth()]
         streams += [self.rgbd_frames(s) for s in self.rgbd_sensors()]
+        streams += [self.camera_frames(s) for s in self.camera_sensors()]
+        streams += [self.radar_scans(s) for s in self.radar_sensors()]
         self._iter = heapq.merge(*streams, key=lambda r: r.t)
         self._pending = next(self._iter, None)
         return self.rig

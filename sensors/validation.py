@@ -70,6 +70,28 @@ def open_csv(path: str | Path):
         raise InputError(str(path), None, f"cannot read ({type(exc).__name__})") from None
 
 
+def csv_rows(path: str | Path, columns, what: str = "CSV"):
+    """``(line number, row dict)`` pairs of a CSV file whose header must hold ``columns``; a missing or
+    unreadable file or a missing column is an :class:`InputError` naming the file (``what`` names the file
+    in the message, e.g. "radar detections")."""
+    import csv
+    import io
+
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(str(path), None, f"{what} file not found") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        raise InputError(str(path), None, f"cannot read the {what} file as UTF-8 text ({type(exc).__name__})") \
+            from None
+    reader = csv.DictReader(io.StringIO(text))
+    missing = [c for c in columns if c not in (reader.fieldnames or ())]
+    if missing:
+        raise InputError(str(path), "header", f"missing column {missing[0]!r}")
+    return enumerate(reader, start=2)
+
+
 def read_toml(path: str | Path) -> dict:
     """Read a TOML file, mapping a missing file or a syntax error to :class:`InputError`."""
     path = Path(path)

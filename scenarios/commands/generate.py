@@ -13,15 +13,20 @@ def register(sub) -> None:
         "generate",
         help="simulate a scenario file into a ground-truthed dataset directory",
         description=(
-            "Simulate SCENARIO.toml (an indoor PyBullet scene with walking people and the rig's "
-            "sensors) and write a dataset directory: manifest.json (scenario, seed, package "
-            "version, rig), ir.csv (t, sensor, voltage_v, range_m) and groundtruth.csv. "
+            "Simulate SCENARIO.toml and write a dataset directory. An indoor scenario (scenarios/ir/, "
+            "scenarios/ir_array/, scenarios/xz/: a PyBullet scene with walking people) gives manifest.json "
+            "(scenario, seed, package version, rig), ir.csv (t, sensor, voltage_v, range_m) and/or the RGB-D "
+            "stream (rgbd/<camera>/), and groundtruth.csv. A highway scenario (scenarios/highway/: highway-env "
+            "traffic, section 4) gives one episode: groundtruth.csv (every vehicle, with its image box, visible "
+            "fraction and true radar range in 'extra'), the forward camera's rendered frames with the "
+            "ground-truth boxes as detections (camera/<camera>/) and the radar's range profiles and OS-CFAR "
+            "returns (radar/<radar>/) -- the input of 'depthfusion associate'. "
             "The same scenario and seed give byte-identical files (only manifest.json's "
             "created_utc differs). The directory appears only once it is complete."
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file (see scenarios/ir/ for examples)")
+    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file (see scenarios/ir/, scenarios/xz/ and scenarios/highway/ for examples)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="dataset directory to create")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: the scenario's [scenario] seed)")
     p.add_argument("--overwrite", action="store_true", help="replace DIR if it exists (only once the new one is complete)")

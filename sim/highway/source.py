@@ -58,7 +58,7 @@ class HighwaySource:
         out: list[Record] = []
         for g, r, a, ok in zip(obs, rng_m, az, returns):
             extra = dict(g.extra, radar_range_m=float(r), radar_azimuth_rad=float(a))
-            extra["radar_return"] = bool(ok) and abs(a) <= math.radians(self.radar.params.azimuth_fov_deg) / 2
+            extra["radar_return"] = bool(ok and abs(a) <= math.radians(self.radar.params.azimuth_fov_deg) / 2)
             out.append(dataclasses.replace(g, extra=extra))
         t = self.traffic.t
         if self.render:
