@@ -89,6 +89,8 @@ class HOGVehicleDetector:
         self.threshold, self.nms_iou = float(threshold), float(nms_iou)
         self.coef_: np.ndarray | None = None
         self.intercept_: float = 0.0
+        self.box_coef_: np.ndarray | None = None
+        self.box_intercept_: np.ndarray | None = None
 
     # --------------------------------------------------------------- features
     @property
@@ -161,6 +163,45 @@ class HOGVehicleDetector:
         self.coef_ = svm.coef_.ravel().astype(np.float32)
         self.intercept_ = float(svm.intercept_[0])
         return self
+
+    def fit_box_regressor(self, crops: Sequence[np.ndarray], windows_xyxy, boxes_xyxy,
+                          alpha: float = 10.0) -> "HOGVehicleDetector":
+        """Learn to correct a window's box to the vehicle's (R-CNN-style bounding-box regression).
+
+        ``crops[i]`` is :meth:`crop_for_training` of the square window ``windows_xyxy[i]`` (pixels) and
+        ``boxes_xyxy[i]`` the vehicle's true, generally not square, box. A ridge regression (``alpha``) from the
+        window's HOG descriptor predicts the four edge offsets in units of the window side; :meth:`refine`
+        applies it. The sliding window's box is quantised (pyramid ratio, block stride) and square, so its
+        bottom edge -- where the vehicle meets the road -- is off by a few pixels; regression repairs most of it.
+        """
+        from sklearn.linear_model import Ridge
+
+        w = np.asarray(windows_xyxy, dtype=float).reshape(-1, 4)
+        b = np.asarray(boxes_xyxy, dtype=float).reshape(-1, 4)
+        if len(crops) != len(w) or len(w) != len(b) or len(w) < 2:
+            raise InputError("HOGVehicleDetector.fit_box_regressor", "crops",
+                             "expected as many crops, windows and boxes (at least 2)")
+        side = (w[:, 2] - w[:, 0])[:, None]
+        reg = Ridge(alpha=float(alpha)).fit(self.features(crops), (b - w) / side)
+        self.box_coef_ = reg.coef_.astype(np.float32)
+        self.box_intercept_ = np.asarray(reg.intercept_, dtype=np.float32).reshape(4)
+        return self
+
+    def refine(self, image: np.ndarray, boxes_xyxy) -> np.ndarray:
+        """Detection boxes corrected by the box regressor (unchanged without one); ``(n, 4)`` pixels, clipped
+        to the image, at least 1 px wide and tall."""
+        b = np.asarray(boxes_xyxy, dtype=float).reshape(-1, 4)
+        if self.box_coef_ is None or not len(b):
+            return b.copy()
+        crops = [self.crop_for_training(image, x) for x in b]
+        off = self.features(crops) @ self.box_coef_.T + self.box_intercept_
+        out = b + off * (b[:, 2] - b[:, 0])[:, None]
+        h, w = np.asarray(image).shape[:2]
+        out[:, [0, 2]] = np.clip(out[:, [0, 2]], 0, w)
+        out[:, [1, 3]] = np.clip(out[:, [1, 3]], 0, h)
+        out[:, 2] = np.maximum(out[:, 2], out[:, 0] + 1.0)
+        out[:, 3] = np.maximum(out[:, 3], out[:, 1] + 1.0)
+        return out
 
     def decision_function(self, crops: Sequence[np.ndarray]) -> np.ndarray:
         self._check_fitted()
@@ -241,8 +282,9 @@ class HOGVehicleDetector:
     def save(self, path: str | Path) -> None:
         """Write the model as ``.npz`` (weights + JSON parameters; no pickle)."""
         self._check_fitted()
+        extra = {} if self.box_coef_ is None else {"box_coef": self.box_coef_, "box_intercept": self.box_intercept_}
         np.savez(Path(path), coef=self.coef_, intercept=np.array([self.intercept_]),
-                 params=np.array(json.dumps(self.get_params())))
+                 params=np.array(json.dumps(self.get_params())), **extra)
 
     @classmethod
     def load(cls, path: str | Path) -> "HOGVehicleDetector":
@@ -252,11 +294,16 @@ class HOGVehicleDetector:
                 det = cls(**params)
                 det.coef_ = z["coef"].astype(np.float32)
                 det.intercept_ = float(z["intercept"][0])
+                if "box_coef" in z.files:
+                    det.box_coef_ = z["box_coef"].astype(np.float32)
+                    det.box_intercept_ = z["box_intercept"].astype(np.float32).reshape(4)
         except (OSError, KeyError, ValueError, TypeError) as exc:
             raise InputError(str(path), None, f"not a HOG vehicle detector model ({exc})") from None
         expected = det._blocks_per_window ** 2 * det._block_dim
         if det.coef_.shape != (expected,):
             raise InputError(str(path), "coef", f"expected {expected} weights, got {det.coef_.shape}")
+        if det.box_coef_ is not None and det.box_coef_.shape != (4, expected):
+            raise InputError(str(path), "box_coef", f"expected (4, {expected}) weights, got {det.box_coef_.shape}")
         return det
 
 

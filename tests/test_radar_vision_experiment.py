@@ -235,3 +235,17 @@ def test_earlier_scans_move_the_vehicles_by_their_relative_velocity():
     prev = np.array([d.range_m for d in scene.earlier_scans[-1].detections])
     for true_r in scene.radar_true_ranges_m:
         assert np.min(np.abs(prev - true_r)) < 0.5
+
+
+def test_small_hog_run_refines_boxes_and_reports_both(tmp_path):
+    r = rv.run_hog(8, 0, train_episodes=4, keep_examples=True)
+    v = r["vision"]
+    assert v["box_regression"] and v["matched_detections"] > 0
+    err = v["median_bottom_error_px"]
+    assert err["refined"] < err["window"]
+    uw = r["unrefined_windows"]
+    assert set(uw["accuracy"]) == set(rv.METHODS)
+    assert uw["size_constant_px2_m2"] != r["calibration"]["size_constant_px2_m2"]
+    md = rv.report({**rv.run(_args(scenes=8, detector="truth", gp_calibration_scenes=8,
+                                   fluctuation_check_scenes=0), progress=False), "hog": r}, tmp_path)
+    assert "without box regression" in md and "bounding-box regression" in md

@@ -129,3 +129,44 @@ def test_hog_model_file_errors(tmp_path):
         HOGVehicleDetector.load(bad)
     with pytest.raises(RuntimeError, match="not fitted"):
         HOGVehicleDetector().detect(np.zeros((64, 64, 3), np.uint8))
+
+
+def test_box_regression_moves_jittered_windows_towards_the_true_box(rendered, tmp_path):
+    """Trained on jittered square windows of some frames, the regressor brings held-out jittered windows'
+    bottom edges (and boxes) closer to the true, non-square vehicle boxes."""
+    det = HOGVehicleDetector()
+    rng = np.random.default_rng(4)
+
+    def jitter(frames):
+        crops, wins, boxes, imgs = [], [], [], []
+        for img, obs in frames:
+            for g in _good(obs):
+                x0, y0, x1, y1 = square_box(g.extra["box_xyxy"])
+                side = x1 - x0
+                for _ in range(8):
+                    s2 = side * np.exp(rng.uniform(np.log(0.85), np.log(1.18)))
+                    cx, cy = (x0 + x1) / 2 + rng.uniform(-0.15, 0.15) * side, (y0 + y1) / 2 + rng.uniform(-0.15, 0.15) * side
+                    w = (cx - s2 / 2, cy - s2 / 2, cx + s2 / 2, cy + s2 / 2)
+                    crops.append(det.crop_for_training(img, w))
+                    wins.append(w)
+                    boxes.append(g.extra["box_xyxy"])
+                    imgs.append(img)
+        return crops, np.array(wins), np.array(boxes), imgs
+
+    crops, wins, boxes, _ = jitter(rendered[:-3])
+    det.fit_box_regressor(crops, wins, boxes)
+    _, twins, tboxes, timgs = jitter(rendered[-3:])
+    assert len(twins) >= 16
+    refined = np.vstack([det.refine(img, w) for img, w in zip(timgs, twins)])
+    before = np.median(np.abs(twins[:, 3] - tboxes[:, 3]))
+    after = np.median(np.abs(refined[:, 3] - tboxes[:, 3]))
+    assert after < 0.7 * before
+    assert np.mean(np.diag(box_iou(refined, tboxes))) > np.mean(np.diag(box_iou(twins, tboxes)))
+    # the regressor travels with the model file
+    det.coef_ = np.zeros_like(det.box_coef_[0])
+    path = tmp_path / "hog.npz"
+    det.save(path)
+    again = HOGVehicleDetector.load(path)
+    np.testing.assert_allclose(again.refine(timgs[0], twins[:1]), det.refine(timgs[0], twins[:1]))
+    with pytest.raises(InputError, match="at least 2"):
+        det.fit_box_regressor(crops[:1], wins[:1], boxes[:1])

@@ -817,6 +817,31 @@ def hog_training_set(sim: _Simulator, detector, n_episodes: int, rng: np.random.
     return pos, neg, frames
 
 
+def _fit_box_regressor(det, frames: list[Scene], rng: np.random.Generator, per_vehicle: int = 8) -> None:
+    """Train ``det``'s bounding-box regression on ``frames``: for every vehicle at least 80 % visible and
+    >= 14 px, ``per_vehicle`` square windows around its box, shifted by up to 15 % of the side and scaled by
+    0.85-1.18 (the pyramid's quantisation and a bit more), each paired with the true box."""
+    from algorithms.vehicle_detection import square_box
+
+    crops, windows, boxes = [], [], []
+    for scene in frames:
+        for g in scene.truths:
+            b = g.extra["box_xyxy"]
+            if b is None or g.extra["visible_fraction"] < 0.8 or max(b[2] - b[0], b[3] - b[1]) < 14:
+                continue
+            x0, y0, x1, y1 = square_box(b)
+            side = x1 - x0
+            for _ in range(per_vehicle):
+                s2 = side * math.exp(rng.uniform(math.log(0.85), math.log(1.18)))
+                cx, cy = (x0 + x1) / 2 + rng.uniform(-0.15, 0.15) * side, (y0 + y1) / 2 + rng.uniform(-0.15, 0.15) * side
+                w = (cx - s2 / 2, cy - s2 / 2, cx + s2 / 2, cy + s2 / 2)
+                crops.append(det.crop_for_training(scene.image, w))
+                windows.append(w)
+                boxes.append(b)
+    if len(crops) >= 2:
+        det.fit_box_regressor(crops, windows, boxes)
+
+
 def _match_detections(boxes: np.ndarray, truths: list[GroundTruth], min_iou: float = 0.4) -> list[str | None]:
     """Source vehicle of each detection box (IoU >= ``min_iou`` with its square truth box, one-to-one)."""
     from algorithms.vehicle_detection import box_iou, square_box
@@ -864,18 +889,20 @@ def _pick_threshold(det, frames: list[Scene]) -> float:
 
 
 def run_hog(n_scenes: int, seed: int, *, cfar="os", progress=False, train_episodes: int = 30,
-            keep_examples=True, skip_cost=None, extension: dict | None = None) -> dict:
+            keep_examples=True, skip_cost=None, extension: dict | None = None, box_regression: bool = True) -> dict:
     """HOG run. ``extension``: the extension's ``{"cost", "skip_cost"}``; ``None`` (default) selects them from
     ``GP_GRID`` on the HOG detector's own validation frames (separately seeded, the frames that also choose
     its score threshold; never the reported scenes), since the HOG boxes' bottoms are far noisier than
-    the truth detector's."""
+    the truth detector's. ``box_regression``: refine every detection's square window to a vehicle box by
+    the detector's learned bounding-box regression (:meth:`HOGVehicleDetector.fit_box_regressor`, trained on
+    jittered windows of the training frames); detections are matched to vehicles by their windows either way."""
     from algorithms.vehicle_detection import HOGVehicleDetector, box_iou, square_box
 
     t0 = time.perf_counter()
     rng = np.random.default_rng([seed, 40, 2])
     sim = _Simulator(rng, cfar=cfar, render=True)
     det = HOGVehicleDetector()
-    calib = calibrate(sim, rng, box_convention=square_box)
+    calib = calibrate(sim, rng, box_convention=None if box_regression else square_box)
     # training on scenes of their own seeds: fit, two rounds of hard-negative mining, then the
     # detection threshold that maximises F1 on held-out validation frames
     pos, neg, frames = hog_training_set(sim, det, train_episodes, rng, progress)
@@ -895,19 +922,35 @@ def run_hog(n_scenes: int, seed: int, *, cfar="os", progress=False, train_episod
                 hard.append(det.crop_for_training(scene.image, cand[i]))
         det.fit(pos, neg + hard)
     det.threshold = _pick_threshold(det, val_frames)
+    if box_regression:
+        _fit_box_regressor(det, train_frames, np.random.default_rng([seed, 40, 2, 1]))
+
+    def boxes_of(scene):
+        """(windows, boxes for association, sources) of one frame's detections."""
+        win = np.array([d.box_xyxy for d in det.detect(scene.image)], dtype=float).reshape(-1, 4)
+        return win, det.refine(scene.image, win), _match_detections(win, scene.truths)
+
+    # with box regression the same detections are also scored with their unrefined square windows (own size
+    # constant, calibrated on square boxes with its own random stream; own extension parameters)
+    calib_win = (calibrate(sim, np.random.default_rng([seed, 40, 2, 2]), box_convention=square_box)
+                 if box_regression else calib)
+    ext_win = extension
     if extension is None:
         t1 = time.perf_counter()
-        samples = []
-        for scene in val_frames:
-            vb = np.array([d.box_xyxy for d in det.detect(scene.image)], dtype=float).reshape(-1, 4)
-            samples.append((scene, vb, _match_detections(vb, scene.truths)))
-        # the amplitude cue's prior from the HOG boxes themselves (square boxes misstate heights)
-        grid = _GridScore(fit_rcs_prior(samples, sim.camera.intrinsics.fy))
-        for scene, vb, srcs in samples:
-            grid.add(scene, vb, srcs, calib["size_constant_px2_m2"],
-                     sim.camera.intrinsics, sim.camera.extrinsics, sim.radar_spec.position_m)
-        extension = grid.best(f"{len(val_frames)} HOG validation frames (separately seeded training episodes, "
-                              "not the reported scenes)", len(val_frames), time.perf_counter() - t1)
+        val = [(scene, *boxes_of(scene)) for scene in val_frames]
+
+        def select(samples, const):
+            # the amplitude cue's prior from the HOG boxes themselves (HOG boxes misstate heights)
+            grid = _GridScore(fit_rcs_prior(samples, sim.camera.intrinsics.fy))
+            for scene, vb, srcs in samples:
+                grid.add(scene, vb, srcs, const, sim.camera.intrinsics, sim.camera.extrinsics,
+                         sim.radar_spec.position_m)
+            return grid.best(f"{len(val_frames)} HOG validation frames (separately seeded training episodes, "
+                             "not the reported scenes)", len(val_frames), time.perf_counter() - t1)
+
+        extension = select([(sc, vb, srcs) for sc, _, vb, srcs in val], calib["size_constant_px2_m2"])
+        if box_regression:
+            ext_win = select([(sc, win, srcs) for sc, win, _, srcs in val], calib_win["size_constant_px2_m2"])
     t_train = time.perf_counter() - t0
     sim._pending = {k: 0 for k in SCENE_TYPES}  # test episodes start afresh
     k = sim.camera.intrinsics
@@ -915,13 +958,19 @@ def run_hog(n_scenes: int, seed: int, *, cfar="os", progress=False, train_episod
     tp = fp = fn = matched = n_dets = 0
     examples = {}
     t_detect = 0.0
+    bottom_err: dict[str, list] = {"window": [], "refined": []}
+    tallies_win = {s_: _Tally() for s_ in SCENE_TYPES}
     for st in _progress(_scene_type_cycle(n_scenes), n_scenes, "radar-vision (hog)", progress):
         scene = sim.next_scene(st)
         t1 = time.perf_counter()
-        dets = det.detect(scene.image)
+        windows, boxes, srcs = boxes_of(scene)
         t_detect += time.perf_counter() - t1
-        boxes = np.array([d.box_xyxy for d in dets], dtype=float).reshape(-1, 4)
-        srcs = _match_detections(boxes, scene.truths)
+        dets = windows
+        truth_box = {g.object_id: g.extra["box_xyxy"] for g in scene.truths}
+        for i, s_ in enumerate(srcs):
+            if s_ is not None:
+                bottom_err["window"].append(abs(windows[i, 3] - truth_box[s_][3]))
+                bottom_err["refined"].append(abs(boxes[i, 3] - truth_box[s_][3]))
         want = _detectable(scene.truths)
         hit = {s for s in srcs if s is not None}
         n_match = len(hit)
@@ -933,21 +982,32 @@ def run_hog(n_scenes: int, seed: int, *, cfar="os", progress=False, train_episod
         tally, info = score_scene(scene, boxes, srcs, calib["size_constant_px2_m2"], k, sim.camera.extrinsics,
                                    sim.radar_spec.position_m, skip_cost, extension)
         tallies[st].merge(tally)
+        if box_regression:
+            tallies_win[st].merge(score_scene(scene, windows, srcs, calib_win["size_constant_px2_m2"], k,
+                                              sim.camera.extrinsics, sim.radar_spec.position_m, skip_cost,
+                                              ext_win)[0])
         if keep_examples and st not in examples and n_match >= 2:
             examples[st] = (scene, boxes, srcs, info)
     sim.close()
     if keep_examples:
         _ARTEFACTS["hog"] = {"examples": examples, "seed": seed}
     vision = {"detections": n_dets, "matched_detections": matched, "false_positives": fp,
+              "box_regression": bool(box_regression),
+              "median_bottom_error_px": {k: (float(np.median(v)) if v else None) for k, v in bottom_err.items()},
               "detectable_found": tp, "missed": fn,
               "precision": float(matched / n_dets) if n_dets else None,
               "recall": float(tp / (tp + fn)) if tp + fn else None,
               "threshold": det.threshold,
               "training_crops": {"positive": len(pos), "negative": len(neg) + len(hard)},
               "training_seconds": round(t_train, 2), "detect_seconds_per_frame": round(t_detect / max(n_scenes, 1), 3)}
-    return _summarise(tallies, time.perf_counter() - t0, calib, "hog",
-                      {"vision": vision, "cfar": cfar, "skip_cost_m2": skip_cost,
-                       "extension": _extension_info(extension)})
+    extra = {"vision": vision, "cfar": cfar, "skip_cost_m2": skip_cost, "extension": _extension_info(extension)}
+    if box_regression:
+        w = _summarise(tallies_win, 0.0, calib_win, "hog")
+        extra["unrefined_windows"] = {
+            "accuracy": w["accuracy"], "by_scene_type": {st: b["accuracy"] for st, b in w["by_scene_type"].items()},
+            "size_constant_px2_m2": calib_win["size_constant_px2_m2"],
+            "extension": {k_: ext_win.get(k_) for k_ in GP_KEYS}}
+    return _summarise(tallies, time.perf_counter() - t0, calib, "hog", extra)
 
 
 def fluctuation_check(n_scenes: int, n_calibration: int, seed: int, *, cfar="os", progress=False, skip_cost=None,
@@ -1174,6 +1234,12 @@ def report(result: dict, outdir) -> str:
                 lines.append(f"| HOG, {st} | | {cells(m['accuracy'])} |")
         lines += [f"| HOG, false-return rejection | | {cells(h['false_return_rejection'])} |",
                   f"| HOG, median 3-D position error | | {cells(h['position_error_m'], _m)} |"]
+        uw = h.get("unrefined_windows")
+        if uw:
+            lines += [f"| HOG without box regression (the same detections' square windows) | | "
+                      f"{cells(uw['accuracy'])} |",
+                      f"| HOG without box regression, mixed_cars_trucks | | "
+                      f"{cells(uw['by_scene_type'].get('mixed_cars_trucks', {}))} |"]
     if ext.get("grid"):
         best = max(g["accuracy"] or 0.0 for g in ext["grid"])
         lines += ["", f"Extension parameters, selected on {ext['calibration_scenes']} calibration scenes "
@@ -1215,6 +1281,13 @@ def report(result: dict, outdir) -> str:
             f"{v['training_crops']['positive']} positive / {v['training_crops']['negative']} negative crops from "
             f"separately seeded rendered scenes: precision {_pct(v['precision'])}, recall {_pct(v['recall'])} "
             f"of vehicles at least half visible, {v['detect_seconds_per_frame']:.2f} s per 640x480 frame. "
+            + (f"Each detection's square window is refined by a learned bounding-box regression (ridge regression "
+               f"from its HOG descriptor to the four edge offsets, trained on jittered windows of the training "
+               f"frames): median |box bottom - true bottom| {v['median_bottom_error_px']['window']:.1f} px for the "
+               f"windows, {v['median_bottom_error_px']['refined']:.1f} px refined (matched test detections); the "
+               "table's 'without box regression' rows score the same detections' windows. "
+               if v.get("box_regression") and v.get("median_bottom_error_px", {}).get("window") is not None else "")
+            + 
             "Accuracy there counts only detections matched to a vehicle (IoU >= 0.4); false detections "
             f"({v['false_positives']}) are scored separately (assigned a range: "
             f"{_pct(h['false_alarm_assigned']['rank_constrained'])} rank-constrained).")
@@ -1321,12 +1394,32 @@ def _comment(r: dict) -> list[str]:
                      f"association accuracy is {_pct(h['accuracy']['rank_constrained'])} (Hungarian "
                      f"{_pct(h['accuracy']['hungarian'])}, ground-plane extension "
                      f"{_pct(h['accuracy'].get(EXTENSION))}): missed vehicles leave spare returns, false detections take "
-                     "returns, and square HOG boxes misstate sizes. That is the honest figure for the complete pipeline "
-                     "on these synthetic images; the dissertation reports no detector statistics.")
+                     "returns, and HOG boxes misstate sizes and bottoms."
+                     + (f" Without the box regression (the same detections' square windows) it is "
+                        f"{_pct(h['unrefined_windows']['accuracy']['rank_constrained'])} / "
+                        f"{_pct(h['unrefined_windows']['accuracy']['hungarian'])} / "
+                        f"{_pct(h['unrefined_windows']['accuracy'].get(EXTENSION))}"
+                        + _regression_effect(h) if h.get("unrefined_windows") else "")
+                     + " That is the honest figure for the complete pipeline on these synthetic images; the "
+                     "dissertation reports no detector statistics.")
     parts.append("The scenes are synthetic (box-shaped vehicles, a flat straight road, a noise-only radar with "
                  "class-mean RCS (Swerling 0 unless stated) and no multipath; vehicles ahead are placed at least 3 m apart in distance), so the "
                  "figures describe the method under controlled conditions, not real roads.")
     return parts
+
+
+def _regression_effect(h: dict) -> str:
+    """What the box regression changed for Eq. 29 and for the extension, from the measured accuracies."""
+    ref, win = h["accuracy"], h["unrefined_windows"]["accuracy"]
+
+    def verb(m):
+        a, b = ref.get(m), win.get(m)
+        if a is None or b is None:
+            return "n/a"
+        return "helps" if a > b + 0.005 else "hurts" if a < b - 0.005 else "does not change"
+
+    return (f": the regression {verb(EXTENSION)} the ground-plane extension (it reads depth off the box bottom) "
+            f"and {verb('rank_constrained')} Eq. 29 (size law on box area).")
 
 
 def _cost_family_comment(ext: dict) -> str:
