@@ -279,11 +279,11 @@ class HOGVehicleDetector:
         return {k: getattr(self, k) for k in ("window_px", "cell_px", "block_px", "block_stride_px", "nbins", "C",
                                               "min_side_px", "max_side_px", "scale_step", "threshold", "nms_iou")}
 
-    def save(self, path: str | Path) -> None:
-        """Write the model as ``.npz`` (weights + JSON parameters; no pickle)."""
+    def save(self, path) -> None:
+        """Write the model as ``.npz`` (weights + JSON parameters; no pickle) to a path or a binary file."""
         self._check_fitted()
         extra = {} if self.box_coef_ is None else {"box_coef": self.box_coef_, "box_intercept": self.box_intercept_}
-        np.savez(Path(path), coef=self.coef_, intercept=np.array([self.intercept_]),
+        np.savez(path if hasattr(path, "write") else Path(path), coef=self.coef_, intercept=np.array([self.intercept_]),
                  params=np.array(json.dumps(self.get_params())), **extra)
 
     @classmethod

@@ -249,3 +249,16 @@ def test_small_hog_run_refines_boxes_and_reports_both(tmp_path):
     md = rv.report({**rv.run(_args(scenes=8, detector="truth", gp_calibration_scenes=8,
                                    fluctuation_check_scenes=0), progress=False), "hog": r}, tmp_path)
     assert "without box regression" in md and "bounding-box regression" in md
+    # the trained detector is saved beside the report and runs on a dataset's images via `associate`
+    from conftest import REPO
+    from scenarios.commands.associate import associate_dataset
+    from scenarios.generate import generate
+
+    model = tmp_path / rv.HOG_MODEL_FILE
+    assert model.stat().st_size > 1000 and rv.HOG_MODEL_FILE in md
+    ds = generate(REPO / "scenarios/highway/same_size_cars.toml", tmp_path / "hw", seed=1, timestamp=False)
+    from algorithms.vehicle_detection import HOGVehicleDetector
+
+    res = associate_dataset(ds, "ground-plane", detector=HOGVehicleDetector.load(model))
+    labels = {d["label"] for fr in res["frames"] for d in fr["detections"]}
+    assert res["summary"]["frames"] >= 2 and labels <= {"vehicle"}

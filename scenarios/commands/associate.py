@@ -13,6 +13,7 @@ scored as in ``depthfusion experiment radar-vision``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -68,6 +69,10 @@ def register(sub) -> None:
                         "extension.rcs_prior object)")
     p.add_argument("--amp-weight", type=float, default=3.0,
                    help="ground-plane: weight of the amplitude cue with --rcs-prior (default 3)")
+    p.add_argument("--hog-model", type=Path, default=None, metavar="NPZ",
+                   help="detect vehicles in the camera images with this HOG + linear SVM model (e.g. "
+                        "results/radar_vision_hog_detector.npz, written by the radar-vision experiment) instead of "
+                        "reading the stream's detections.csv")
     p.add_argument("--camera", default=None, help="camera stream name (default: the first)")
     p.add_argument("--radar", default=None, help="radar stream name (default: the first)")
     p.add_argument("--json", action="store_true", help="print the result as JSON instead of text")
@@ -94,8 +99,9 @@ def _load_prior(path: Path):
 
 
 def _truth_owners(boxes: np.ndarray, truths, ranges: np.ndarray):
-    """(vehicle id per detection or None, wanted return index per detection: own return, -1 = none,
-    -2 = not a vehicle) from the ground truth's image boxes and true radar ranges."""
+    """``(ids, want)``: the vehicle id of each detection (``None``: matches no vehicle, IoU < 0.5) and the index
+    of the return it should get (its vehicle's own return; -1: its vehicle gave none; -2: not a vehicle), from
+    the ground truth's image boxes and true radar ranges."""
     import scipy.optimize
 
     from algorithms.vehicle_detection import box_iou
@@ -108,7 +114,6 @@ def _truth_owners(boxes: np.ndarray, truths, ranges: np.ndarray):
         for r, c in zip(rows, cols):
             if iou[r, c] >= 0.5:
                 ids[r] = vis[c].object_id
-    by_id = {g.object_id: g for g in vis}
     # one-to-one: each returning vehicle owns the return nearest its true radar range, within RETURN_TOL_M
     returning = [g for g in truths if g.extra.get("radar_return") and g.extra.get("radar_range_m") is not None]
     owner = {}
@@ -117,12 +122,15 @@ def _truth_owners(boxes: np.ndarray, truths, ranges: np.ndarray):
         rows, cols = scipy.optimize.linear_sum_assignment(cost)
         owner = {returning[c].object_id: int(r) for r, c in zip(rows, cols) if cost[r, c] <= RETURN_TOL_M}
     want = [(-2 if i is None else owner.get(i, -1)) for i in ids]
-    return ids, want, by_id
+    return ids, want
 
 
 def associate_dataset(path: Path, method: str = "eq29", *, size_const: float | None = None, rcs_prior=None,
-                      amp_weight: float = 3.0, camera: str | None = None, radar: str | None = None) -> dict:
-    """Associate every camera frame of the dataset at ``path``; returns ``{"frames": [...], "summary": {...}}``."""
+                      amp_weight: float = 3.0, camera: str | None = None, radar: str | None = None,
+                      detector=None) -> dict:
+    """Associate every camera frame of the dataset at ``path``; returns ``{"frames": [...], "summary": {...}}``.
+    ``detector``: a fitted ``HOGVehicleDetector`` run on each image (its boxes refined by its box regression)
+    instead of the stream's detections."""
     from algorithms.radar_vision import (
         associate_hungarian,
         associate_rank_constrained,
@@ -131,6 +139,7 @@ def associate_dataset(path: Path, method: str = "eq29", *, size_const: float | N
         positions_3d,
     )
     from sensors.dataset import Dataset
+    from sensors.records import Detection
 
     if method not in METHODS:
         raise InputError("--method", None, f"expected one of {', '.join(METHODS)}, got {method!r}")
@@ -158,9 +167,14 @@ def associate_dataset(path: Path, method: str = "eq29", *, size_const: float | N
     radar_pos = np.asarray(radar_spec.position_m, dtype=float)
     frames, correct, scored = [], 0, 0
     for f in ds.camera_frames(cam_name):
+        if detector is not None:
+            win = np.array([d.box_xyxy for d in detector.detect(f.image)], dtype=float).reshape(-1, 4)
+            f = dataclasses.replace(f, detections=tuple(Detection(tuple(float(v) for v in b), 1.0, "vehicle")
+                                                        for b in detector.refine(f.image, win)))
         if f.detections is None:
             raise InputError(str(path / "manifest.json"), f"streams.camera.{cam_name}",
-                             "the camera stream has no detections (detections.csv): run a detector first")
+                             "the camera stream has no detections (detections.csv): run a detector first, "
+                             "or pass --hog-model")
         k = int(np.argmin(np.abs(scan_t - f.t)))
         scan = scans[k]
         boxes = np.array([d.box_xyxy for d in f.detections], dtype=float).reshape(-1, 4)
@@ -189,8 +203,7 @@ def associate_dataset(path: Path, method: str = "eq29", *, size_const: float | N
             pos[sel] = positions_3d(boxes[sel], ranges[d2r[sel]], f.intrinsics, f.extrinsics,
                                     radar_position_m=radar_pos)
         truths = truth_by_t.get(f.t, [])
-        ids, want, _ = _truth_owners(boxes, truths, ranges) if truths else ([None] * len(boxes), [-2] * len(boxes),
-                                                                          {})
+        ids, want = _truth_owners(boxes, truths, ranges) if truths else ([None] * len(boxes), [-2] * len(boxes))
         dets = []
         for i, d in enumerate(f.detections):
             row = {"index": i, "label": d.label, "box_xyxy": [float(x) for x in d.box_xyxy],
@@ -212,10 +225,17 @@ def associate_dataset(path: Path, method: str = "eq29", *, size_const: float | N
 
 def _run(args) -> int:
     prior = _load_prior(args.rcs_prior) if args.rcs_prior is not None else None
+    detector = None
+    if args.hog_model is not None:
+        from algorithms.vehicle_detection import HOGVehicleDetector
+
+        if not args.hog_model.is_file():
+            raise InputError(str(args.hog_model), None, "HOG model file not found")
+        detector = HOGVehicleDetector.load(args.hog_model)
     if prior is not None and args.method != "ground-plane":
         raise InputError("--rcs-prior", None, "the amplitude cue is used by --method ground-plane only")
     res = associate_dataset(args.dataset, args.method, size_const=args.size_const, rcs_prior=prior,
-                            amp_weight=args.amp_weight, camera=args.camera, radar=args.radar)
+                            amp_weight=args.amp_weight, camera=args.camera, radar=args.radar, detector=detector)
     if args.json:
         json.dump(res, sys.stdout, indent=2)
         sys.stdout.write("\n")

@@ -990,7 +990,7 @@ def run_hog(n_scenes: int, seed: int, *, cfar="os", progress=False, train_episod
             examples[st] = (scene, boxes, srcs, info)
     sim.close()
     if keep_examples:
-        _ARTEFACTS["hog"] = {"examples": examples, "seed": seed}
+        _ARTEFACTS["hog"] = {"examples": examples, "seed": seed, "detector": det}
     vision = {"detections": n_dets, "matched_detections": matched, "false_positives": fp,
               "box_regression": bool(box_regression),
               "median_bottom_error_px": {k: (float(np.median(v)) if v else None) for k, v in bottom_err.items()},
@@ -1168,10 +1168,30 @@ def _variant_bests(ext: dict) -> str:
     return "; ".join(parts)
 
 
+HOG_MODEL_FILE = "radar_vision_hog_detector.npz"
+
+
+def _save_hog_model(result: dict, outdir: Path) -> str | None:
+    """The HOG run's trained detector (SVM + box regression) as ``.npz`` beside the report, for
+    ``depthfusion associate --hog-model``; ``None`` when this process did not train one for ``result``."""
+    import io
+
+    from sensors.atomic import atomic_write_bytes
+
+    det = (_ARTEFACTS.get("hog") or {}).get("detector")
+    if det is None or "hog" not in result:
+        return None
+    buf = io.BytesIO()
+    det.save(buf)
+    atomic_write_bytes(outdir / HOG_MODEL_FILE, buf.getvalue())
+    return HOG_MODEL_FILE
+
+
 def report(result: dict, outdir) -> str:
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     figs = _plots(result, outdir)
+    model_file = _save_hog_model(result, outdir)
     r = result
     by = r["by_scene_type"]
 
@@ -1201,6 +1221,7 @@ def report(result: dict, outdir) -> str:
         + (f" (selected: {_cue(ext)}, rank order {_rank_name(ext)}, {_cost_name(ext)} cost, gate {_gate(ext)}; chosen "
            f"on {ext.get('selected_on', '?')})." if ext else "."),
         "",
+        *_verdict_lines(r),
         "| | dissertation (Fig. 30, 4 test images) | testbed, rank-constrained (Eq. 29) | testbed, Hungarian "
         "| testbed, ground-plane (our extension) |",
         "| --- | --- | --- | --- | --- |",
@@ -1287,8 +1308,9 @@ def report(result: dict, outdir) -> str:
                f"windows, {v['median_bottom_error_px']['refined']:.1f} px refined (matched test detections); the "
                "table's 'without box regression' rows score the same detections' windows. "
                if v.get("box_regression") and v.get("median_bottom_error_px", {}).get("window") is not None else "")
-            + 
-            "Accuracy there counts only detections matched to a vehicle (IoU >= 0.4); false detections "
+            + (f"The trained detector is saved as `{model_file}` (`depthfusion associate DATASET --hog-model "
+               f"{model_file}` runs it on a dataset's images). " if model_file else "")
+            + "Accuracy there counts only detections matched to a vehicle (IoU >= 0.4); false detections "
             f"({v['false_positives']}) are scored separately (assigned a range: "
             f"{_pct(h['false_alarm_assigned']['rank_constrained'])} rank-constrained).")
         he = h.get("extension")
@@ -1299,7 +1321,6 @@ def report(result: dict, outdir) -> str:
                           + (f", {he['calibration_vehicles']} matched detections (best per variant: "
                              f"{_variant_bests(he)})" if he.get("grid") else "") + ".")
         lines.append("")
-    lines += _verdict_lines(r)
     lines += ["**Discussion.**", ""] + [f"- {p}" for p in _comment(r)] + [""]
     for title, name in figs:
         lines.append(f"![{title}]({name})")
