@@ -17,15 +17,13 @@ file and line.
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from pathlib import Path
 from typing import Iterator
 
 from sensors.errors import InputError
 from sensors.records import CameraFrame, Detection
-from sensors.validation import csv_rows
+from sensors.validation import csv_rows, csv_table
 from sensors.rgbd_io import (
     intrinsics_from_dict,
     intrinsics_to_dict,
@@ -43,12 +41,8 @@ def write_camera_stream(dataset_dir: str | Path, sensor: str, frames) -> dict:
     """Write ``frames`` (:class:`CameraFrame`, one camera, in time order); returns the manifest entry."""
     root = Path(dataset_dir)
     rel = Path("camera") / sensor
-    index = io.StringIO()
-    iw = csv.writer(index, lineterminator="\n")
-    iw.writerow(INDEX_COLUMNS)
-    dets = io.StringIO()
-    dw = csv.writer(dets, lineterminator="\n")
-    dw.writerow(DETECTION_COLUMNS)
+    index, iw = csv_table(INDEX_COLUMNS)
+    dets, dw = csv_table(DETECTION_COLUMNS)
     intr = extr = None
     any_detections = False
     n = 0

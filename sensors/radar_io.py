@@ -15,8 +15,6 @@ raise :class:`sensors.InputError` naming the file (and line).
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from pathlib import Path
 from typing import Iterator
@@ -25,7 +23,7 @@ import numpy as np
 
 from sensors.errors import InputError
 from sensors.records import RadarDetection, RadarScan
-from sensors.validation import csv_rows
+from sensors.validation import csv_rows, csv_table
 
 INDEX_COLUMNS = ("scan", "t")
 DETECTION_COLUMNS = ("scan", "t", "range_m", "amplitude")
@@ -39,12 +37,8 @@ def write_radar_stream(dataset_dir: str | Path, sensor: str, scans) -> dict:
     scans = list(scans)
     bins = np.asarray(scans[0].range_bins_m, dtype=np.float64) if scans else np.zeros(0)
     profiles = np.zeros((len(scans), bins.size), dtype=np.float32)
-    index = io.StringIO()
-    iw = csv.writer(index, lineterminator="\n")
-    iw.writerow(INDEX_COLUMNS)
-    dets = io.StringIO()
-    dw = csv.writer(dets, lineterminator="\n")
-    dw.writerow(DETECTION_COLUMNS)
+    index, iw = csv_table(INDEX_COLUMNS)
+    dets, dw = csv_table(DETECTION_COLUMNS)
     for i, s in enumerate(scans):
         if np.asarray(s.range_bins_m).shape != bins.shape or not np.allclose(s.range_bins_m, bins):
             raise ValueError(f"scan {i} of radar {sensor!r} has other range bins than the stream")

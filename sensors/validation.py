@@ -70,6 +70,18 @@ def open_csv(path: str | Path):
         raise InputError(str(path), None, f"cannot read ({type(exc).__name__})") from None
 
 
+def csv_table(columns):
+    """``(buffer, writer)``: an in-memory CSV (``\\n`` line ends) with its header row ``columns`` written;
+    ``buffer.getvalue()`` is the file's text."""
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    return buf, w
+
+
 def csv_rows(path: str | Path, columns, what: str = "CSV"):
     """``(line number, row dict)`` pairs of a CSV file whose header must hold ``columns``; a missing or
     unreadable file or a missing column is an :class:`InputError` naming the file (``what`` names the file
