@@ -44,8 +44,8 @@ def generate(scenario_path: str | Path, out: str | Path, seed: int | None = None
     if out.exists() and not overwrite:
         raise FileExistsError(str(out))
     if any(c.kind == "rgbd" for c in loaded.rig.camera):
-        # RGB-D scenes (section 3) render frames; their generator also writes atomically.
-        # It writes the camera stream and its truth only (a rig with IR *and* RGB-D is not yet combined).
+        # RGB-D scenes (section 3) render frames; their generator also writes atomically, and adds the
+        # IR readings when the rig has IR sensors too.
         from scenarios.xz_scenarios import generate_xz_dataset
 
         return generate_xz_dataset(loaded, out, seed, progress=progress, overwrite=overwrite)

@@ -308,7 +308,9 @@ def generate_xz_dataset(
     overwrite: bool = False,
     **camera_params,
 ) -> Path:
-    """Write a scenario's RGB-D stream and ground truth as a dataset in ``out_dir`` (atomic)."""
+    """Write a scenario's RGB-D stream and ground truth as a dataset in ``out_dir`` (atomic). A rig that also
+    has IR sensors gets their readings too (``ir.csv``, simulated in a separate pass with the same seed, up to
+    the last frame written; the ground truth is the camera frames')."""
     from datetime import datetime, timezone
 
     from sensors.atomic import atomic_dir
@@ -332,8 +334,14 @@ def generate_xz_dataset(
                 truth.extend(tr)
         truth.sort(key=lambda g: (g.t, g.object_id))
         entry = w.finish()
+        ir = []
+        if rig.ir_sensor:
+            from sim.indoor.simulation import run_scenario
+
+            t_last = max((t for _, t in items), default=0.0)
+            ir = [r for r in run_scenario(sc, rig, seed)[0] if r.t <= t_last + 1e-9]
         contents = DatasetContents(
-            rig=rig, seed=seed, scenario_text=text, scenario=sc.model_dump(mode="json"), truth=truth,
+            rig=rig, seed=seed, scenario_text=text, scenario=sc.model_dump(mode="json"), truth=truth, ir=ir,
             created_utc=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
             rgbd_streams={spec.name: {**entry, "camera_params": {k: v for k, v in camera_params.items()}, "target": TARGET_ID}},
             generator={"sim_source_sha256": source_fingerprint()},

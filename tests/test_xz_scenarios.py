@@ -138,3 +138,22 @@ def test_generate_dataset(tmp_path):
     assert ds.manifest["scenario"]["scenario"]["name"] == "fig21_short_full"
     with pytest.raises(FileExistsError):
         generate_xz_dataset("fig21_short_full", out, frames=1, progress=False)
+
+
+def test_generate_dataset_with_ir_sensors_on_the_rig(tmp_path, repo):
+    """A rig with IR sensors *and* an RGB-D camera: the dataset holds both streams."""
+    from sim.indoor.simulation import run_scenario
+    from scenarios.xz_scenarios import load_xz_scenario
+
+    text = (repo / "scenarios/xz/fig21_short_full.toml").read_text()
+    text = text.replace("[[rig.camera]]", '[[rig.ir_sensor]]\nname = "ir_c"\nposition_m = [0.0, 0.0, 0.7]\n'
+                                          'yaw_deg = 0.0\n\n[[rig.camera]]', 1)
+    scn = tmp_path / "both.toml"
+    scn.write_text(text)
+    out = generate_xz_dataset(scn, tmp_path / "ds", frames=4, progress=False)
+    ds = Dataset(out)
+    assert ds.rgbd_count() == 4
+    ir = ds.ir_readings()
+    assert ir and {r.sensor for r in ir} == {"ir_c"} and max(r.t for r in ir) <= 3 / 30 + 1e-9
+    sc, rig, _, _ = load_xz_scenario(scn)
+    assert ir == [r for r in run_scenario(sc, rig, sc.scenario.seed)[0] if r.t <= 3 / 30 + 1e-9]
