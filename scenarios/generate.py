@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import datetime as _dt
+import warnings
 from pathlib import Path
 
 from scenarios.loader import LoadedScenario, load_scenario
 from sensors.atomic import atomic_dir
 from sensors.dataset import DatasetContents, write_dataset_files
+
+
+class DatasetWarning(UserWarning):
+    """Something the scenario asks for that the dataset will not contain (the CLI prints it on stderr)."""
 
 
 def simulate(loaded: LoadedScenario, seed: int, progress: bool = False) -> DatasetContents:
@@ -43,6 +48,11 @@ def generate(scenario_path: str | Path, out: str | Path, seed: int | None = None
     out = Path(out)
     if out.exists() and not overwrite:
         raise FileExistsError(str(out))
+    skipped = [c.name for c in loaded.rig.camera if c.kind != "rgbd"]
+    if skipped:
+        # say so rather than drop it silently: indoor colour-only cameras (the section 2.5 rig's) are not simulated
+        warnings.warn(f"{scenario_path}: camera {', '.join(map(repr, skipped))} (kind 'rgb') is not simulated in "
+                      "indoor scenes; the dataset has no stream for it", DatasetWarning, stacklevel=2)
     if any(c.kind == "rgbd" for c in loaded.rig.camera):
         # RGB-D scenes (section 3) render frames; their generator also writes atomically, and adds the
         # IR readings when the rig has IR sensors too.

@@ -83,3 +83,12 @@ def test_manifest_records_the_simulator_source_and_caches_check_it(tmp_path, rep
     assert _manifest_matches(fake, "x", 1)
     (fake / "manifest.json").write_text(json.dumps({**good, "generator": {"sim_source_sha256": "0" * 64}}))
     assert not _manifest_matches(fake, "x", 1)
+
+
+def test_an_indoor_rgb_camera_is_reported_not_silently_dropped(tmp_path, repo, capsys):
+    scn = tmp_path / "s25.toml"
+    scn.write_text('[scenario]\nname = "s25"\nduration_s = 0.5\nrig = "%s"\n[room]\nx_min_m = -3.0\n'
+                   'x_max_m = 3.0\ny_max_m = 5.0\n' % (repo / "scenarios/rigs/sec2_5.toml").as_posix())
+    status, out, err = run_cli(["generate", scn, "--out", tmp_path / "ds", "--quiet"], capsys)
+    assert status == 0 and "warning" in err and "'c920'" in err and "not simulated" in err
+    assert Dataset(tmp_path / "ds").ir_readings()

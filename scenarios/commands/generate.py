@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 ORDER = 10
@@ -35,8 +36,17 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
-    from scenarios.generate import generate
+    import warnings
 
-    out = generate(args.scenario, args.out, args.seed, overwrite=args.overwrite, progress=not args.quiet)
+    from scenarios.generate import DatasetWarning, generate
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DatasetWarning)
+        out = generate(args.scenario, args.out, args.seed, overwrite=args.overwrite, progress=not args.quiet)
+    for w in caught:
+        if issubclass(w.category, DatasetWarning):
+            print(f"depthfusion: warning: {w.message}", file=sys.stderr)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     print(f"wrote {out}")
     return 0
