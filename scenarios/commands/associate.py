@@ -134,10 +134,10 @@ def associate_dataset(path: Path, method: str = "eq29", *, size_const: float | N
     from algorithms.radar_vision import (
         associate_hungarian,
         associate_rank_constrained,
-        ground_plane_range,
         ground_plane_sigma,
         positions_3d,
     )
+    from scenarios.experiments.radar_vision import ground_plane_depths
     from sensors.dataset import Dataset
     from sensors.records import Detection
 
@@ -186,10 +186,8 @@ def associate_dataset(path: Path, method: str = "eq29", *, size_const: float | N
         elif method == "hungarian":
             a = associate_hungarian(ranges, boxes, const)
         else:
-            depth = np.asarray(ground_plane_range(boxes, f.intrinsics, f.extrinsics, radar_position_m=radar_pos),
-                               dtype=float) if len(boxes) else np.zeros(0)
-            v = np.sqrt(const / np.maximum((boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1]), 1e-9))
-            depth = np.maximum(np.where(np.isfinite(depth), depth, v), 0.1)  # boxes above the horizon: size law
+            # the experiment's cue: predicted radar range, size law for boxes above the horizon
+            depth = ground_plane_depths(boxes, const, f.intrinsics, f.extrinsics, radar_pos, cue="range")
             kw = {"depth_m": depth, "cost": "normalized", "skip_cost": 25.0,
                   "sigma_m": ground_plane_sigma(depth, f.intrinsics, float(f.extrinsics.position_m[2]),
                                                 sigma_px=0.5, sigma_0_m=0.3)}
