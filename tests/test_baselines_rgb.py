@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from algorithms import tracking_metrics as tm
-from algorithms.baselines_rgb import ColorHistogramPF, OpenCVTracker, box_to_xz, hsv_bins, opencv_tracker_available
-from algorithms.xz_synthetic import SynthPerson, render_scene
-from algorithms.xz_tracker import TrackState
+from algorithms.metrics import tracking as tm
+from algorithms.tracking.rgb import ColorHistogramPF, OpenCVTracker, box_to_xz, hsv_bins, opencv_tracker_available
+from sim.synthetic.xz_scene import SynthPerson, render_scene
+from algorithms.tracking.xz.tracker import TrackState
 
 
 @pytest.fixture(scope="module")

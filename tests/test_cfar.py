@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from algorithms.cfar import CFARDetector, ca_cfar, os_alpha, os_cfar
+from algorithms.detection.cfar import CFARDetector, ca_cfar, os_alpha, os_cfar
 from sensors import InputError
 
 
@@ -26,7 +26,7 @@ def test_false_alarm_rate_matches_design_on_noise(noise, fn, pfa):
 
 
 def test_false_alarm_rate_on_the_radars_correlated_noise():
-    from sim.radar import RadarModel
+    from sim.physics.radar import RadarModel
 
     model = RadarModel()
     rng = np.random.default_rng(1)
@@ -79,7 +79,7 @@ def test_batch_and_single_profile_agree(noise):
 
 
 def test_os_cfar_resists_masking_where_ca_cfar_fails():
-    from sim.radar import RadarModel
+    from sim.physics.radar import RadarModel
 
     model = RadarModel()
     cp = model.cfar_params()
@@ -172,7 +172,7 @@ def test_bad_arrays_raise_input_error():
 
 
 def test_os_threshold_at_cells_equals_the_full_os_cfar_including_ends():
-    from algorithms.cfar import os_threshold_at
+    from algorithms.detection.cfar import os_threshold_at
 
     rng = np.random.default_rng(6)
     p = rng.exponential(1.0, 500)
@@ -182,7 +182,7 @@ def test_os_threshold_at_cells_equals_the_full_os_cfar_including_ends():
 
 
 def test_os_detector_agrees_with_os_cfar_mask():
-    from sim.radar import RadarModel
+    from sim.physics.radar import RadarModel
 
     model = RadarModel()
     cp = model.cfar_params()

@@ -5,8 +5,8 @@ import json
 import pytest
 
 from conftest import run_cli
-from scenarios.loader import load_scenario
-from sensors.dataset import Dataset
+from scenarios.datasets.loader import load_scenario
+from sensors.formats.dataset import Dataset
 
 
 def _manifest_without_stamp(path):
@@ -54,8 +54,8 @@ def test_existing_output_is_not_clobbered(tmp_path, repo, capsys):
 
 
 def test_interrupted_run_leaves_nothing(tmp_path, repo, monkeypatch):
-    import scenarios.generate as gen
-    import sensors.dataset as dataset
+    import scenarios.datasets.generate as gen
+    import sensors.formats.dataset as dataset
 
     def broken(directory, contents):
         (directory / "ir.csv").write_text("partial")

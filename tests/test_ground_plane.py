@@ -3,8 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from algorithms.ground_plane import GroundPlaneRemover, back_project, fit_plane_ransac
-from algorithms.xz_synthetic import SynthPerson, render_scene
+from algorithms.geometry.ground_plane import GroundPlaneRemover, back_project, fit_plane_ransac
+from sim.synthetic.xz_scene import SynthPerson, render_scene
 
 
 def _cloud(rng, tilt_deg=8.0, height=0.9):

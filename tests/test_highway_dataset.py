@@ -8,9 +8,9 @@ import pytest
 
 from conftest import run_cli
 from sensors import CameraIntrinsics, InputError, Pose
-from sensors.camera_io import iter_camera_stream, write_camera_stream
-from sensors.dataset import Dataset
-from sensors.radar_io import read_radar_stream, write_radar_stream
+from sensors.formats.camera import iter_camera_stream, write_camera_stream
+from sensors.formats.dataset import Dataset
+from sensors.formats.radar import read_radar_stream, write_radar_stream
 from sensors.records import CameraFrame, Detection, GroundTruth, RadarDetection, RadarScan
 
 K = CameraIntrinsics(width=64, height=48, fx=55.0, fy=55.0, cx=31.5, cy=23.5)
@@ -98,7 +98,7 @@ def test_bad_camera_files_are_one_line_errors(tmp_path):
 
 @pytest.fixture(scope="module")
 def highway_dataset(tmp_path_factory):
-    from scenarios.generate import generate
+    from scenarios.datasets.generate import generate
 
     root = tmp_path_factory.mktemp("hw")
     scn = "scenarios/highway/mixed_cars_trucks.toml"
@@ -139,7 +139,7 @@ def test_highway_dataset_replays_as_a_source(highway_dataset):
 
 
 def test_associate_on_a_generated_dataset_scores_against_truth(highway_dataset, capsys):
-    from scenarios.commands.associate import associate_dataset
+    from scenarios.cli.associate import associate_dataset
 
     res = {m: associate_dataset(highway_dataset / "a", m) for m in ("eq29", "hungarian", "ground-plane")}
     s = res["ground-plane"]["summary"]

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 from scenarios.cli import main
-from scenarios.ir_direction_data import ARRAY_CENTRE_X_M, RIG_PATH, WALL_Y_M, load_rig
-from sensors.irlog import format_ir_csv
+from scenarios.experiments.ir_direction.data import ARRAY_CENTRE_X_M, RIG_PATH, WALL_Y_M, load_rig
+from sensors.formats.irlog import format_ir_csv
 
 RIG = str(RIG_PATH)
 
@@ -70,7 +70,7 @@ def test_classify_with_a_learned_background(walk_log, capsys):
 @pytest.fixture(scope="module")
 def r2l_dataset(tmp_path_factory):
     """scenarios/ir/right_to_left.toml simulated at its own seed, as `depthfusion generate` writes it."""
-    from scenarios.generate import generate
+    from scenarios.datasets.generate import generate
 
     root = Path(__file__).resolve().parent.parent
     return generate(root / "scenarios" / "ir" / "right_to_left.toml", tmp_path_factory.mktemp("r2l") / "r2l", progress=False)

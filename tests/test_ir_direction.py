@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from algorithms.ir_direction import (
+from algorithms.classification.ir_direction import (
     LABELS,
     BackgroundFilter,
     Cluster,
@@ -26,7 +26,7 @@ from algorithms.ir_direction import (
     theil_sen,
 )
 from sensors.errors import InputError
-from sensors.irlog import IRLog
+from sensors.formats.irlog import IRLog
 from sensors.rig import IRSensorSpec, Rig
 
 SENSOR_X = (0.1524, 0.3048, 0.4572)

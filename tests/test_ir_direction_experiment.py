@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from algorithms.ir_direction import LABELS
+from algorithms.classification.ir_direction import LABELS
 from scenarios.experiments import experiments
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from algorithms.ir_direction import (
+from algorithms.classification.ir_direction import (
     LABELS,
     Cluster,
     DirectionPipeline,
@@ -19,7 +19,7 @@ from algorithms.ir_direction import (
     should_merge,
     within_reach,
 )
-from sensors.irlog import IRLog, read_ir_csv
+from sensors.formats.irlog import IRLog, read_ir_csv
 from sensors.rig import IRSensorSpec, Rig
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios" / "ir"
@@ -204,7 +204,7 @@ def _covering(events, interval):
 
 @pytest.fixture(scope="module")
 def model_and_params():
-    from scenarios.commands.ir import load_default_model
+    from scenarios.cli.ir import load_default_model
 
     clf = load_default_model()
     return clf, PipelineParams(**clf.meta["pipeline"])
@@ -213,7 +213,7 @@ def model_and_params():
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory):
     """Each shipped scenario simulated at its own seed by ``depthfusion generate``'s code."""
-    from scenarios.generate import generate
+    from scenarios.datasets.generate import generate
 
     root = tmp_path_factory.mktemp("ir_events")
     return {name: generate(SCENARIOS / f"{name}.toml", root / name, progress=False) for name in SCENARIO_NAMES}
@@ -226,7 +226,7 @@ def test_seven_shipped_scenarios():
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
 def test_the_event_of_the_motion_carries_the_scenario_label(name, generated, model_and_params):
     # measured at the scenarios' own seed (0): all 7 right with refit (and with vote)
-    from scenarios.loader import load_scenario
+    from scenarios.datasets.loader import load_scenario
 
     clf, params = model_and_params
     loaded = load_scenario(SCENARIOS / f"{name}.toml")
@@ -250,7 +250,7 @@ def test_the_event_of_the_motion_carries_the_scenario_label(name, generated, mod
 def test_refit_on_other_noise_seeds(model_and_params):
     """Seeds 1-4 of each scenario (28 runs): refit labels >= 26 right and at least as many as the vote
     (measured: refit 27/28 -- left_to_right seed 3 -> away -- vote 26/28)."""
-    from scenarios.loader import load_scenario
+    from scenarios.datasets.loader import load_scenario
     from sim.indoor.simulation import run_scenario
 
     clf, params = model_and_params

@@ -3,7 +3,7 @@ import pytest
 
 import json
 
-from algorithms.ir_peaks import (FEATURE_NAMES, PeakClassifier, PeakExtractor, Peaks, grouped_cv_decision,
+from algorithms.detection.ir_peaks import (FEATURE_NAMES, PeakClassifier, PeakExtractor, Peaks, grouped_cv_decision,
                                  peak_features, select_threshold)
 from sensors.errors import InputError
 from sensors.records import IRReading
@@ -271,7 +271,6 @@ def test_svm_load_rejects_garbage(tmp_path):
 
 def test_experiment_selection_uses_cv_on_the_training_half_only():
     from scenarios.experiments import ir_peaks as E
-
     rig, runs = E.simulate_runs(12, seed=5, source="auto")
     pl = E.peaks_and_labels(runs, rig, PeakExtractor(**E.EXTRACTOR))
     train = pl[:6]

@@ -72,7 +72,7 @@ def test_ir_feedback_pf_rejects_bad_coefficients():
 
 
 def test_benchmark_reports_its_fields():
-    from scenarios.benchmarks.ir_pf import BENCHMARKS
+    from scenarios.bench.ir_pf import BENCHMARKS
 
     out = BENCHMARKS["ir_feedback_pf_step"](n_steps=50, repeats=1)
     assert {"value", "unit", "target", "meets_target", "ratio"} <= set(out)
@@ -80,7 +80,7 @@ def test_benchmark_reports_its_fields():
 
 
 def _hand_run():
-    from scenarios.ir_array_data import WalkRun
+    from sim.indoor.walks import WalkRun
 
     tt = np.arange(0, 10, 0.1)
     cx = -1.0 + 0.2 * tt                         # centre crosses x = 0 at t = 5 s
@@ -91,8 +91,8 @@ def _hand_run():
 
 
 def test_beam_events_and_labels_on_a_hand_made_walk():
-    from algorithms.ir_peaks import Peaks
-    from scenarios.ir_array_data import beam_events, label_peaks
+    from algorithms.detection.ir_peaks import Peaks
+    from sim.indoor.walks import beam_events, label_peaks
 
     run = _hand_run()
     ev = beam_events(run, [0.0, 5.0])
@@ -104,7 +104,7 @@ def test_beam_events_and_labels_on_a_hand_made_walk():
 
 
 def test_inject_bursts_is_seeded_and_in_range():
-    from scenarios.ir_array_data import inject_bursts
+    from sim.indoor.walks import inject_bursts
 
     run = _hand_run()
     a = inject_bursts(run, np.random.default_rng(0), rate_hz=0.5)
@@ -120,7 +120,6 @@ def test_feedback_error_does_not_depend_on_the_other_coefficients_swept():
     import argparse
 
     from scenarios.experiments import ir_feedback_pf
-
     def run(coefficients, particles=500):
         args = argparse.Namespace(seed=0, coefficients=coefficients, runs=3, walks=0, source="geometric",
                                   particles=particles, velocity_std=0.3)

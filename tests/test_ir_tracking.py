@@ -1,14 +1,14 @@
 import numpy as np
 import pytest
 
-from algorithms.ir_tracking import (
+from algorithms.tracking.ir_array import (
     FeedbackVelocityModel,
     FixedLinearModel,
     IRArrayTracker,
     RobustPointLikelihood,
     make_tracker,
 )
-from scenarios.ir_array_data import LineRunConfig, synthetic_line_run
+from sim.indoor.walks import LineRunConfig, synthetic_line_run
 
 
 def test_feedback_correction_follows_eqs_5_to_7():

@@ -11,7 +11,7 @@ from sensors.errors import InputError
 from sensors.records import Pose, RGBDFrame
 from sensors.rig import CameraSpec
 from sim._pybullet import p
-from sim.kinect import KinectCamera, axial_sigma_m, edge_mask, occlusion_level
+from sim.indoor.kinect import KinectCamera, axial_sigma_m, edge_mask, occlusion_level
 
 # a reduced resolution with the Kinect v2 field of view: geometry is the same, rendering ~16x cheaper
 W, H = 128, 106
@@ -130,7 +130,7 @@ def test_lighting_changes_colour_not_depth(client):
 
 
 def test_ramped_lighting_is_gradual():
-    from sim.lighting import LightingSchedule
+    from sim.physics.lighting import LightingSchedule
 
     s = LightingSchedule.from_params([{"t_s": 1.0, "gain": 0.5, "ramp_s": 2.0}])
     assert s.factors(0.9).tolist() == [1.0, 1.0, 1.0]

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from algorithms.particle_filter import (
+from algorithms.filters.particle_filter import (
     ConstantVelocity,
     GaussianPositionLikelihood,
     ParticleFilter,

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from scenarios.cli import main
-from sensors.dataset import DatasetContents, write_dataset_files
+from sensors.formats.dataset import DatasetContents, write_dataset_files
 from sensors.errors import InputError
-from sensors.ptb import (
+from sensors.formats.ptb import (
     decode_ptb_depth,
     encode_ptb_depth,
     ptb_to_xyxy,

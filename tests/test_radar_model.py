@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from algorithms.cfar import CFARDetector
+from algorithms.detection.cfar import CFARDetector
 from sensors import InputError, RadarScan
-from sim.radar import C_MPS, RCS_M2, RadarModel, RadarParams
+from sim.physics.radar import C_MPS, RCS_M2, RadarModel, RadarParams
 
 
 @pytest.fixture(scope="module")

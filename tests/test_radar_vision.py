@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from algorithms.radar_vision import (
+from algorithms.association.radar_vision import (
     Association,
     associate_hungarian,
     associate_rank_constrained,
@@ -328,7 +328,7 @@ def test_log_cost_dp_equals_brute_force(skip_cost):
 
 def test_log_cost_weighs_relative_errors():
     """A far car 10 % off and a near car 10 % off cost the same under the log cost."""
-    from algorithms.radar_vision import cost_matrix
+    from algorithms.association.radar_vision import cost_matrix
 
     c = cost_matrix(np.array([10.0, 100.0]), np.array([11.0, 110.0]), "log")
     assert c[0, 0] == pytest.approx(c[1, 1])
@@ -336,7 +336,7 @@ def test_log_cost_weighs_relative_errors():
 
 
 def test_ground_plane_depth_and_depth_override():
-    from algorithms.radar_vision import ground_plane_depth
+    from algorithms.association.radar_vision import ground_plane_depth
 
     cam = Pose((0.0, 1.5, CAM_HEIGHT_M), ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, -1.0, 0.0)))
     radar_pos = (0.0, 1.5, 0.5)
@@ -380,7 +380,7 @@ RIG_CAM = Pose((0.0, 1.5, CAM_HEIGHT_M), ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0
 
 
 def test_ground_plane_range_known_answers():
-    from algorithms.radar_vision import ground_plane_range
+    from algorithms.association.radar_vision import ground_plane_range
 
     radar = (0.0, 1.5, 0.5)  # right under the camera, 0.5 m up
     # rear faces (1.8 m wide): straight ahead at 10 m; in the next lane (x = 3.5 m) at 20 m; far left at 40 m
@@ -407,7 +407,7 @@ def test_ground_plane_range_known_answers():
 def test_rank_by_predicted_range_where_box_bottoms_contradict_ranges():
     """A car two lanes over at 20 m depth is *farther* in range (21.2 m) than a car straight ahead at 21 m:
     the box-bottom rank forces the wrong pairs, the predicted-range rank does not."""
-    from algorithms.radar_vision import ground_plane_range
+    from algorithms.association.radar_vision import ground_plane_range
 
     radar = (0.0, 1.5, 0.5)
     boxes = np.array([project_vehicle(20.0, x=8.0), project_vehicle(21.0)])
@@ -430,7 +430,7 @@ def test_rank_by_predicted_range_where_box_bottoms_contradict_ranges():
 def test_normalized_cost_known_answer_far_detection_gets_a_wider_gate():
     """A near detection (sigma 0.5 m) and a far one (sigma 5 m): a 3 m miss is 9 m^2 in metres -- beyond a 4 m^2
     gate -- but only 0.6 sigma for the far detection, so the normalized cost with a 3-sigma gate assigns it."""
-    from algorithms.radar_vision import ground_plane_sigma
+    from algorithms.association.radar_vision import ground_plane_sigma
 
     boxes = [project_vehicle(20.0), project_vehicle(50.0)]
     depth = [20.0, 50.0]
@@ -488,7 +488,7 @@ def test_normalized_cost_bad_inputs():
 
 
 def test_apparent_rcs_db_follows_the_radar_equation():
-    from algorithms.radar_vision import apparent_rcs_db
+    from algorithms.association.radar_vision import apparent_rcs_db
 
     # the same target at twice the range: amplitude^2 falls 16-fold (R^-4), apparent RCS unchanged
     a = np.array([4.0, 1.0])
@@ -512,7 +512,7 @@ def _prior_samples(rng, n=400, spread_db=1.5):
 
 
 def test_rcs_prior_learns_a_monotone_height_to_rcs_relation():
-    from algorithms.radar_vision import RcsPrior
+    from algorithms.association.radar_vision import RcsPrior
 
     rng = np.random.default_rng(0)
     h, d = _prior_samples(rng)
@@ -528,7 +528,7 @@ def test_rcs_prior_learns_a_monotone_height_to_rcs_relation():
 
 
 def test_rcs_prior_pair_cost_tells_a_car_from_a_truck_at_the_same_range():
-    from algorithms.radar_vision import RcsPrior
+    from algorithms.association.radar_vision import RcsPrior
 
     rng = np.random.default_rng(1)
     prior = RcsPrior(cap=9.0).fit(*_prior_samples(rng))
@@ -552,7 +552,7 @@ def test_rcs_prior_pair_cost_tells_a_car_from_a_truck_at_the_same_range():
 
 
 def test_rcs_prior_bad_inputs():
-    from algorithms.radar_vision import RcsPrior
+    from algorithms.association.radar_vision import RcsPrior
 
     with pytest.raises(InputError, match="not fitted"):
         RcsPrior().predict([1.5])
@@ -576,7 +576,7 @@ def _scan(ranges, amps):
 
 
 def test_integrate_amplitudes_follows_drifting_returns_and_averages_power():
-    from algorithms.radar_vision import integrate_amplitudes
+    from algorithms.association.radar_vision import integrate_amplitudes
 
     # two targets drifting 0.2 m per scan; the far one is missed in the oldest scan; a noise return at 40 m
     scans = [_scan([20.0], [1.0]),
@@ -594,7 +594,7 @@ def test_integrate_amplitudes_follows_drifting_returns_and_averages_power():
 
 def test_integration_narrows_a_fluctuating_returns_apparent_rcs():
     """Swerling 1: exponential power per scan; the mean of 4 scans has half the spread in dB (roughly)."""
-    from algorithms.radar_vision import apparent_rcs_db, integrate_amplitudes
+    from algorithms.association.radar_vision import apparent_rcs_db, integrate_amplitudes
 
     rng = np.random.default_rng(3)
     one, four = [], []
@@ -607,7 +607,7 @@ def test_integration_narrows_a_fluctuating_returns_apparent_rcs():
 
 
 def test_integrate_amplitudes_bad_inputs():
-    from algorithms.radar_vision import integrate_amplitudes
+    from algorithms.association.radar_vision import integrate_amplitudes
 
     with pytest.raises(InputError, match="at least one radar scan"):
         integrate_amplitudes([])

@@ -190,10 +190,10 @@ def test_range_dependent_and_amplitude_candidates_compete(small_run):
 
 
 def test_rcs_prior_is_learned_on_calibration_scenes_and_recovers_the_class_table(small_run):
-    """The amplitude cue's prior comes from the calibration scenes, not from ``sim.radar.RCS_M2``; learned
+    """The amplitude cue's prior comes from the calibration scenes, not from ``sim.physics.radar.RCS_M2``; learned
     there it recovers the simulator's class RCS: a truck-high vehicle ~10 dB above a car-high one."""
-    from algorithms.radar_vision import RcsPrior
-    from sim.radar import RCS_M2
+    from algorithms.association.radar_vision import RcsPrior
+    from sim.physics.radar import RCS_M2
 
     prior = small_run["extension"]["rcs_prior"]
     assert prior is not None and prior["n_samples"] >= 50
@@ -251,13 +251,13 @@ def test_small_hog_run_refines_boxes_and_reports_both(tmp_path):
     assert "without box regression" in md and "bounding-box regression" in md
     # the trained detector is saved beside the report and runs on a dataset's images via `associate`
     from conftest import REPO
-    from scenarios.commands.associate import associate_dataset
-    from scenarios.generate import generate
+    from scenarios.cli.associate import associate_dataset
+    from scenarios.datasets.generate import generate
 
     model = tmp_path / rv.HOG_MODEL_FILE
     assert model.stat().st_size > 1000 and rv.HOG_MODEL_FILE in md
     ds = generate(REPO / "scenarios/highway/same_size_cars.toml", tmp_path / "hw", seed=1, timestamp=False)
-    from algorithms.vehicle_detection import HOGVehicleDetector
+    from algorithms.detection.hog import HOGVehicleDetector
 
     res = associate_dataset(ds, "ground-plane", detector=HOGVehicleDetector.load(model))
     labels = {d["label"] for fr in res["frames"] for d in fr["detections"]}

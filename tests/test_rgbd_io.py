@@ -8,10 +8,10 @@ import cv2
 import numpy as np
 import pytest
 
-from sensors.dataset import Dataset, DatasetContents, write_dataset_files
+from sensors.formats.dataset import Dataset, DatasetContents, write_dataset_files
 from sensors.errors import InputError
 from sensors.records import CameraIntrinsics, GroundTruth, IRReading, Pose, RGBDFrame
-from sensors.rgbd_io import (
+from sensors.formats.rgbd import (
     RGBDStreamWriter,
     depth_to_mm,
     read_color_png,

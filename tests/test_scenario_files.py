@@ -3,7 +3,7 @@
 import pytest
 
 from conftest import run_cli
-from scenarios.loader import load_scenario, shipped_scenarios
+from scenarios.datasets.loader import load_scenario, shipped_scenarios
 from sensors import InputError
 
 LABELS = {"away", "towards", "left_to_right", "right_to_left", "diagonal_left_to_right",

@@ -8,8 +8,8 @@ import pytest
 
 from sensors import InputError, IRReading, GroundTruth, Pose, Rig
 from sensors.atomic import atomic_dir
-from sensors.dataset import Dataset, DatasetContents, write_dataset_files
-from sensors.irlog import format_ir_csv, read_ir_csv
+from sensors.formats.dataset import Dataset, DatasetContents, write_dataset_files
+from sensors.formats.irlog import format_ir_csv, read_ir_csv
 from sensors.sharp import range_to_voltage_v, voltage_to_range_m
 from sensors.source import Source, iter_records
 

@@ -10,7 +10,7 @@ from sensors.rig import IRSensorModel, Rig
 from sensors.sharp import range_to_voltage_v, voltage_to_range_m
 from sim.indoor import config
 from sim.indoor.simulation import IndoorSimulation, run_scenario
-from sim.ir import (
+from sim.indoor.ir import (
     adc_quantise_v,
     beam_pattern,
     clean_voltage_v,

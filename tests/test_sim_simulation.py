@@ -190,7 +190,7 @@ def test_progress_bar_does_not_change_results(capsys):
 
 
 def test_benchmark_entries_report_the_contract_keys():
-    from sim.indoor.benchmark import BENCHMARKS, ir_array_sim
+    from scenarios.bench.indoor import BENCHMARKS, ir_array_sim
 
     assert set(BENCHMARKS) == {"ir_array_sim", "ir_scenario_cost"}
     r = ir_array_sim(duration_s=1.0)

@@ -9,7 +9,7 @@ import types
 
 import pytest
 
-from scenarios import cli
+from scenarios import DATA_DIR, cli
 from scenarios import sweep as sw
 from sensors.errors import InputError
 
@@ -277,7 +277,7 @@ def test_bad_scheduler_address_is_input_error(pf_serial, monkeypatch):
 def test_shipped_sweep_files_validate():
     from pathlib import Path
 
-    files = sorted((Path(sw.__file__).parent / "sweeps").glob("*.toml"))
+    files = sorted((DATA_DIR / "sweeps").glob("*.toml"))
     assert len(files) >= 3
     for f in files:
         spec = sw.load_sweep(f)

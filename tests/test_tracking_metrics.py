@@ -1,9 +1,7 @@
 import numpy as np
 import pytest
 
-from algorithms import tracking_metrics as tm
-
-
+from algorithms.metrics import tracking as tm
 def test_iou_and_centre_error():
     a = np.array([[0, 0, 10, 10], [0, 0, 10, 10], [0, 0, 10, 10]], float)
     b = np.array([[5, 0, 15, 10], [0, 0, 10, 10], [20, 20, 30, 30]], float)

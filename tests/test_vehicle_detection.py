@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from algorithms.vehicle_detection import HOGVehicleDetector, TruthBoxDetector, box_iou, square_box
+from algorithms.detection.hog import HOGVehicleDetector, TruthBoxDetector, box_iou, square_box
 from sensors.errors import InputError
 from sensors.records import GroundTruth
 

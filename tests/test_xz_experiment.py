@@ -36,7 +36,7 @@ def test_dataset_cached_and_reused(result):
     ds = root / "fig21_short_full-seed0-f12"
     assert (ds / "manifest.json").exists()
     before = (ds / "manifest.json").stat().st_mtime_ns
-    from scenarios.xz_scenarios import shipped_xz_scenarios
+    from scenarios.datasets.rgbd import shipped_xz_scenarios
 
     path = [p for p in shipped_xz_scenarios() if p.stem == "fig21_short_full"][0]
     assert mod.dataset_for(path, 0, root, 1, frames=12) == ds
@@ -63,11 +63,11 @@ def test_unknown_scenario_is_input_error(tmp_path):
 
 
 def test_track_ptb_roundtrip(tmp_path):
-    """The x-z tracker runs on a sequence in the Princeton layout (written by sensors.ptb)."""
+    """The x-z tracker runs on a sequence in the Princeton layout (written by sensors.formats.ptb)."""
     import numpy as np
 
-    from algorithms.xz_synthetic import occlusion_sequence
-    from sensors.ptb import write_ptb
+    from sim.synthetic.xz_scene import occlusion_sequence
+    from sensors.formats.ptb import write_ptb
 
     mod = experiments()["xz-occlusion"]
     frames, truth = occlusion_sequence(20, rng=np.random.default_rng(0))
@@ -84,9 +84,9 @@ def test_track_command_on_a_ptb_sequence(tmp_path, capsys):
 
     import numpy as np
 
-    from algorithms.xz_synthetic import occlusion_sequence
+    from sim.synthetic.xz_scene import occlusion_sequence
     from conftest import run_cli
-    from sensors.ptb import write_ptb
+    from sensors.formats.ptb import write_ptb
 
     frames, truth = occlusion_sequence(12, rng=np.random.default_rng(1))
     boxes = [t[0].extra["box_xyxy"] if t[0].extra["visible_fraction"] >= 0.1 else None for t in truth]

@@ -5,12 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sensors.dataset import Dataset
+from sensors.formats.dataset import Dataset
 from sensors.errors import InputError
 from sensors.records import RGBDFrame
-from scenarios.xz_scenarios import (
-    TARGET_ID,
-    frame_times,
+from sim.indoor.rgbd import TARGET_ID, frame_times
+from scenarios.datasets.rgbd import (
     generate_xz_dataset,
     iter_xz_scenario,
     load_xz_scenario,
@@ -143,7 +142,7 @@ def test_generate_dataset(tmp_path):
 def test_generate_dataset_with_ir_sensors_on_the_rig(tmp_path, repo):
     """A rig with IR sensors *and* an RGB-D camera: the dataset holds both streams."""
     from sim.indoor.simulation import run_scenario
-    from scenarios.xz_scenarios import load_xz_scenario
+    from scenarios.datasets.rgbd import load_xz_scenario
 
     text = (repo / "scenarios/xz/fig21_short_full.toml").read_text()
     text = text.replace("[[rig.camera]]", '[[rig.ir_sensor]]\nname = "ir_c"\nposition_m = [0.0, 0.0, 0.7]\n'

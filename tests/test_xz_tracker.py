@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from algorithms import tracking_metrics as tm
-from algorithms.xz_models import PartModel, SizeByDepth, bhattacharyya_distance, chroma_bins, depth_hist
-from algorithms.xz_synthetic import KINECT, SynthPerson, occlusion_sequence, render_scene
-from algorithms.xz_tracker import XZMotion, XZTracker
+from algorithms.metrics import tracking as tm
+from algorithms.tracking.xz.appearance import PartModel, SizeByDepth, bhattacharyya_distance, chroma_bins, depth_hist
+from sim.synthetic.xz_scene import KINECT, SynthPerson, occlusion_sequence, render_scene
+from algorithms.tracking.xz.tracker import XZMotion, XZTracker
 from sensors.errors import InputError
 
 

@@ -7,7 +7,7 @@
 * :mod:`sim.highway.camera`   -- projection of the 3-D boxes into the forward camera,
   visible fractions (occlusion), and a PyBullet TinyRenderer colour image;
 * :mod:`sim.highway.source`   -- :class:`HighwaySource`, all of it as a :class:`sensors.Source`
-  (GroundTruth + CameraFrame + RadarScan per frame, radar from :mod:`sim.radar`).
+  (GroundTruth + CameraFrame + RadarScan per frame, radar from :mod:`sim.physics.radar`).
 
 Frames (all metres, right-handed, z up):
 

@@ -126,7 +126,7 @@ class HighwayScenario(StrictModel):
 def default_rig() -> Rig:
     """Forward camera (640x480, 60 deg HFOV, 1.3 m high, 1.5 m ahead of the ego centre) and a
     radar 0.5 m high at the same longitudinal station (so radar range and camera depth share an
-    origin; ``params`` are :class:`sim.radar.RadarParams` fields: a 60 deg beam like the camera's field of view, 150 m), both
+    origin; ``params`` are :class:`sim.physics.radar.RadarParams` fields: a 60 deg beam like the camera's field of view, 150 m), both
     looking along rig +y."""
     return Rig(
         name="highway-ego",

@@ -6,7 +6,7 @@ Each ``step()`` returns, for one frame: one :class:`sensors.GroundTruth` per veh
 PyBullet when ``render=True``; its ``detections`` are the ground-truth boxes), and a
 :class:`sensors.RadarScan` (range profile of every vehicle in the beam, including
 hidden ones; no detections -- ``sim`` does not run CFAR, pass a detector to
-:class:`sim.radar.RadarModel` yourself or run :mod:`algorithms.cfar` on the profile).
+:class:`sim.physics.radar.RadarModel` yourself or run :mod:`algorithms.detection.cfar` on the profile).
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ class HighwaySource:
     """Traffic + forward camera + range-only radar; ``render`` draws camera images (~0.1-0.3 s each)."""
 
     def __init__(self, scenario: HighwayScenario, *, render: bool = True, detector=None):
-        from sim.radar import RCS_M2, RadarModel, RadarParams
+        from sim.physics.radar import RCS_M2, RadarModel, RadarParams
 
         self.traffic = HighwayTraffic(scenario)
         self.rig = self.traffic.rig

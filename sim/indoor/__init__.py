@@ -6,5 +6,5 @@
 * :mod:`sim.indoor.scene` -- the PyBullet scene,
 * :mod:`sim.indoor.simulation` -- :class:`IndoorSimulation` (a ``Source``) and
   :func:`run_scenario`,
-* :mod:`sim.ir` -- the Sharp GP2Y0A710K0F array model.
+* :mod:`sim.indoor.ir` -- the Sharp GP2Y0A710K0F array model.
 """

@@ -9,7 +9,7 @@ and there are ``ceil(duration_s / T)`` of them (t = 0, 0.1, ..., 9.9 s for a
 order:
 
 * the IR readings sampled at ``k T`` (stamped ``k T + i * 1 ms`` by the
-  multiplexed ADC, see :mod:`sim.ir`),
+  multiplexed ADC, see :mod:`sim.indoor.ir`),
 * one :class:`GroundTruth` per person at ``k T``,
 * the records of every extra :class:`SimSensor` (e.g. an RGB-D camera added
   later) whose sample times ``j P`` (its own period ``P``, same clock, first
@@ -39,7 +39,7 @@ from sensors.rig import Rig
 from sim._pybullet import p
 from sim.indoor.config import IndoorScenario
 from sim.indoor.scene import Scene
-from sim.ir import SharpIRArray
+from sim.indoor.ir import SharpIRArray
 
 
 @runtime_checkable
@@ -61,7 +61,7 @@ class IndoorSimulation:
     Use as a context manager (or call :meth:`close`) to release the PyBullet
     client. ``client`` is the PyBullet ``physicsClientId``; ``time_s`` the
     start time (s) of the last tick returned; ``scene`` the
-    :class:`sim.indoor.scene.Scene`; ``ir`` the :class:`sim.ir.SharpIRArray`.
+    :class:`sim.indoor.scene.Scene`; ``ir`` the :class:`sim.indoor.ir.SharpIRArray`.
     """
 
     def __init__(self, scenario: IndoorScenario, rig: Rig, extra_sensors: Sequence[SimSensor] = ()):

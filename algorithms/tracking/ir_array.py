@@ -1,0 +1,244 @@
+"""Section 2.4: tracking a person along a linear IR array with a feedback-corrected particle filter.
+
+The tracker is the project's one particle-filter core
+(:class:`algorithms.filters.particle_filter.ParticleFilter`) with state
+``[x, vx, y, vy]`` (m, m/s; x = lateral position along the array, y = range
+in front of it), a robust point likelihood, and one of two motion models:
+
+* :class:`FeedbackVelocityModel` -- the dissertation's model. Particles move
+  with the model's *current* velocity ``(Xdot, Ydot)`` plus position
+  diffusion; after each measurement the velocity is corrected by the
+  proportional controller of Eqs. 5-7::
+
+      difference = sqrt((obs_x - x)^2 + (obs_y - y)^2)              (5)
+      Xdot_t = Xdot_{t-1} + coeff * difference  if obs_x - x >  |Xdot_0| tau / 2
+             = Xdot_{t-1} - coeff * difference  if obs_x - x < -|Xdot_0| tau / 2   (6)
+      (likewise for Ydot with obs_y - y and Ydot_0)                 (7)
+
+  where ``x, y`` are the motion model's *prediction* (the prior mean before
+  the measurement, as the text defines them) and ``Xdot_0, Ydot_0`` the
+  initial velocity. Eqs. 6-7 compare a position (m) with half a velocity
+  (m/s); we read the bound as the distance covered at the initial speed in
+  ``tau / 2`` with ``tau = 1 s`` (numerically the literal equation), and
+  ``coeff`` in 1/s (a velocity change per metre of error). Note the
+  correction's size is the full 2-D ``difference``, not the per-axis lag.
+
+* :class:`FixedLinearModel` -- the baseline ("a traditional particle filter
+  with a fixed linear model"): every particle moves with the fixed initial
+  velocity plus fresh random velocity noise each step, and the same position
+  diffusion; the velocity is never corrected.
+
+Initialisation (section 2.4.3): from the first true-motion detection, with
+the velocity from the first two true detections; 500 particles drawn around
+that point from a normal distribution.
+
+Units: seconds, metres, metres per second.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from algorithms.filters.particle_filter import ParticleFilter
+
+STATE = ("x", "vx", "y", "vy")
+
+
+class FeedbackVelocityModel:
+    """Motion model with the proportional velocity controller of Eqs. 5-7.
+
+    ``coeff`` (1/s) the controller gain; ``position_std_m`` (m per sqrt(s))
+    position diffusion of the particles; ``tau_s`` (s) the time constant of
+    the bound ``|v0| tau / 2`` of Eqs. 6-7.
+    """
+
+    def __init__(self, coeff: float = 0.6, position_std_m: float = 0.05, tau_s: float = 1.0):
+        self.coeff = float(coeff)
+        self.position_std_m = float(position_std_m)
+        self.tau_s = float(tau_s)
+        self.v0 = np.zeros(2)
+        self.velocity = np.zeros(2)
+
+    def start(self, velocity0) -> None:
+        """Set the initial velocity ``(Xdot_0, Ydot_0)`` (m/s)."""
+        self.v0 = np.asarray(velocity0, dtype=float).copy()
+        self.velocity = self.v0.copy()
+
+    def propagate(self, particles: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
+        p = particles
+        vx, vy = float(self.velocity[0]), float(self.velocity[1])
+        if dt > 0:
+            if self.position_std_m > 0:
+                step = rng.standard_normal((p.shape[0], 2))
+                step *= self.position_std_m * math.sqrt(dt)
+                step += (vx * dt, vy * dt)
+                p[:, 0] += step[:, 0]
+                p[:, 2] += step[:, 1]
+            else:
+                p[:, 0] += vx * dt
+                p[:, 2] += vy * dt
+        p[:, 1] = vx
+        p[:, 3] = vy
+        return p
+
+    def correction(self, observation, predicted) -> np.ndarray:
+        """The velocity change (m/s) Eqs. 5-7 make for ``observation`` vs ``predicted`` (x, y)."""
+        lag_x = float(observation[0]) - float(predicted[0])
+        lag_y = float(observation[1]) - float(predicted[1])
+        difference = math.hypot(lag_x, lag_y)                                  # Eq. 5
+        out = np.zeros(2)
+        for axis, lag in ((0, lag_x), (1, lag_y)):                             # Eqs. 6-7
+            bound = 0.5 * abs(float(self.v0[axis])) * self.tau_s
+            if lag > bound:
+                out[axis] = self.coeff * difference
+            elif lag < -bound:
+                out[axis] = -self.coeff * difference
+        return out
+
+    def feedback(self, observation, predicted) -> None:
+        """Apply Eqs. 5-7 to the model velocity."""
+        self.velocity = self.velocity + self.correction(observation, predicted)
+
+
+class FixedLinearModel:
+    """The baseline: fixed initial velocity plus random velocity noise ``velocity_std_mps`` (m/s)
+    drawn afresh every step, and the same position diffusion (m per sqrt(s))."""
+
+    def __init__(self, velocity_std_mps: float = 0.1, position_std_m: float = 0.05):
+        self.velocity_std_mps = float(velocity_std_mps)
+        self.position_std_m = float(position_std_m)
+        self.v0 = np.zeros(2)
+
+    def start(self, velocity0) -> None:
+        self.v0 = np.asarray(velocity0, dtype=float).copy()
+
+    @property
+    def velocity(self) -> np.ndarray:
+        return self.v0
+
+    def propagate(self, particles: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
+        p = particles
+        noise = rng.standard_normal((p.shape[0], 4))
+        vel = self.v0 + self.velocity_std_mps * noise[:, :2]
+        p[:, 1::2] = vel
+        if dt > 0:
+            p[:, 0::2] += vel * dt + (self.position_std_m * math.sqrt(dt)) * noise[:, 2:]
+        return p
+
+    def feedback(self, observation, predicted) -> None:  # the fixed model ignores it
+        return None
+
+
+class RobustPointLikelihood:
+    """Gaussian likelihood of an observed (x, y) point with a uniform outlier floor.
+
+    ``std_m`` (m) per axis; ``outlier_prob`` the prior probability that a
+    measurement is a noise peak, spread uniformly over ``area_m2`` (m^2). The
+    floor keeps a single noise peak from collapsing the particle cloud.
+    """
+
+    def __init__(self, std_m=(0.1, 0.1), outlier_prob: float = 0.1, area_m2: float = 20.0):
+        self.std_m = np.broadcast_to(np.asarray(std_m, dtype=float), (2,)).copy()
+        self.outlier_prob = float(outlier_prob)
+        self.area_m2 = float(area_m2)
+        norm = 1.0 / (2 * math.pi * self.std_m[0] * self.std_m[1])
+        self._log_in = math.log((1 - self.outlier_prob) * norm)
+        self._log_out = math.log(self.outlier_prob / self.area_m2) if self.outlier_prob > 0 else -math.inf
+        self._inv_std = 1.0 / self.std_m
+
+    def log_likelihood(self, particles: np.ndarray, observation) -> np.ndarray:
+        dx = particles[:, 0] - float(observation[0])
+        dx *= self._inv_std[0]
+        dy = particles[:, 2] - float(observation[1])
+        dy *= self._inv_std[1]
+        dx *= dx
+        dy *= dy
+        dx += dy
+        dx *= -0.5
+        dx += self._log_in
+        return np.logaddexp(dx, self._log_out, out=dx)
+
+
+class IRArrayTracker:
+    """The section 2.4 tracker: the particle-filter core + a motion model + :class:`RobustPointLikelihood`.
+
+    Parameters
+    ----------
+    model
+        :class:`FeedbackVelocityModel` or :class:`FixedLinearModel`.
+    n_particles
+        500 in the dissertation.
+    obs_std_m, outlier_prob
+        Likelihood parameters (m; probability).
+    init_std_m
+        Spread (m) of the initial particle cloud around the first detection.
+    rng
+        The run's random generator.
+    """
+
+    def __init__(self, model, *, n_particles: int = 500, obs_std_m=(0.1, 0.1), outlier_prob: float = 0.1,
+                 init_std_m: float = 0.1, resampler: str = "systematic", ess_threshold: float = 0.5,
+                 rng: np.random.Generator | None = None):
+        self.model = model
+        self.likelihood = RobustPointLikelihood(obs_std_m, outlier_prob)
+        self.init_std_m = float(init_std_m)
+        self.pf = ParticleFilter(model, self.likelihood, n_particles=n_particles, resampler=resampler,
+                                 ess_threshold=ess_threshold, rng=rng)
+        self.t = None
+        self._uses_feedback = not isinstance(model, FixedLinearModel)
+
+    def start(self, t0: float, position, velocity) -> None:
+        """Initialise at ``position`` (x, y) (m) at ``t0`` (s) with ``velocity`` (m/s)."""
+        self.model.start(velocity)
+        pos = np.asarray(position, dtype=float)
+        v = np.asarray(velocity, dtype=float)
+        self.pf.initialize_gaussian([pos[0], v[0], pos[1], v[1]], [self.init_std_m, 0.0, self.init_std_m, 0.0])
+        self.t = float(t0)
+
+    def step(self, t: float, observation) -> np.ndarray:
+        """Advance to ``t`` (s) and absorb ``observation`` (x, y) (or ``None``); returns the ``[x, vx, y, vy]`` estimate."""
+        dt = max(0.0, float(t) - self.t)
+        self.t = float(t)
+        self.pf.predict(dt)
+        if observation is not None:
+            predicted = self.pf.estimate()[0::2] if self._uses_feedback else None
+            self.pf.update(observation)
+            if predicted is not None:
+                self.model.feedback(observation, predicted)
+        self.pf.resample()
+        return self.pf.estimate()
+
+    def run(self, t, observations, init=(0, 1)) -> np.ndarray:
+        """Track a whole stream: ``t`` (K,) s, ``observations`` (K, 2) m.
+
+        ``init = (i, j)``: start at observation ``j`` with the velocity from
+        observations ``i`` and ``j`` (the first two true detections). Returns
+        ``(K, 4)`` estimates, NaN before ``j``.
+        """
+        t = np.asarray(t, dtype=float)
+        z = np.asarray(observations, dtype=float)
+        i, j = init
+        out = np.full((len(t), 4), np.nan)
+        dt = t[j] - t[i]
+        v0 = (z[j] - z[i]) / dt if dt > 0 else np.zeros(2)
+        self.start(t[j], z[j], v0)
+        out[j] = [z[j, 0], v0[0], z[j, 1], v0[1]]
+        for k in range(j + 1, len(t)):
+            out[k] = self.step(t[k], z[k])
+        return out
+
+
+def make_tracker(kind: str, *, coeff: float = 0.6, rng: np.random.Generator | None = None,
+                 n_particles: int = 500, position_std_m: float = 0.05, velocity_std_mps: float = 0.1,
+                 obs_std_m=(0.1, 0.1), outlier_prob: float = 0.1, init_std_m: float = 0.1) -> IRArrayTracker:
+    """``kind`` ``"feedback"`` or ``"fixed"``: the section 2.4 tracker with that motion model."""
+    if kind == "feedback":
+        model = FeedbackVelocityModel(coeff=coeff, position_std_m=position_std_m)
+    elif kind == "fixed":
+        model = FixedLinearModel(velocity_std_mps=velocity_std_mps, position_std_m=position_std_m)
+    else:
+        raise ValueError(f"kind must be 'feedback' or 'fixed', got {kind!r}")
+    return IRArrayTracker(model, n_particles=n_particles, obs_std_m=obs_std_m, outlier_prob=outlier_prob,
+                          init_std_m=init_std_m, rng=rng)

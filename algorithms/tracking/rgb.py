@@ -1,0 +1,176 @@
+"""RGB baselines for the §3 experiment: an x-y colour-histogram particle filter and OpenCV's MIL tracker.
+
+Both take an :class:`~sensors.records.RGBDFrame` (they use only ``color``) and
+return :class:`~algorithms.tracking.xz.tracker.TrackState` like the x-z tracker, so the
+experiment scores them the same way. Neither has an "occluded" state: they
+always report a box (status ``"tracking"``), which is exactly what the
+Princeton scoring penalises on fully occluded frames.
+
+:class:`ColorHistogramPF` is the classical colour-based particle filter
+(Pérez et al. 2002; Nummiaro et al. 2003) on the project's particle-filter
+core: state ``[u, u_dot, v, v_dot, log_s]`` (image centre in px, px/s, and
+log box scale), constant-velocity motion with white acceleration noise, an
+HSV histogram (``h_bins x s_bins`` hue-saturation plus ``v_bins`` value bins
+for the unsaturated pixels) of each particle's box, likelihood
+``exp(-d_B^2 / 2 sigma^2)`` with the Bhattacharyya distance ``d_B`` to the
+reference histogram. Histograms are computed for all particles at once from a
+fixed ``grid x grid`` sampling of every box (one ``np.bincount``).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from algorithms.filters.particle_filter import ConstantVelocity, ParticleFilter
+from algorithms.tracking.xz.appearance import bhattacharyya_distance
+from algorithms.tracking.xz.tracker import TrackState
+from sensors.records import RGBDFrame
+
+
+def hsv_bins(color_rgb: np.ndarray, h_bins: int = 10, s_bins: int = 10, v_bins: int = 10,
+             s_min: float = 0.1, v_min: float = 0.2) -> np.ndarray:
+    """Per-pixel bin index of the Pérez HSV histogram (``h_bins*s_bins + v_bins`` bins)."""
+    hsv = cv2.cvtColor(np.ascontiguousarray(color_rgb), cv2.COLOR_RGB2HSV)   # H 0..179, S, V 0..255
+    h = np.minimum(hsv[..., 0].astype(np.int32) * h_bins // 180, h_bins - 1)
+    s = np.minimum(hsv[..., 1].astype(np.int32) * s_bins // 256, s_bins - 1)
+    v = np.minimum(hsv[..., 2].astype(np.int32) * v_bins // 256, v_bins - 1)
+    chromatic = (hsv[..., 1] >= s_min * 255) & (hsv[..., 2] >= v_min * 255)
+    return np.where(chromatic, h * s_bins + s, h_bins * s_bins + v)
+
+
+def box_to_xz(depth_m: np.ndarray, intrinsics, box) -> tuple[float, float] | None:
+    """Camera-frame (x, z) in m of an image box: median valid depth of its central half, centre column."""
+    if box is None:
+        return None
+    x0, y0, x1, y1 = box
+    w, h = x1 - x0, y1 - y0
+    a, b = int(max(0, x0 + w / 4)), int(min(depth_m.shape[1], x1 - w / 4))
+    c, d = int(max(0, y0 + h / 4)), int(min(depth_m.shape[0], y1 - h / 4))
+    patch = depth_m[c:d, a:b]
+    vals = patch[patch > 0]
+    if vals.size == 0:
+        return None
+    z = float(np.median(vals))
+    return (0.5 * (x0 + x1) - intrinsics.cx) / intrinsics.fx * z, z
+
+
+class _ScaleCV(ConstantVelocity):
+    """Constant velocity on (u, v) pixel pairs plus a random walk on log-scale (last column)."""
+
+    def __init__(self, accel_std, scale_std):
+        super().__init__(accel_std)
+        self.scale_std = scale_std
+
+    def propagate(self, particles, dt, rng):
+        particles[:, :4] = super().propagate(particles[:, :4], dt, rng)
+        particles[:, 4] += self.scale_std * rng.standard_normal(len(particles))
+        return particles
+
+
+class _HistLikelihood:
+    def __init__(self, tracker):
+        self.t = tracker
+
+    def log_likelihood(self, particles, observation):
+        d = self.t._distances(particles, observation)
+        return -d * d / (2 * self.t.sigma ** 2)
+
+
+class ColorHistogramPF:
+    """Classical x-y colour-histogram particle filter (baseline). Units: px, px/s, seconds."""
+
+    def __init__(self, *, n_particles: int = 200, accel_std_pxps2: float = 600.0, scale_std: float = 0.01,
+                 sigma: float = 0.2, grid: int = 12, h_bins: int = 10, s_bins: int = 10, v_bins: int = 10,
+                 model_update_rate: float = 0.0, rng: np.random.Generator | None = None, seed: int = 0):
+        self.n_particles, self.accel_std, self.scale_std, self.sigma = n_particles, accel_std_pxps2, scale_std, sigma
+        self.grid, self.h_bins, self.s_bins, self.v_bins = grid, h_bins, s_bins, v_bins
+        self.n_bins = h_bins * s_bins + v_bins
+        self.model_update_rate = model_update_rate
+        self.rng = rng if rng is not None else np.random.default_rng(seed)
+        self.pf = None
+
+    def _hists(self, bins_img, centres_u, centres_v, widths, heights):
+        """``(M, B)`` normalised histograms of M boxes, sampled on a ``grid x grid`` lattice."""
+        g = (np.arange(self.grid) + 0.5) / self.grid - 0.5
+        H, W = bins_img.shape
+        us = np.clip((centres_u[:, None] + widths[:, None] * g[None, :]).astype(np.int64), 0, W - 1)   # (M, g)
+        vs = np.clip((centres_v[:, None] + heights[:, None] * g[None, :]).astype(np.int64), 0, H - 1)
+        samples = bins_img[vs[:, :, None], us[:, None, :]].reshape(len(us), -1)                       # (M, g*g)
+        offs = np.arange(len(us))[:, None] * self.n_bins
+        h = np.bincount((samples + offs).ravel(), minlength=len(us) * self.n_bins).reshape(len(us), self.n_bins)
+        return h / h.sum(axis=1, keepdims=True)
+
+    def _distances(self, particles, bins_img):
+        s = np.exp(particles[:, 4])
+        hist = self._hists(bins_img, particles[:, 0], particles[:, 2], self.w0 * s, self.h0 * s)
+        return bhattacharyya_distance(hist, self.ref[None, :])
+
+    def init(self, frame: RGBDFrame, box_xyxy) -> "ColorHistogramPF":
+        x0, y0, x1, y1 = (float(v) for v in box_xyxy)
+        self.w0, self.h0 = max(x1 - x0, 2.0), max(y1 - y0, 2.0)
+        self.t = frame.t
+        bins_img = hsv_bins(frame.color, self.h_bins, self.s_bins, self.v_bins)
+        uc, vc = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+        self.ref = self._hists(bins_img, np.array([uc]), np.array([vc]), np.array([self.w0]), np.array([self.h0]))[0]
+        self.pf = ParticleFilter(_ScaleCV(self.accel_std, self.scale_std), _HistLikelihood(self),
+                                 n_particles=self.n_particles, resampler="systematic", ess_threshold=0.5, rng=self.rng)
+        self.pf.initialize_gaussian([uc, 0.0, vc, 0.0, 0.0], [2.0, 20.0, 2.0, 20.0, 0.01])
+        self.size = frame.color.shape[1], frame.color.shape[0]
+        return self
+
+    def update(self, frame: RGBDFrame) -> TrackState:
+        dt = frame.t - self.t
+        dt = dt if dt > 0 else 1.0 / 30.0
+        self.t = frame.t
+        bins_img = hsv_bins(frame.color, self.h_bins, self.s_bins, self.v_bins)
+        self.pf.predict(dt)
+        self.pf.update(bins_img)
+        self.pf.resample()
+        u, _, v, _, ls = self.pf.estimate()
+        s = float(np.exp(ls))
+        w, h = self.w0 * s, self.h0 * s
+        box = (u - w / 2, v - h / 2, u + w / 2, v + h / 2)
+        if self.model_update_rate > 0:
+            cur = self._hists(bins_img, np.array([u]), np.array([v]), np.array([w]), np.array([h]))[0]
+            self.ref = (1 - self.model_update_rate) * self.ref + self.model_update_rate * cur
+        box = tuple(float(b) for b in np.clip(box, 0, [self.size[0], self.size[1]] * 2))
+        return TrackState(box, box_to_xz(frame.depth_m, frame.intrinsics, box), "tracking", [])
+
+
+def opencv_tracker_available(name: str = "MIL") -> bool:
+    return hasattr(cv2, f"Tracker{name}") or hasattr(cv2, f"Tracker{name}_create")
+
+
+class OpenCVTracker:
+    """An OpenCV single-object RGB tracker (default ``"MIL"``: Babenko et al.'s multiple-instance learning).
+
+    Uses ``cv2.TrackerMIL.create()`` (OpenCV >= 4.5) or ``cv2.TrackerMIL_create()``.
+    A failed update gives status ``"lost"`` and no box.
+    """
+
+    def __init__(self, name: str = "MIL", seed: int = 0):
+        cls = getattr(cv2, f"Tracker{name}", None)
+        make = getattr(cls, "create", None) if cls is not None else None
+        make = make or getattr(cv2, f"Tracker{name}_create", None)
+        if make is None:
+            raise RuntimeError(f"this OpenCV build ({cv2.__version__}) has no Tracker{name}")
+        self.name, self._make, self.seed = name, make, int(seed)
+        self.tracker = None
+
+    def init(self, frame: RGBDFrame, box_xyxy) -> "OpenCVTracker":
+        x0, y0, x1, y1 = (float(v) for v in box_xyxy)
+        cv2.setRNGSeed(self.seed)   # MIL samples with OpenCV's global RNG: seed it for reproducible runs
+        self.tracker = self._make()
+        bgr = cv2.cvtColor(np.ascontiguousarray(frame.color), cv2.COLOR_RGB2BGR)
+        w, h = max(int(round(x1 - x0)), 2), max(int(round(y1 - y0)), 2)
+        self.tracker.init(bgr, (int(round(x0)), int(round(y0)), w, h))
+        return self
+
+    def update(self, frame: RGBDFrame) -> TrackState:
+        bgr = cv2.cvtColor(np.ascontiguousarray(frame.color), cv2.COLOR_RGB2BGR)
+        ok, (x, y, w, h) = self.tracker.update(bgr)
+        if not ok:
+            return TrackState(None, None, "lost", [])
+        box = (float(x), float(y), float(x + w), float(y + h))
+        return TrackState(box, box_to_xz(frame.depth_m, frame.intrinsics, box), "tracking", [])

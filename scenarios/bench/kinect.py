@@ -1,0 +1,90 @@
+"""``kinect_generate``: RGB-D frames generated per second for a section 3 scenario at 512x424.
+
+Measured in one run on this machine:
+
+* the full pipeline of :func:`scenarios.datasets.rgbd.generate_xz_dataset`
+  (pose the scene, TinyRenderer 512x424, depth/colour noise, the ground
+  truth with its full-silhouette passes, both PNGs written) over the
+  crossing scenario of Fig. 20 (two people, a partial occlusion) with 2
+  worker processes -- the benchmark's value;
+* the same in a single process, for the parallel speed-up;
+* TinyRenderer's ``getCameraImage`` alone (one process), the floor under
+  everything else;
+* the CPU time per frame (this process and its workers, ``os.times``),
+  which bounds what two idle cores could do whatever else runs.
+
+``ratio`` is the value over the camera's 30 Hz (1.0 = real time).
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+SCENARIO = "fig20_crossing_partial"
+CAMERA_HZ = 30.0
+
+
+def _render_only(n: int) -> float:
+    from scenarios.datasets.rgbd import load_xz_scenario
+    from sim.indoor.rgbd import RGBDRenderer
+
+    sc, rig, _, _ = load_xz_scenario(SCENARIO)
+    r = RGBDRenderer(sc, rig, None, {})
+    try:
+        r.scene.pose_at(0.0)
+        r.cam.render(r.client)
+        t0 = time.perf_counter()
+        for i in range(n):
+            r.scene.pose_at(i / CAMERA_HZ)
+            r.cam.render(r.client)
+        return n / (time.perf_counter() - t0)
+    finally:
+        r.close()
+
+
+def _generate(n: int, workers: int) -> tuple[float, float]:
+    """``(frames per wall-clock second, CPU seconds per frame over this process and its workers)``."""
+    import os
+
+    from scenarios.datasets.rgbd import generate_xz_dataset
+
+    tmp = Path(tempfile.mkdtemp(prefix="kinect-bench-"))
+    try:
+        # frames spread over the scenario so the occlusion (and its silhouette passes) is included
+        frames = [int(round(i * 149 / max(n - 1, 1))) for i in range(n)]
+        t0, c0 = time.perf_counter(), os.times()
+        generate_xz_dataset(SCENARIO, tmp / "ds", frames=frames, workers=workers, progress=False)
+        wall, c1 = time.perf_counter() - t0, os.times()
+        cpu = (c1.user - c0.user) + (c1.system - c0.system) + (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system)
+        return n / wall, cpu / n
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def kinect_generate() -> dict:
+    render_fps = _render_only(20)
+    one, _ = _generate(24, workers=1)
+    two, cpu = _generate(48, workers=2)
+    return {
+        "value": round(two, 2),
+        "unit": "frames/s (512x424, 2 worker processes, dataset written)",
+        "target": ">= 30",
+        "meets_target": two >= 30.0,
+        "ratio": round(two / CAMERA_HZ, 3),
+        "note": (
+            f"{SCENARIO}: 2 workers {two:.1f} frames/s, 1 process {one:.1f} frames/s "
+            f"(speed-up {two / one:.2f}x), TinyRenderer getCameraImage alone {render_fps:.1f} frames/s; "
+            f"{1000 * cpu:.0f} CPU-ms per frame, so two idle cores could reach at most {2 / cpu:.1f} frames/s "
+            f"(the wall-clock figures depend on how busy the shared machine is); "
+            f"ratio = 2-worker rate / {CAMERA_HZ:.0f} Hz real time"
+        ),
+        "cpu_ms_per_frame": round(1000 * cpu, 1),
+        "single_process_fps": round(one, 2),
+        "render_only_fps": round(render_fps, 2),
+    }
+
+
+BENCHMARKS = {"kinect_generate": kinect_generate}

@@ -1,0 +1,68 @@
+"""The ``depthfusion`` command line.
+
+Each sub-command lives in a module of :mod:`scenarios.cli` exposing
+``register(subparsers)``; experiments are registered in
+:mod:`scenarios.experiments`. Bad input anywhere surfaces as
+:class:`sensors.InputError`: one line on stderr, exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from sensors.errors import InputError
+
+def _command_modules() -> list:
+    """Every module of :mod:`scenarios.cli` with a ``register`` function."""
+    import pkgutil
+
+    import scenarios.cli as pkg
+
+    mods = [importlib.import_module(f"{pkg.__name__}.{i.name}") for i in pkgutil.iter_modules(pkg.__path__)]
+    return sorted((m for m in mods if hasattr(m, "register")), key=lambda m: getattr(m, "ORDER", 100))
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own usage errors also exit 2
+        self.print_usage(sys.stderr)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="depthfusion",
+        description=(
+            "Simulation-first testbed for depth-based sensor fusion: generate ground-truthed "
+            "datasets from simulated IR, RGB-D, camera and radar sensors, run the dissertation's "
+            "algorithms and baselines on them (or on recorded logs), score them and reproduce "
+            "the dissertation's results."
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for mod in _command_modules():
+        mod.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"depthfusion: error: {exc}", file=sys.stderr)
+        return 2
+    except FileExistsError as exc:
+        print(f"depthfusion: error: {exc}: already exists (pass --overwrite to replace it)", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("depthfusion: interrupted; nothing incomplete was left behind", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

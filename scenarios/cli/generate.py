@@ -1,0 +1,52 @@
+"""``depthfusion generate SCENARIO.toml --out DIR [--seed N]``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+ORDER = 10
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "generate",
+        help="simulate a scenario file into a ground-truthed dataset directory",
+        description=(
+            "Simulate SCENARIO.toml and write a dataset directory. An indoor scenario (scenarios/ir/, "
+            "scenarios/ir_array/, scenarios/xz/: a PyBullet scene with walking people) gives manifest.json "
+            "(scenario, seed, package version, rig), ir.csv (t, sensor, voltage_v, range_m) and/or the RGB-D "
+            "stream (rgbd/<camera>/), and groundtruth.csv. A highway scenario (scenarios/highway/: highway-env "
+            "traffic, section 4) gives one episode: groundtruth.csv (every vehicle, with its image box, visible "
+            "fraction and true radar range in 'extra'), the forward camera's rendered frames with the "
+            "ground-truth boxes as detections (camera/<camera>/) and the radar's range profiles and OS-CFAR "
+            "returns (radar/<radar>/) -- the input of 'depthfusion associate'. "
+            "The same scenario and seed give byte-identical files (only manifest.json's "
+            "created_utc differs). The directory appears only once it is complete."
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file (see scenarios/ir/, scenarios/xz/ and scenarios/highway/ for examples)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="dataset directory to create")
+    p.add_argument("--seed", type=int, default=None, help="random seed (default: the scenario's [scenario] seed)")
+    p.add_argument("--overwrite", action="store_true", help="replace DIR if it exists (only once the new one is complete)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    import warnings
+
+    from scenarios.datasets.generate import DatasetWarning, generate
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DatasetWarning)
+        out = generate(args.scenario, args.out, args.seed, overwrite=args.overwrite, progress=not args.quiet)
+    for w in caught:
+        if issubclass(w.category, DatasetWarning):
+            print(f"depthfusion: warning: {w.message}", file=sys.stderr)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    print(f"wrote {out}")
+    return 0

@@ -1,0 +1,132 @@
+"""``depthfusion reproduce``: the main job -- every experiment into ``results/REPORT.md``."""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import time
+import traceback
+from pathlib import Path
+
+ORDER = 90
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "reproduce",
+        help="run every experiment of the dissertation and write results/REPORT.md",
+        description=(
+            "The main job: simulate the shipped scenarios into datasets, run every registered "
+            "experiment (see 'depthfusion experiment --help') with its defaults, and write "
+            "REPORT.md with the dissertation's figures beside the testbed's measured ones, plus "
+            "plots (PNG) and metrics (JSON) beside it."
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--out", type=Path, default=Path("results"), help="output directory (default: results/)")
+    p.add_argument("--seed", type=int, default=0, help="seed for every experiment (default 0)")
+    p.add_argument("--only", default=None, metavar="NAMES", help="comma-separated experiment names to run (default: all)")
+    p.add_argument("--no-datasets", action="store_true", help="skip generating the shipped scenario datasets")
+    p.add_argument("--no-bench", action="store_true", help="skip the speed benchmarks section")
+    p.set_defaults(func=_run)
+
+
+def _experiment_args(mod, seed: int):
+    parser = argparse.ArgumentParser(add_help=False)
+    mod.add_arguments(parser)
+    args = parser.parse_args([])
+    args.seed = seed
+    args.json = False
+    args.out = None
+    return args
+
+
+def _bench_section(out: Path) -> str:
+    """Run every benchmark once and render them as a Markdown table (also bench.json)."""
+    from scenarios.cli.bench import benchmarks
+    from sensors.atomic import atomic_write_text
+
+    results = {}
+    for name, fn in benchmarks().items():
+        print(f"== bench {name}", flush=True)
+        try:
+            results[name] = fn()
+        except Exception as exc:  # a benchmark that cannot run is reported, not hidden
+            results[name] = {"value": float("nan"), "unit": "", "target": "", "meets_target": False,
+                             "note": f"failed: {type(exc).__name__}: {exc}"}
+    atomic_write_text(out / "bench.json", json.dumps(results, indent=2, sort_keys=True) + "\n")
+    lines = ["## Speed benchmarks", "",
+             "Measured in this run by `depthfusion bench` (2-core shared machine; ratios are measured "
+             "within one run, against real time or a reference implementation).", "",
+             "| benchmark | value | unit | target | met | ratio | note |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for name, r in results.items():
+        ratio = r.get("ratio", "")
+        ratio = f"{ratio:.3g}" if isinstance(ratio, float) else str(ratio)
+        lines.append(f"| `{name}` | {r['value']:.4g} | {r['unit']} | {r['target']} | "
+                     f"{'yes' if r['meets_target'] else '**no**'} | {ratio} | {r.get('note', '')} |")
+    return "\n".join(lines) + "\n"
+
+
+def _run(args) -> int:
+    from scenarios.experiments import experiments
+    from scenarios.datasets.summary import summarise_shipped_scenarios
+    from sensors.atomic import atomic_write_text
+
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    mods = experiments()
+    if args.only:
+        wanted = [n.strip() for n in args.only.split(",") if n.strip()]
+        unknown = [n for n in wanted if n not in mods]
+        if unknown:
+            from sensors.errors import InputError
+
+            raise InputError("--only", None, f"unknown experiment {unknown[0]!r}; known: {', '.join(mods)}")
+        mods = {n: mods[n] for n in wanted}
+
+    sections: list[str] = []
+    failures: list[str] = []
+    timings: dict[str, float] = {}
+    if not args.no_datasets:
+        t0 = time.perf_counter()
+        sections.append(summarise_shipped_scenarios(out, seed=args.seed))
+        timings["shipped scenarios"] = time.perf_counter() - t0
+    for name, mod in mods.items():
+        print(f"== {name}", flush=True)
+        t0 = time.perf_counter()
+        try:
+            result = mod.run(_experiment_args(mod, args.seed), progress=True)
+            atomic_write_text(out / f"{name}.json", json.dumps(result, indent=2, sort_keys=True) + "\n")
+            sections.append(mod.report(result, out))
+        except Exception as exc:  # the report says so; the exit status too
+            failures.append(name)
+            sections.append(f"## {name}\n\n**This experiment failed**: `{type(exc).__name__}: {exc}`\n\n"
+                            f"```\n{traceback.format_exc(limit=6)}```\n")
+            traceback.print_exc()
+        timings[name] = time.perf_counter() - t0
+
+    if not args.no_bench and not args.only:
+        t0 = time.perf_counter()
+        sections.append(_bench_section(out))
+        timings["benchmarks"] = time.perf_counter() - t0
+
+    stamp = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    lines = [
+        "# depthfusion — reproduction report",
+        "",
+        f"Written by `depthfusion reproduce --seed {args.seed}` at {stamp}. Every number below was "
+        "measured by the code that wrote this report, in this run; the dissertation's figures are "
+        "quoted beside them for comparison. Distances are metres (feet only where the dissertation "
+        "used feet).",
+        "",
+        "| section | wall time (s) |",
+        "| --- | --- |",
+        *(f"| {k} | {v:.1f} |" for k, v in timings.items()),
+        "",
+    ]
+    if failures:
+        lines += [f"**Failed experiments:** {', '.join(failures)}", ""]
+    atomic_write_text(out / "REPORT.md", "\n".join(lines) + "\n" + "\n\n".join(s.strip() + "\n" for s in sections))
+    print(f"wrote {out / 'REPORT.md'}")
+    return 1 if failures else 0

@@ -1,0 +1,54 @@
+"""Reading scenario files: TOML -> validated :class:`IndoorScenario` + :class:`Rig`.
+
+A scenario names its rig either inline (a ``[rig]`` table) or by path
+(``scenario.rig``, relative to the scenario file). Every problem -- a missing
+file, bad TOML, an unknown key, a wrong type, an impossible value -- becomes a
+one-line :class:`sensors.InputError` naming the file and the field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from sensors.errors import InputError
+from sensors.rig import Rig
+from sensors.validation import read_toml, validate
+from sim.indoor.config import IndoorScenario
+
+from scenarios import DATA_DIR as SCENARIO_DIR, RIGS_DIR as RIG_DIR  # noqa: E402
+
+
+@dataclass(frozen=True)
+class LoadedScenario:
+    path: Path
+    text: str
+    scenario: IndoorScenario
+    rig: Rig
+
+    @property
+    def raw(self) -> dict:
+        return self.scenario.model_dump(mode="json")
+
+
+def load_scenario(path: str | Path) -> LoadedScenario:
+    path = Path(path)
+    data = read_toml(path)
+    scenario = validate(IndoorScenario, data, path)
+    if scenario.rig is not None:
+        if scenario.scenario.rig is not None:
+            raise InputError(str(path), "scenario.rig", "give the rig either inline ([rig]) or as a file path, not both")
+        rig = scenario.rig
+    elif scenario.scenario.rig is not None:
+        rig_path = (path.parent / scenario.scenario.rig).resolve()
+        if not rig_path.exists():
+            raise InputError(str(path), "scenario.rig", f"rig file {scenario.scenario.rig!r} not found (looked at {rig_path})")
+        rig = Rig.load(rig_path)
+    else:
+        raise InputError(str(path), "scenario.rig", "no rig: name a rig file (scenario.rig) or add a [rig] table")
+    return LoadedScenario(path, path.read_text(encoding="utf-8"), scenario, rig)
+
+
+def shipped_scenarios(group: str) -> list[Path]:
+    """The scenario files shipped in ``scenarios/<group>/``, sorted by name."""
+    return sorted((SCENARIO_DIR / group).glob("*.toml"))

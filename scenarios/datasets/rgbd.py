@@ -1,0 +1,178 @@
+"""RGB-D scenario files (``scenarios/xz/``) -> frames in memory or dataset directories.
+
+:func:`load_xz_scenario` accepts a path, a shipped name (``"fig24_static_occluder"``),
+a :class:`scenarios.datasets.loader.LoadedScenario` or an in-memory
+:class:`sim.indoor.config.IndoorScenario` with an inline rig;
+:func:`run_xz_scenario` renders it into RGB-D frames and ground truth in
+memory, :func:`iter_xz_scenario` frame by frame, and :func:`generate_xz_dataset`
+writes it as a dataset directory (``rgbd/<camera>/`` + ``groundtruth.csv``,
+plus ``ir.csv`` when the rig has IR sensors). Rendering is
+:mod:`sim.indoor.rgbd`'s; chunks of frames go to worker processes through
+:func:`scenarios.parallel.parallel_map`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Iterator, Sequence
+
+from scenarios import DATA_DIR
+from scenarios.datasets.loader import LoadedScenario, load_scenario
+from scenarios.parallel import parallel_map
+from sensors.errors import InputError
+from sensors.records import GroundTruth, RGBDFrame
+from sensors.rig import Rig
+from sim.indoor.config import IndoorScenario
+from sim.indoor.rgbd import (
+    TARGET_ID,
+    _renderer_for,
+    check_rgbd_scenario,
+    plan_frames,
+    render_chunk,
+    rgbd_camera,
+    write_chunk,
+)
+
+XZ_DIR = DATA_DIR / "xz"
+
+
+def shipped_xz_scenarios() -> list[Path]:
+    """The scenario files of ``scenarios/xz/``, sorted by name."""
+    return sorted(XZ_DIR.glob("*.toml"))
+
+
+def load_xz_scenario(scenario) -> tuple[IndoorScenario, Rig, str, str]:
+    """``(scenario, rig, source text, where)`` from a path, a name in ``scenarios/xz``,
+    a :class:`LoadedScenario` or an :class:`IndoorScenario` with an inline rig."""
+    if isinstance(scenario, (str, Path)):
+        path = Path(scenario)
+        if not path.exists() and (XZ_DIR / f"{path.name}.toml").exists() and path.suffix != ".toml":
+            path = XZ_DIR / f"{path.name}.toml"
+        ls = load_scenario(path)
+        sc, rig, text, where = ls.scenario, ls.rig, ls.text, str(path)
+    elif isinstance(scenario, LoadedScenario):
+        sc, rig, text, where = scenario.scenario, scenario.rig, scenario.text, str(scenario.path)
+    elif isinstance(scenario, IndoorScenario):
+        if scenario.rig is None:
+            raise InputError(scenario.scenario.name, "rig", "an in-memory scenario needs an inline [rig]")
+        sc, rig, text, where = scenario, scenario.rig, "", scenario.scenario.name
+    else:
+        raise TypeError(f"not a scenario: {type(scenario).__name__}")
+    check_rgbd_scenario(sc, rig, where)
+    return sc, rig, text, where
+
+
+def _chunks(items, workers: int, size: int = 8):
+    """Contiguous chunks of about ``size`` frames (a worker builds its scene once per chunk;
+    in one process, chunks of 30 frames keep the progress bar moving for little cost)."""
+    if workers <= 1:
+        return [items[i:i + 30] for i in range(0, len(items), 30)] or [items]
+    size = max(1, min(size, -(-len(items) // workers)))
+    return [items[i:i + size] for i in range(0, len(items), size)]
+
+
+def run_xz_scenario(
+    scenario,
+    seed: int | None = None,
+    *,
+    frames: int | Sequence[int] | None = None,
+    camera: str | None = None,
+    workers: int = 1,
+    progress: bool = False,
+    **camera_params,
+) -> tuple[list[RGBDFrame], list[GroundTruth]]:
+    """Render a scenario: ``(frames, truth)`` sorted by time.
+
+    ``frames``: all (default), the first N, or explicit frame indices;
+    ``seed`` defaults to the scenario's; ``workers`` > 1 renders in that many
+    processes; ``camera_params`` override the camera's ``params`` (e.g.
+    ``noise=False``, ``fps=15``, a smaller resolution is set in the rig).
+    """
+    sc, rig, _, _ = load_xz_scenario(scenario)
+    seed = sc.scenario.seed if seed is None else int(seed)
+    items = plan_frames(sc, rig, camera, camera_params, frames)
+    chunks = [(sc, rig, camera, camera_params, seed, ch, workers > 1) for ch in _chunks(items, workers)]
+    results = parallel_map(render_chunk, chunks, workers=workers, progress=progress, unit="frame",
+                           weights=[len(c[5]) for c in chunks], desc=f"render {sc.scenario.name}")
+    rows = sorted((row for res in results for row in res), key=lambda r: r[0])
+    return [r[1] for r in rows], [g for r in rows for g in r[2]]
+
+
+def iter_xz_scenario(
+    scenario,
+    seed: int | None = None,
+    *,
+    frames: int | Sequence[int] | None = None,
+    camera: str | None = None,
+    **camera_params,
+) -> Iterator[tuple[RGBDFrame, list[GroundTruth]]]:
+    """Render a scenario frame by frame in this process: yields ``(frame, truth of that frame)``.
+
+    The same frames and truth as :func:`run_xz_scenario`, without holding them all in memory.
+    """
+    sc, rig, _, _ = load_xz_scenario(scenario)
+    seed = sc.scenario.seed if seed is None else int(seed)
+    items = plan_frames(sc, rig, camera, camera_params, frames)
+    with _renderer_for(sc, rig, camera, camera_params, items, cache=False) as r:
+        for i, t in items:
+            yield r.frame(i, t, seed)
+
+
+def generate_xz_dataset(
+    scenario,
+    out_dir: str | Path,
+    seed: int | None = None,
+    progress: bool = True,
+    *,
+    workers: int = 1,
+    frames: int | Sequence[int] | None = None,
+    camera: str | None = None,
+    overwrite: bool = False,
+    **camera_params,
+) -> Path:
+    """Write a scenario's RGB-D stream and ground truth as a dataset in ``out_dir`` (atomic). A rig that also
+    has IR sensors gets their readings too (``ir.csv``, simulated in a separate pass with the same seed, up to
+    the last frame written; the ground truth is the camera frames')."""
+    from datetime import datetime, timezone
+
+    from sensors.atomic import atomic_dir
+    from sensors.formats.dataset import DatasetContents, write_dataset_files
+    from sim import source_fingerprint
+    from sensors.formats.rgbd import RGBDStreamWriter
+
+    sc, rig, text, _ = load_xz_scenario(scenario)
+    seed = sc.scenario.seed if seed is None else int(seed)
+    spec = rgbd_camera(rig, camera)
+    items = plan_frames(sc, rig, camera, camera_params, frames)
+    out_dir = Path(out_dir)
+    with atomic_dir(out_dir, overwrite=overwrite) as tmp:
+        chunks = [(sc, rig, camera, camera_params, seed, ch, tmp, spec.name, workers > 1) for ch in _chunks(items, workers)]
+        results = parallel_map(write_chunk, chunks, workers=workers, progress=progress, unit="frame",
+                               weights=[len(c[5]) for c in chunks], desc=f"generate {sc.scenario.name}")
+        w = RGBDStreamWriter(tmp, spec.name)
+        truth: list[GroundTruth] = []
+        for rows, intr, extr in results:
+            for i, t, tr in rows:
+                w.add(i, t, intr, extr)
+                truth.extend(tr)
+        truth.sort(key=lambda g: (g.t, g.object_id))
+        entry = w.finish()
+        ir = []
+        if rig.ir_sensor:
+            from sim.indoor.simulation import run_scenario
+
+            t_last = max((t for _, t in items), default=0.0)
+            ir = [r for r in run_scenario(sc, rig, seed)[0] if r.t <= t_last + 1e-9]
+        contents = DatasetContents(
+            rig=rig, seed=seed, scenario_text=text, scenario=sc.model_dump(mode="json"), truth=truth, ir=ir,
+            created_utc=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+            rgbd_streams={spec.name: {**entry, "camera_params": {k: v for k, v in camera_params.items()}, "target": TARGET_ID}},
+            generator={"sim_source_sha256": source_fingerprint()},
+        )
+        write_dataset_files(tmp, contents)
+    return out_dir
+
+
+def target_truth(truth: Sequence[GroundTruth], object_id: str = TARGET_ID) -> list[GroundTruth]:
+    """The target's ground-truth records, in time order."""
+    return sorted((g for g in truth if g.object_id == object_id), key=lambda g: g.t)

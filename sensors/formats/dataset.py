@@ -1,0 +1,343 @@
+"""The dataset format: a directory anyone can open without this package.
+
+::
+
+    DIR/
+      manifest.json      scenario (file text and parsed), seed, package version, rig, streams
+      ir.csv             t, sensor, voltage_v, range_m          (see sensors.formats.irlog)
+      groundtruth.csv    t, object_id, class, x_m, y_m, z_m, heading_rad, vx_mps, vy_mps,
+                         vz_mps, length_m, width_m, height_m, rig_x_m, rig_y_m, rig_z_m,
+                         min_x_m ... max_z_m, extra (JSON)
+
+      rgbd/<sensor>/     index.csv (frame, t, color, depth), color/NNNNNN.png (8-bit),
+                         depth/NNNNNN.png (16-bit, mm, 0 = invalid)   (see sensors.formats.rgbd)
+
+      camera/<sensor>/   index.csv (frame, t, color), color/NNNNNN.png (8-bit),
+                         detections.csv (frame, t, x0, y0, x1, y1, score, label)
+                                                              (see sensors.formats.camera)
+      radar/<sensor>/    index.csv (scan, t), range_bins_m.npy, profiles.npy (scans x bins),
+                         detections.csv (scan, t, range_m, amplitude)   (see sensors.formats.radar)
+
+Every stream is listed under ``streams`` in the manifest; RGB-D and camera streams
+under ``streams.rgbd.<sensor>`` / ``streams.camera.<sensor>`` with their intrinsics and
+extrinsics, radar streams under ``streams.radar.<sensor>``. Writers go through :func:`sensors.atomic.atomic_dir`,
+so a failed or interrupted run leaves no directory that looks complete.
+"""
+
+from __future__ import annotations
+
+import csv
+import heapq
+import io
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, Iterator, Sequence
+
+from sensors.errors import InputError
+from sensors.formats.irlog import IRLog, format_ir_csv, read_ir_csv
+from sensors.records import CameraFrame, GroundTruth, IRReading, RadarScan, RGBDFrame, Record
+from sensors.rig import Rig
+from sensors.validation import open_csv
+
+FORMAT = "depthfusion-dataset"
+FORMAT_VERSION = 1
+
+GT_COLUMNS = (
+    "t", "object_id", "class",
+    "x_m", "y_m", "z_m", "heading_rad", "vx_mps", "vy_mps", "vz_mps",
+    "length_m", "width_m", "height_m",
+    "rig_x_m", "rig_y_m", "rig_z_m",
+    "min_x_m", "min_y_m", "min_z_m", "max_x_m", "max_y_m", "max_z_m",
+    "extra",
+)
+
+
+def package_version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("depthfusion")
+    except Exception:  # running from a source tree that is not installed
+        return "0+unknown"
+
+
+def _f(x) -> str:
+    return "" if x is None or (isinstance(x, float) and math.isnan(x)) else repr(float(x))
+
+
+def _json_scalar(x):
+    """numpy scalars and arrays in a record's ``extra`` as plain JSON values."""
+    if hasattr(x, "tolist"):
+        return x.tolist()
+    raise TypeError(f"Object of type {type(x).__name__} is not JSON serializable")
+
+
+def format_groundtruth_csv(truth: Iterable[GroundTruth]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(GT_COLUMNS)
+    for g in truth:
+        rig = g.position_rig_m or (None, None, None)
+        lo = g.bbox_min_m or (None, None, None)
+        hi = g.bbox_max_m or (None, None, None)
+        w.writerow([
+            repr(float(g.t)), g.object_id, g.cls,
+            *(_f(v) for v in g.position_m), _f(g.heading_rad), *(_f(v) for v in g.velocity_mps),
+            *(_f(v) for v in g.size_m), *(_f(v) for v in rig), *(_f(v) for v in lo), *(_f(v) for v in hi),
+            json.dumps(g.extra, sort_keys=True, separators=(",", ":"), default=_json_scalar) if g.extra else "",
+        ])
+    return buf.getvalue()
+
+
+def _triple(row: dict, names: Sequence[str], where: str, line: int):
+    vals = []
+    for n in names:
+        text = row[n].strip()
+        if text == "":
+            return None
+        try:
+            vals.append(float(text))
+        except ValueError:
+            raise InputError(where, f"line {line}: {n}", f"expected a number, got {text!r}") from None
+    return tuple(vals)
+
+
+def read_groundtruth_csv(path: str | Path) -> list[GroundTruth]:
+    path = Path(path)
+    where = str(path)
+    fh = open_csv(path)
+    out: list[GroundTruth] = []
+    with fh:
+        reader = csv.DictReader(fh)
+        missing = [c for c in GT_COLUMNS if c not in (reader.fieldnames or ())]
+        if missing:
+            raise InputError(where, "header", f"missing column {missing[0]!r}")
+        for line, row in enumerate(reader, start=2):
+            t = _triple(row, ("t",), where, line)
+            pos = _triple(row, ("x_m", "y_m", "z_m"), where, line)
+            if t is None or pos is None:
+                raise InputError(where, f"line {line}", "t, x_m, y_m and z_m are required")
+            heading = _triple(row, ("heading_rad",), where, line)
+            vel = _triple(row, ("vx_mps", "vy_mps", "vz_mps"), where, line) or (0.0, 0.0, 0.0)
+            size = _triple(row, ("length_m", "width_m", "height_m"), where, line) or (0.0, 0.0, 0.0)
+            extra = json.loads(row["extra"]) if row["extra"].strip() else {}
+            out.append(GroundTruth(
+                t=t[0], object_id=row["object_id"], cls=row["class"], position_m=pos,
+                heading_rad=heading[0] if heading else math.nan, velocity_mps=vel, size_m=size,
+                position_rig_m=_triple(row, ("rig_x_m", "rig_y_m", "rig_z_m"), where, line),
+                bbox_min_m=_triple(row, ("min_x_m", "min_y_m", "min_z_m"), where, line),
+                bbox_max_m=_triple(row, ("max_x_m", "max_y_m", "max_z_m"), where, line),
+                extra=extra,
+            ))
+    return out
+
+
+@dataclass
+class DatasetContents:
+    """Everything a dataset holds, in memory, ready to be written."""
+
+    rig: Rig
+    seed: int
+    scenario_text: str = ""
+    scenario: dict = field(default_factory=dict)
+    ir: list[IRReading] = field(default_factory=list)
+    truth: list[GroundTruth] = field(default_factory=list)
+    created_utc: str | None = None
+    rgbd: list[RGBDFrame] = field(default_factory=list)
+    """RGB-D frames to write (any number of cameras, told apart by ``sensor``)."""
+    rgbd_streams: dict[str, dict] = field(default_factory=dict)
+    """RGB-D streams already written into the directory (sensor -> manifest entry,
+    from :class:`sensors.formats.rgbd.RGBDStreamWriter`)."""
+    camera: list[CameraFrame] = field(default_factory=list)
+    """Colour frames (with their detections) to write, any number of cameras."""
+    radar: list[RadarScan] = field(default_factory=list)
+    """Radar scans to write, any number of radars."""
+    generator: dict = field(default_factory=dict)
+    """What produced the data (e.g. ``{"sim_source_sha256": ...}``), so caches can tell a
+    dataset made by other simulator code from a current one."""
+
+
+def write_dataset_files(directory: Path, contents: DatasetContents) -> None:
+    """Write the files of a dataset into an (empty, temporary) ``directory``."""
+    directory = Path(directory)
+    (directory / "ir.csv").write_text(format_ir_csv(contents.ir), encoding="utf-8")
+    (directory / "groundtruth.csv").write_text(format_groundtruth_csv(contents.truth), encoding="utf-8")
+    streams: dict = {"ir": "ir.csv", "groundtruth": "groundtruth.csv"}
+    counts: dict = {"ir": len(contents.ir), "groundtruth": len(contents.truth)}
+    rgbd = dict(contents.rgbd_streams)
+    if contents.rgbd:
+        from sensors.formats.rgbd import write_rgbd_stream
+
+        for sensor in dict.fromkeys(f.sensor for f in contents.rgbd):
+            rgbd[sensor] = write_rgbd_stream(directory, sensor, [f for f in contents.rgbd if f.sensor == sensor])
+    if rgbd:
+        streams["rgbd"] = rgbd
+        counts["rgbd"] = {k: v.get("count", 0) for k, v in rgbd.items()}
+    if contents.camera:
+        from sensors.formats.camera import write_camera_stream
+
+        streams["camera"] = {s: write_camera_stream(directory, s, [f for f in contents.camera if f.sensor == s])
+                             for s in dict.fromkeys(f.sensor for f in contents.camera)}
+        counts["camera"] = {k: v["count"] for k, v in streams["camera"].items()}
+    if contents.radar:
+        from sensors.formats.radar import write_radar_stream
+
+        streams["radar"] = {s: write_radar_stream(directory, s, [x for x in contents.radar if x.sensor == s])
+                            for s in dict.fromkeys(x.sensor for x in contents.radar)}
+        counts["radar"] = {k: v["count"] for k, v in streams["radar"].items()}
+    manifest = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "package_version": package_version(),
+        "created_utc": contents.created_utc,
+        "seed": contents.seed,
+        "scenario_text": contents.scenario_text,
+        "scenario": contents.scenario,
+        "rig": contents.rig.to_dict(),
+        "streams": streams,
+        "counts": counts,
+        "generator": contents.generator,
+    }
+    # the manifest is written last: its presence marks a complete dataset
+    (directory / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+
+
+class Dataset:
+    """A dataset directory opened for reading; also a :class:`sensors.Source`.
+
+    ``Dataset(path)`` validates the manifest; streams are read lazily.
+    """
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        mpath = self.path / "manifest.json"
+        if not self.path.is_dir():
+            raise InputError(str(self.path), None, "not a dataset directory (it does not exist)")
+        if not mpath.exists():
+            raise InputError(str(self.path), None, "not a complete dataset: manifest.json is missing")
+        try:
+            self.manifest = json.loads(mpath.read_text(encoding="utf-8"))
+        except json.JSONDecodeError as exc:
+            raise InputError(str(mpath), None, f"not valid JSON: {exc}") from None
+        if self.manifest.get("format") != FORMAT:
+            raise InputError(str(mpath), "format", f"expected {FORMAT!r}, got {self.manifest.get('format')!r}")
+        self.rig = Rig.from_dict(self.manifest.get("rig", {}), where=f"{mpath}: rig")
+        self.seed = self.manifest.get("seed")
+        self._ir: IRLog | None = None
+        self._truth: list[GroundTruth] | None = None
+        self._iter: Iterator[Record] | None = None
+        self._pending: Record | None = None
+
+    # --- streams ------------------------------------------------------------
+    def ir_log(self) -> IRLog:
+        if self._ir is None:
+            name = self.manifest.get("streams", {}).get("ir")
+            self._ir = read_ir_csv(self.path / name, self.rig) if name else IRLog.from_readings(())
+        return self._ir
+
+    def ir_readings(self) -> list[IRReading]:
+        return list(self.ir_log().readings())
+
+    def rgbd_sensors(self) -> list[str]:
+        """Names of the cameras with an RGB-D stream."""
+        return list(self.manifest.get("streams", {}).get("rgbd", {}) or {})
+
+    def _rgbd_entry(self, sensor: str | None) -> tuple[str, dict]:
+        streams = self.manifest.get("streams", {}).get("rgbd", {}) or {}
+        if sensor is None:
+            if not streams:
+                raise InputError(str(self.path / "manifest.json"), "streams.rgbd", "the dataset has no RGB-D stream")
+            sensor = next(iter(streams))
+        if sensor not in streams:
+            raise InputError(str(self.path / "manifest.json"), "streams.rgbd", f"no RGB-D stream {sensor!r}; have: {', '.join(streams) or '(none)'}")
+        return sensor, streams[sensor]
+
+    def rgbd_index(self, sensor: str | None = None) -> list[tuple[int, float, str, str]]:
+        """An RGB-D stream's index rows ``(frame, t, colour path, depth path)`` (paths relative to the dataset)."""
+        from sensors.formats.rgbd import read_rgbd_index
+
+        sensor, entry = self._rgbd_entry(sensor)
+        return read_rgbd_index(self.path, sensor, entry)
+
+    def rgbd_count(self, sensor: str | None = None) -> int:
+        """Number of frames of an RGB-D stream (from its index)."""
+        return len(self.rgbd_index(sensor))
+
+    def rgbd_frames(self, sensor: str | None = None) -> Iterator[RGBDFrame]:
+        """The frames of one camera (default: the first), read lazily from the PNGs.
+
+        A missing frame file or an image of the wrong size raises
+        :class:`InputError` naming the file when that frame is reached.
+        """
+        from sensors.formats.rgbd import iter_rgbd_stream
+
+        sensor, entry = self._rgbd_entry(sensor)
+        return iter_rgbd_stream(self.path, sensor, entry)
+
+    def _entry(self, kind: str, sensor: str | None) -> tuple[str, dict]:
+        streams = self.manifest.get("streams", {}).get(kind, {}) or {}
+        where = str(self.path / "manifest.json")
+        if sensor is None:
+            if not streams:
+                raise InputError(where, f"streams.{kind}", f"the dataset has no {kind} stream")
+            sensor = next(iter(streams))
+        if sensor not in streams:
+            raise InputError(where, f"streams.{kind}", f"no {kind} stream {sensor!r}; have: {', '.join(streams) or '(none)'}")
+        return sensor, streams[sensor]
+
+    def camera_sensors(self) -> list[str]:
+        """Names of the colour cameras with a stream."""
+        return list(self.manifest.get("streams", {}).get("camera", {}) or {})
+
+    def camera_frames(self, sensor: str | None = None) -> Iterator[CameraFrame]:
+        """The frames of one colour camera (default: the first), read lazily, with their detections."""
+        from sensors.formats.camera import iter_camera_stream
+
+        sensor, entry = self._entry("camera", sensor)
+        return iter_camera_stream(self.path, sensor, entry)
+
+    def radar_sensors(self) -> list[str]:
+        """Names of the radars with a stream."""
+        return list(self.manifest.get("streams", {}).get("radar", {}) or {})
+
+    def radar_scans(self, sensor: str | None = None) -> list[RadarScan]:
+        """The scans of one radar (default: the first), validated."""
+        from sensors.formats.radar import read_radar_stream
+
+        sensor, entry = self._entry("radar", sensor)
+        return read_radar_stream(self.path, sensor, entry)
+
+    def ground_truth(self) -> list[GroundTruth]:
+        if self._truth is None:
+            name = self.manifest.get("streams", {}).get("groundtruth")
+            self._truth = read_groundtruth_csv(self.path / name) if name else []
+        return self._truth
+
+    # --- Source -------------------------------------------------------------
+    def reset(self, *, seed: int | None = None) -> Rig:
+        """Rewind to the first record (a recorded dataset ignores ``seed``)."""
+        streams = [self.ir_readings(), self.ground_truth()]
+        streams += [self.rgbd_frames(s) for s in self.rgbd_sensors()]
+        streams += [self.camera_frames(s) for s in self.camera_sensors()]
+        streams += [self.radar_scans(s) for s in self.radar_sensors()]
+        self._iter = heapq.merge(*streams, key=lambda r: r.t)
+        self._pending = next(self._iter, None)
+        return self.rig
+
+    def step(self) -> list[Record] | None:
+        """The records sharing the next timestamp, or ``None`` at the end."""
+        if self._iter is None:
+            raise RuntimeError("call reset() before step()")
+        if self._pending is None:
+            return None
+        t = self._pending.t
+        tick = [self._pending]
+        for rec in self._iter:
+            if rec.t != t:
+                self._pending = rec
+                return tick
+            tick.append(rec)
+        self._pending = None
+        return tick
