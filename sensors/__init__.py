@@ -18,28 +18,34 @@ Frames (all right-handed, SI units):
 Every record carries ``t``: seconds on the run's single clock.
 """
 
+from sensors.errors import InputError
 from sensors.records import (
+    Box,
     CameraFrame,
     CameraIntrinsics,
     Detection,
     GroundTruth,
+    ImageTruth,
     IRReading,
     Pose,
     RadarDetection,
     RadarScan,
+    RadarTruth,
     Record,
     RGBDFrame,
 )
 from sensors.rig import CameraSpec, IRSensorModel, IRSensorSpec, RadarSpec, Rig
-from sensors.source import Source, iter_records
-from sensors.errors import InputError
+from sensors.source import Source, SourceBase, iter_records
 
 __all__ = [
+    "Box",
     "CameraFrame",
     "CameraIntrinsics",
     "CameraSpec",
+    "Dataset",
     "Detection",
     "GroundTruth",
+    "ImageTruth",
     "IRReading",
     "IRSensorModel",
     "IRSensorSpec",
@@ -49,8 +55,19 @@ __all__ = [
     "RadarDetection",
     "RadarScan",
     "RadarSpec",
+    "RadarTruth",
     "Record",
     "Rig",
     "Source",
+    "SourceBase",
     "iter_records",
 ]
+
+
+def __getattr__(name: str):
+    """``sensors.Dataset`` without importing the dataset readers with every ``import sensors``."""
+    if name == "Dataset":
+        from sensors.formats.dataset import Dataset
+
+        return Dataset
+    raise AttributeError(f"module 'sensors' has no attribute {name!r}")

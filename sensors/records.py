@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Union
+from typing import Any, Mapping, Union
 
 import numpy as np
 
@@ -80,6 +80,59 @@ class IRReading:
     voltage_v: float = math.nan
 
 
+Box = tuple[float, float, float, float]
+"""An image box ``(x0, y0, x1, y1)`` in pixels; pixel ``i`` spans ``[i - 0.5, i + 0.5]``."""
+
+
+@dataclass(frozen=True)
+class ImageTruth:
+    """What one camera truly sees of an object (pixels of that camera's intrinsics).
+
+    ``box_xyxy`` the box of its whole silhouette, hidden parts included (``None``:
+    not in view); ``visible_box_xyxy`` the box of its visible pixels (``None``:
+    nothing visible); ``visible_fraction`` visible / whole silhouette (0..1);
+    ``in_image_fraction`` the share of the silhouette inside the image (0..1);
+    ``occlusion`` ``"none"``, ``"partial"``, ``"full"`` or ``"out_of_view"``;
+    ``visible_pixels`` / ``full_pixels`` pixel counts; ``in_view`` whether any of
+    it projects into the image; ``depth_m`` optical-axis depth of its nearest
+    point (m); ``xz_m`` its vertical axis in the optical frame, (x right, z
+    forward) m; ``camera_xyz_m`` its centre in the optical frame (m). A field a
+    simulator or log does not provide is ``None``.
+    """
+
+    camera: str | None = None
+    box_xyxy: Box | None = None
+    visible_box_xyxy: Box | None = None
+    visible_fraction: float | None = None
+    in_image_fraction: float | None = None
+    occlusion: str | None = None
+    in_view: bool | None = None
+    visible_pixels: int | None = None
+    full_pixels: int | None = None
+    depth_m: float | None = None
+    xz_m: tuple[float, float] | None = None
+    camera_xyz_m: tuple[float, float, float] | None = None
+
+    def visible(self, default: float = 0.0) -> float:
+        """``visible_fraction``, or ``default`` when it is unknown."""
+        return default if self.visible_fraction is None else float(self.visible_fraction)
+
+
+@dataclass(frozen=True)
+class RadarTruth:
+    """What the radar truly sees of an object.
+
+    ``range_m`` the distance from the radar to the object's nearest point (m);
+    ``azimuth_rad`` that point's angle off boresight (rad, positive left);
+    ``returns`` whether the object gives the radar an echo (out of the beam, too
+    close, or a scene that removes it: ``False``).
+    """
+
+    range_m: float | None = None
+    azimuth_rad: float | None = None
+    returns: bool = True
+
+
 @dataclass(frozen=True)
 class GroundTruth:
     """Where one object truly is at time ``t``.
@@ -89,7 +142,15 @@ class GroundTruth:
     direction of travel/facing about world +z (0 = world +x);
     ``velocity_mps`` world-frame velocity; ``size_m`` its (length, width,
     height) box; ``bbox_min_m``/``bbox_max_m`` the world axis-aligned box.
-    ``extra`` holds sensor-specific truth (image box, visible fraction ...).
+
+    Sensor-specific truth: ``image`` (one camera's view), ``radar`` (the
+    radar's), ``ir_share`` (per IR sensor, the share of its last reading's
+    returned power that came from this object, 0..1; sensors it missed are
+    absent). Scene facts: ``lane`` (highway lane index, -1 = off-road),
+    ``staged`` (the role a highway scene gave it, e.g. ``"hidden"``),
+    ``distance_walked_m`` (m along its trajectory), ``target`` (the object a
+    tracking scenario is about), ``frame`` (the camera frame index this record
+    belongs to). ``extra`` keeps any other key a recorded log carries.
     """
 
     t: float
@@ -102,7 +163,15 @@ class GroundTruth:
     position_rig_m: tuple[float, float, float] | None = None
     bbox_min_m: tuple[float, float, float] | None = None
     bbox_max_m: tuple[float, float, float] | None = None
-    extra: dict = field(default_factory=dict, compare=False)
+    image: ImageTruth | None = None
+    radar: RadarTruth | None = None
+    ir_share: Mapping[str, float] | None = None
+    lane: int | None = None
+    staged: str | None = None
+    distance_walked_m: float | None = None
+    target: bool | None = None
+    frame: int | None = None
+    extra: Mapping[str, Any] = field(default_factory=dict, compare=False)
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,12 @@
-"""The source interface: as small as gymnasium's ``reset``/``step``.
+"""The source interface: as small as gymnasium's ``reset`` / ``step`` / ``close``.
 
 A *source* is anything that produces records -- a simulated scene, a dataset
 on disk, a user's recorded log. ``reset(seed=...)`` starts it and returns the
 rig; each ``step()`` returns the records of the next tick (all with the same
-or nearly the same ``t``), or ``None`` when the source is exhausted.
+or nearly the same ``t``), or ``None`` when the source is exhausted;
+``close()`` releases what it holds (a simulator client, open files) and may
+be called more than once. Sources are context managers: ``with src: ...``
+closes it on the way out.
 """
 
 from __future__ import annotations
@@ -20,9 +23,28 @@ class Source(Protocol):
 
     def step(self) -> Sequence[Record] | None: ...
 
+    def close(self) -> None: ...
+
+    def __enter__(self): ...
+
+    def __exit__(self, *exc) -> None: ...
+
+
+class SourceBase:
+    """Mix-in for sources: a ``close`` that does nothing, and context-manager use."""
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
 
 def iter_records(source: Source, *, seed: int | None = None) -> Iterator[Record]:
-    """Reset ``source`` and yield every record it produces, tick by tick."""
+    """Reset ``source`` and yield every record it produces, tick by tick (the caller closes it)."""
     source.reset(seed=seed)
     while (tick := source.step()) is not None:
         yield from tick

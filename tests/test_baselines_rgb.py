@@ -20,10 +20,10 @@ def test_hsv_bins_range(walk):
 
 def test_color_pf_tracks_unoccluded_walk(walk):
     frames, truth = walk
-    tr = ColorHistogramPF(seed=0).init(frames[0], truth[0][0].extra["box_xyxy"])
+    tr = ColorHistogramPF(seed=0).init(frames[0], truth[0][0].image.box_xyxy)
     out = [tr.update(f) for f in frames[1:]]
     assert all(isinstance(o, TrackState) and o.status == "tracking" for o in out)
-    io = tm.iou(tm.as_boxes([o.box_xyxy for o in out]), tm.as_boxes([t[0].extra["box_xyxy"] for t in truth[1:]]))
+    io = tm.iou(tm.as_boxes([o.box_xyxy for o in out]), tm.as_boxes([t[0].image.box_xyxy for t in truth[1:]]))
     assert np.mean(io > 0.5) >= 0.8
     assert out[-1].xz_m is not None and abs(out[-1].xz_m[1] - 2.5) < 0.1
 
@@ -31,7 +31,7 @@ def test_color_pf_tracks_unoccluded_walk(walk):
 @pytest.mark.skipif(not opencv_tracker_available("MIL"), reason="no cv2.TrackerMIL in this OpenCV build")
 def test_opencv_mil_api(walk):
     frames, truth = walk
-    tr = OpenCVTracker("MIL").init(frames[0], truth[0][0].extra["box_xyxy"])
+    tr = OpenCVTracker("MIL").init(frames[0], truth[0][0].image.box_xyxy)
     out = [tr.update(f) for f in frames[1:5]]
     assert all(isinstance(o, TrackState) for o in out)
     assert all(o.box_xyxy is None or len(o.box_xyxy) == 4 for o in out)
@@ -44,6 +44,6 @@ def test_opencv_unknown_tracker():
 
 def test_box_to_xz(walk):
     frames, truth = walk
-    x, z = box_to_xz(frames[0].depth_m, frames[0].intrinsics, truth[0][0].extra["box_xyxy"])
+    x, z = box_to_xz(frames[0].depth_m, frames[0].intrinsics, truth[0][0].image.box_xyxy)
     assert abs(z - 2.5) < 0.05 and abs(x + 0.6) < 0.05
     assert box_to_xz(frames[0].depth_m, frames[0].intrinsics, None) is None

@@ -34,15 +34,15 @@ def test_vehicle_straight_ahead_projects_centred(camera):
     k = camera.intrinsics
     assert (k.width, k.height) == (640, 480) and spec.hfov_deg == 60.0 and spec.position_m[2] == 1.3
     (g,) = camera.observe([_vehicle("a", "car", 0.0, 20.0, spec.position_m[1])], Pose())
-    x0, y0, x1, y1 = g.extra["box_xyxy"]
+    x0, y0, x1, y1 = g.image.box_xyxy
     car = CLASS_SPECS["car"]
     assert (x0 + x1) / 2 == pytest.approx(k.cx, abs=1e-6)
     # the rear face is the nearest face: its height and width set the box
     assert y1 - y0 == pytest.approx(k.fy * car.height_m / 20.0, rel=1e-6)
     assert x1 - x0 == pytest.approx(k.fx * car.width_m / 20.0, rel=1e-6)
     assert y1 == pytest.approx(k.cy + k.fy * spec.position_m[2] / 20.0, rel=1e-6)  # road contact below the horizon
-    assert g.extra["visible_fraction"] == pytest.approx(1.0, abs=0.02)
-    assert g.extra["depth_m"] == pytest.approx(20.0)
+    assert g.image.visible_fraction == pytest.approx(1.0, abs=0.02)
+    assert g.image.depth_m == pytest.approx(20.0)
 
 
 def test_car_hidden_behind_a_nearer_truck(camera):
@@ -51,15 +51,15 @@ def test_car_hidden_behind_a_nearer_truck(camera):
     car = _vehicle("car", "car", 0.0, 15.0 + 12.0 + 5.0, cy)
     side = _vehicle("side", "car", 4.0, 30.0, cy)
     obs = {g.object_id: g for g in camera.observe([car, truck, side], Pose())}
-    assert obs["car"].extra["box_xyxy"] is not None
-    assert obs["car"].extra["visible_fraction"] < 0.02
-    assert obs["truck"].extra["visible_fraction"] > 0.98
-    assert obs["side"].extra["visible_fraction"] > 0.9  # the next lane is not behind the truck
+    assert obs["car"].image.box_xyxy is not None
+    assert obs["car"].image.visible_fraction < 0.02
+    assert obs["truck"].image.visible_fraction > 0.98
+    assert obs["side"].image.visible_fraction > 0.9  # the next lane is not behind the truck
 
 
 def test_vehicle_behind_the_camera_is_not_in_view(camera):
     (g,) = camera.observe([_vehicle("b", "car", 0.0, -10.0, camera.spec.position_m[1])], Pose())
-    assert g.extra["box_xyxy"] is None and g.extra["visible_fraction"] == 0.0
+    assert g.image.box_xyxy is None and g.image.visible_fraction == 0.0
 
 
 def test_rendered_frame_shows_the_vehicle_where_it_projects(camera):
@@ -69,7 +69,7 @@ def test_rendered_frame_shows_the_vehicle_where_it_projects(camera):
     frame = camera.render([obs], Pose(), t=0.0, lanes=3)
     img = frame.image
     assert img.shape == (480, 640, 3) and img.dtype == np.uint8
-    x0, y0, x1, y1 = (int(round(v)) for v in obs.extra["box_xyxy"])
+    x0, y0, x1, y1 = (int(round(v)) for v in obs.image.box_xyxy)
     inside = img[y0 + 3:y1 - 3, x0 + 3:x1 - 3].reshape(-1, 3).astype(float)
     # the truck's blue body dominates its box; just outside the box (above it) is sky, not blue
     blue = (inside[:, 2] > inside[:, 0] + 40).mean()
@@ -95,8 +95,8 @@ def test_highway_source_emits_truth_camera_frame_and_radar_scan(repo):
     truths = [r for r in recs if isinstance(r, GroundTruth)]
     assert len(frames) == 1 and len(scans) == 1 and truths
     assert frames[0].image.shape == (480, 640, 3) and frames[0].detections
-    hidden = next(g for g in truths if g.extra["staged"] == "hidden")
-    assert hidden.extra["visible_fraction"] < 0.05 and hidden.extra["radar_return"]
+    hidden = next(g for g in truths if g.staged == "hidden")
+    assert hidden.image.visible_fraction < 0.05 and hidden.radar.returns
     # the hidden car's echo is in the range profile: a peak near its range
-    i = int(np.argmin(np.abs(scans[0].range_bins_m - hidden.extra["radar_range_m"])))
+    i = int(np.argmin(np.abs(scans[0].range_bins_m - hidden.radar.range_m)))
     assert scans[0].profile[i - 2:i + 3].max() > 10 * np.median(scans[0].profile)

@@ -130,12 +130,12 @@ def test_highway_dataset_replays_as_a_source(highway_dataset):
         assert len({r.t for r in tick}) == 1
     assert {"GroundTruth", "CameraFrame", "RadarScan"} <= kinds
     truth = ds.ground_truth()
-    assert all(isinstance(g, GroundTruth) and "radar_range_m" in g.extra for g in truth)
+    assert all(isinstance(g, GroundTruth) and g.radar is not None and g.radar.range_m is not None for g in truth)
     scan = ds.radar_scans()[0]
     # every returning vehicle in the beam has a CFAR return within two range cells of its true range
     ranges = np.array([d.range_m for d in scan.detections])
-    for g in [g for g in truth if g.t == scan.t and g.extra["radar_return"] and g.extra["radar_range_m"] < 100]:
-        assert np.min(np.abs(ranges - g.extra["radar_range_m"])) < 0.3, g.object_id
+    for g in [g for g in truth if g.t == scan.t and g.radar.returns and g.radar.range_m < 100]:
+        assert np.min(np.abs(ranges - g.radar.range_m)) < 0.3, g.object_id
 
 
 def test_associate_on_a_generated_dataset_scores_against_truth(highway_dataset, capsys):

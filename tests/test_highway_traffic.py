@@ -70,14 +70,14 @@ def test_rig_frame_positions():
     tr = HighwayTraffic(_scenario(staged="car_behind_truck"))
     tr.reset(seed=2)
     truths = tr.step()
-    truck = next(g for g in truths if g.extra["staged"] == "occluder")
-    hidden = next(g for g in truths if g.extra["staged"] == "hidden")
+    truck = next(g for g in truths if g.staged == "occluder")
+    hidden = next(g for g in truths if g.staged == "hidden")
     assert abs(truck.position_rig_m[0]) < 0.5 and abs(hidden.position_rig_m[0]) < 0.5
     assert hidden.position_rig_m[1] > truck.position_rig_m[1] > 0
     ego_lane = tr.ego.lane_index[2]
     for g in truths:
-        if g.extra["lane"] >= 0 and g.extra["lane"] != ego_lane:
-            assert np.sign(g.position_rig_m[0]) == np.sign(g.extra["lane"] - ego_lane)
+        if g.lane >= 0 and g.lane != ego_lane:
+            assert np.sign(g.position_rig_m[0]) == np.sign(g.lane - ego_lane)
 
 
 @pytest.mark.parametrize("section,key,value,field", [

@@ -166,25 +166,25 @@ def test_ground_truth_visible_fraction_behind_an_occluder(client):
     cam.annotate({"target": target, "occluder": occ}, background=[floor])
     recs = cam.sample(client, 0.0, np.random.default_rng(7))
     g = {r.object_id: r for r in recs[1:]}
-    e = g["target"].extra
-    assert e["camera"] == "k"
-    assert e["visible_fraction"] == pytest.approx(0.5, abs=0.06)
-    assert e["occlusion"] == "partial" == occlusion_level(e["visible_fraction"])
-    x0, y0, x1, y1 = e["box_xyxy"]
-    vx0, vy0, vx1, vy1 = e["visible_box_xyxy"]
+    e = g["target"].image
+    assert e.camera == "k"
+    assert e.visible_fraction == pytest.approx(0.5, abs=0.06)
+    assert e.occlusion == "partial" == occlusion_level(e.visible_fraction)
+    x0, y0, x1, y1 = e.box_xyxy
+    vx0, vy0, vx1, vy1 = e.visible_box_xyxy
     assert x0 < vx0 and vx1 <= x1 + 1e-9 and y0 <= vy0 and vy1 <= y1
     # the full box is where the unoccluded target would be
     uv, _ = cam.project([[-0.3, 2.9, 0.6], [0.3, 2.9, 1.4]])
     assert x0 == pytest.approx(uv[0, 0], abs=1.5) and x1 == pytest.approx(uv[1, 0], abs=1.5)
-    assert e["xz_m"] == pytest.approx([0.0, 3.0], abs=1e-6)
-    assert g["occluder"].extra["visible_fraction"] == pytest.approx(1.0)
+    assert e.xz_m == pytest.approx((0.0, 3.0), abs=1e-6)
+    assert g["occluder"].image.visible_fraction == pytest.approx(1.0)
     # the silhouette pass put every body back
     assert p.getBasePositionAndOrientation(occ, physicsClientId=client)[0] == pytest.approx((-0.5, 1.5, 1.0))
     # fully hidden: visible fraction 0, full box still known
     p.resetBasePositionAndOrientation(occ, (0.0, 1.5, 1.0), (0, 0, 0, 1), physicsClientId=client)
-    e = cam.sample(client, 0.1, np.random.default_rng(7))[1].extra
-    assert e["visible_fraction"] == 0.0 and e["visible_box_xyxy"] is None and e["box_xyxy"] is not None
-    assert e["occlusion"] == "full"
+    e = cam.sample(client, 0.1, np.random.default_rng(7))[1].image
+    assert e.visible_fraction == 0.0 and e.visible_box_xyxy is None and e.box_xyxy is not None
+    assert e.occlusion == "full"
 
 
 def test_bad_camera_specs_are_input_errors():
@@ -216,9 +216,9 @@ def test_camera_as_extra_sensor_of_the_indoor_simulation():
             recs += tick
     frames = [r for r in recs if isinstance(r, RGBDFrame)]
     assert [f.t for f in frames] == pytest.approx([0.0, 1 / 15, 2 / 15])
-    truth = [r for r in recs if getattr(r, "extra", {}).get("camera") == "k"]
+    truth = [r for r in recs if getattr(r, "image", None) is not None and r.image.camera == "k"]
     assert len(truth) == 3
     for g, f in zip(truth, frames):
         # the person walks along x at 1 m/s, 2.5 m ahead
-        assert g.extra["xz_m"] == pytest.approx([f.t, 2.5], abs=0.01)
-        assert g.extra["visible_fraction"] == pytest.approx(1.0)
+        assert g.image.xz_m == pytest.approx([f.t, 2.5], abs=0.01)
+        assert g.image.visible_fraction == pytest.approx(1.0)

@@ -20,7 +20,7 @@ from sensors.formats.ptb import (
     write_ptb,
     xyxy_to_ptb,
 )
-from sensors.records import CameraIntrinsics, GroundTruth, Pose, RGBDFrame
+from sensors.records import CameraIntrinsics, GroundTruth, ImageTruth, Pose, RGBDFrame
 from sensors.rig import CameraSpec, Rig
 
 K = CameraIntrinsics.from_fov(48, 40, 1.23, 1.05)
@@ -144,9 +144,9 @@ def _dataset(tmp_path, occluded_first=False):
         for oid in ("target", "occluder"):
             truth.append(GroundTruth(t=f.t, object_id=oid, cls="person", position_m=(0.0, 3.0, 0.0), heading_rad=0.0,
                                      velocity_mps=(0.0, 0.0, 0.0), size_m=(0.3, 0.5, 1.8),
-                                     extra={"camera": "kinect", "visible_box_xyxy": list(vis) if vis else None,
-                                            "box_xyxy": [0.5, 0.5, 30.5, 35.5], "occlusion": occ,
-                                            "visible_fraction": 0.0 if vis is None else 0.7}))
+                                     image=ImageTruth(camera="kinect", visible_box_xyxy=tuple(vis) if vis else None,
+                                                      box_xyxy=(0.5, 0.5, 30.5, 35.5), occlusion=occ,
+                                                      visible_fraction=0.0 if vis is None else 0.7)))
     rig = Rig(name="r", camera=(CameraSpec(name="kinect", kind="rgbd", position_m=(0.0, 0.0, 1.0), width=48, height=40),))
     (tmp_path / "ds").mkdir(parents=True)
     write_dataset_files(tmp_path / "ds", DatasetContents(rig=rig, seed=0, truth=truth, rgbd=fr))

@@ -10,7 +10,7 @@ import pytest
 
 from sensors.formats.dataset import Dataset, DatasetContents, write_dataset_files
 from sensors.errors import InputError
-from sensors.records import CameraIntrinsics, GroundTruth, IRReading, Pose, RGBDFrame
+from sensors.records import CameraIntrinsics, GroundTruth, ImageTruth, IRReading, Pose, RGBDFrame
 from sensors.formats.rgbd import (
     RGBDStreamWriter,
     depth_to_mm,
@@ -59,7 +59,7 @@ def test_dataset_rgbd_stream_round_trip(tmp_path):
     fr = frames(3)
     truth = [GroundTruth(t=f.t, object_id="target", cls="person", position_m=(0.0, 3.0, 0.0), heading_rad=0.0,
                          velocity_mps=(0.0, 0.0, 0.0), size_m=(0.3, 0.5, 1.8),
-                         extra={"camera": "kinect", "box_xyxy": [1.5, 2.5, 10.5, 20.5]}) for f in fr]
+                         image=ImageTruth(camera="kinect", box_xyxy=(1.5, 2.5, 10.5, 20.5))) for f in fr]
     rig = Rig(name="r", ir_sensor=(IRSensorSpec(name="ir0", position_m=(0.0, 0.0, 0.7)),))
     ir = [IRReading(t=0.05, sensor="ir0", range_m=2.0, voltage_v=1.5)]
     write_dataset_files(tmp_path, DatasetContents(rig=rig, seed=1, ir=ir, truth=truth, rgbd=fr))
@@ -82,7 +82,7 @@ def test_dataset_rgbd_stream_round_trip(tmp_path):
         assert len({r.t for r in tick}) == 1
         kinds += [type(r).__name__ for r in tick]
     assert kinds.count("RGBDFrame") == 3 and kinds.count("GroundTruth") == 3 and kinds.count("IRReading") == 1
-    assert ds.ground_truth()[0].extra["box_xyxy"] == [1.5, 2.5, 10.5, 20.5]
+    assert ds.ground_truth()[0].image == ImageTruth(camera="kinect", box_xyxy=(1.5, 2.5, 10.5, 20.5))
     assert ds.ir_readings()[0].range_m == 2.0
 
 

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from sensors import InputError, IRReading, GroundTruth, Pose, Rig
+from sensors import GroundTruth, ImageTruth, InputError, IRReading, Pose, Rig
 from sensors.atomic import atomic_dir
 from sensors.formats.dataset import Dataset, DatasetContents, write_dataset_files
 from sensors.formats.irlog import format_ir_csv, read_ir_csv
@@ -126,7 +126,8 @@ def _contents(rig):
     truth = [
         GroundTruth(0.1 * k, "p1", "person", (0.1 * k, 2.0, 0.0), 0.0, (1.0, 0.0, 0.0), (0.26, 0.46, 1.75),
                     position_rig_m=(0.1 * k, 2.0, 0.0), bbox_min_m=(0, 1.8, 0), bbox_max_m=(0.5, 2.2, 1.75),
-                    extra={"visible_fraction": 0.5} if k == 2 else {})
+                    image=ImageTruth(visible_fraction=0.5) if k == 2 else None,
+                    extra={"note": "user key"} if k == 1 else {})
         for k in range(3)
     ]
     return DatasetContents(rig=rig, seed=7, scenario_text="x = 1\n", scenario={"x": 1}, ir=ir, truth=truth)
@@ -141,7 +142,8 @@ def test_dataset_round_trip_and_source(tmp_path, rig3):
     assert ds.rig == rig3 and ds.seed == 7
     assert ds.ir_readings() == contents.ir
     assert ds.ground_truth() == contents.truth
-    assert ds.ground_truth()[2].extra == {"visible_fraction": 0.5}
+    assert ds.ground_truth()[2].image == ImageTruth(visible_fraction=0.5) and ds.ground_truth()[2].extra == {}
+    assert ds.ground_truth()[1].extra == {"note": "user key"} and ds.ground_truth()[1].image is None
     recs = list(iter_records(ds))
     assert len(recs) == len(contents.ir) + len(contents.truth)
     assert [r.t for r in recs] == sorted(r.t for r in recs)

@@ -1,7 +1,10 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
 from algorithms.metrics import tracking as tm
+from sensors.records import ImageTruth
 def test_iou_and_centre_error():
     a = np.array([[0, 0, 10, 10], [0, 0, 10, 10], [0, 0, 10, 10]], float)
     b = np.array([[5, 0, 15, 10], [0, 0, 10, 10], [20, 20, 30, 30]], float)
@@ -47,10 +50,10 @@ def test_rmse_and_xz():
 def test_evaluate_scores_fully_occluded_frames_like_ptb():
     full = [0, 0, 10, 20]
     extras = [
-        {"box_xyxy": full, "visible_box_xyxy": full, "visible_fraction": 1.0, "xz_m": [0, 2]},
-        {"box_xyxy": full, "visible_box_xyxy": [0, 0, 3, 20], "visible_fraction": 0.05, "xz_m": [0, 2]},
-        {"box_xyxy": full, "visible_box_xyxy": None, "visible_fraction": 0.0, "xz_m": [0, 2]},
-        {"box_xyxy": full, "visible_box_xyxy": [0, 0, 5, 20], "visible_fraction": 0.5, "xz_m": [0, 2]},
+        ImageTruth(box_xyxy=full, visible_box_xyxy=full, visible_fraction=1.0, xz_m=(0, 2)),
+        ImageTruth(box_xyxy=full, visible_box_xyxy=(0, 0, 3, 20), visible_fraction=0.05, xz_m=(0, 2)),
+        ImageTruth(box_xyxy=full, visible_box_xyxy=None, visible_fraction=0.0, xz_m=(0, 2)),
+        ImageTruth(box_xyxy=full, visible_box_xyxy=(0, 0, 5, 20), visible_fraction=0.5, xz_m=(0, 2)),
     ]
     occ = [[[20, 0, 30, 20]], [[0, 0, 12, 22]], [[0, 0, 12, 22]], [[4, 0, 16, 22]]]
     says_occluded = [full, None, None, [0, 0, 5, 20]]
@@ -65,8 +68,9 @@ def test_evaluate_scores_fully_occluded_frames_like_ptb():
 
 
 def test_target_truth_box_best_of_full_and_visible():
-    e = {"box_xyxy": [0, 0, 10, 20], "visible_box_xyxy": [0, 0, 4, 20], "visible_fraction": 0.4}
-    assert tm.target_truth_box(e, pred=[0, 0, 4, 20]) == [0, 0, 4, 20]
-    assert tm.target_truth_box(e, pred=[0, 0, 10, 20]) == [0, 0, 10, 20]
-    assert tm.target_truth_box(e, prefer="full") == [0, 0, 10, 20]
-    assert tm.target_truth_box({**e, "visible_fraction": 0.05}) is None
+    e = ImageTruth(box_xyxy=(0, 0, 10, 20), visible_box_xyxy=(0, 0, 4, 20), visible_fraction=0.4)
+    assert tm.target_truth_box(e, pred=[0, 0, 4, 20]) == (0, 0, 4, 20)
+    assert tm.target_truth_box(e, pred=[0, 0, 10, 20]) == (0, 0, 10, 20)
+    assert tm.target_truth_box(e, prefer="full") == (0, 0, 10, 20)
+    assert tm.target_truth_box(dataclasses.replace(e, visible_fraction=0.05)) is None
+    assert tm.target_truth_box(None) is None

@@ -9,13 +9,14 @@ import pytest
 
 from algorithms.detection.hog import HOGVehicleDetector, TruthBoxDetector, box_iou, square_box
 from sensors.errors import InputError
-from sensors.records import GroundTruth
+from sensors.records import GroundTruth, ImageTruth
 
 
 def _truth(oid, box, vis=1.0, inside=1.0):
     return GroundTruth(t=0.0, object_id=oid, cls="car", position_m=(0.0, 0.0, 0.0), heading_rad=0.0,
                        velocity_mps=(0.0, 0.0, 0.0), size_m=(4.5, 1.8, 1.5),
-                       extra={"box_xyxy": box, "visible_fraction": vis, "in_image_fraction": inside})
+                       image=ImageTruth(box_xyxy=None if box is None else tuple(box), visible_fraction=vis,
+                                        in_image_fraction=inside))
 
 
 def test_truth_detector_noise_and_miss_statistics():
@@ -25,7 +26,7 @@ def test_truth_detector_noise_and_miss_statistics():
     for _ in range(60):
         dets, srcs = det.detect_with_sources(truths, (640, 480))
         kept += len(dets)
-        by_id = {t.object_id: np.array(t.extra["box_xyxy"]) for t in truths}
+        by_id = {t.object_id: np.array(t.image.box_xyxy) for t in truths}
         errs += [np.array(d.box_xyxy) - by_id[s] for d, s in zip(dets, srcs)]
     errs = np.array(errs)
     assert np.std(errs) == pytest.approx(2.0, rel=0.05)
@@ -83,9 +84,9 @@ def rendered():
 
 
 def _good(obs):
-    return [g for g in obs if g.extra["box_xyxy"] is not None and g.extra["visible_fraction"] > 0.8
-            and g.extra["in_image_fraction"] > 0.95 and max(g.extra["box_xyxy"][2] - g.extra["box_xyxy"][0],
-                                                             g.extra["box_xyxy"][3] - g.extra["box_xyxy"][1]) >= 24]
+    return [g for g in obs if g.image.box_xyxy is not None and g.image.visible_fraction > 0.8
+            and g.image.in_image_fraction > 0.95 and max(g.image.box_xyxy[2] - g.image.box_xyxy[0],
+                                                             g.image.box_xyxy[3] - g.image.box_xyxy[1]) >= 24]
 
 
 def test_hog_detector_finds_a_vehicle_in_a_rendered_frame(rendered, tmp_path):
@@ -93,9 +94,9 @@ def test_hog_detector_finds_a_vehicle_in_a_rendered_frame(rendered, tmp_path):
     rng = np.random.default_rng(0)
     pos, neg = [], []
     for img, obs in rendered[:-1]:
-        allb = np.array([square_box(g.extra["box_xyxy"]) for g in obs if g.extra["box_xyxy"] is not None]).reshape(-1, 4)
+        allb = np.array([square_box(g.image.box_xyxy) for g in obs if g.image.box_xyxy is not None]).reshape(-1, 4)
         for g in _good(obs):
-            c = det.crop_for_training(img, g.extra["box_xyxy"])
+            c = det.crop_for_training(img, g.image.box_xyxy)
             pos += [c, c[:, ::-1]]
         side = np.exp(rng.uniform(np.log(16), np.log(200), 40))
         xy = rng.uniform(0, 1, (40, 2)) * (np.array([640, 480]) - side[:, None] / 2)
@@ -110,7 +111,7 @@ def test_hog_detector_finds_a_vehicle_in_a_rendered_frame(rendered, tmp_path):
     assert targets, "the test frame needs a clearly visible vehicle"
     dets = det.detect(img)
     assert dets
-    iou = box_iou(np.array([d.box_xyxy for d in dets]), np.array([square_box(g.extra["box_xyxy"]) for g in targets]))
+    iou = box_iou(np.array([d.box_xyxy for d in dets]), np.array([square_box(g.image.box_xyxy) for g in targets]))
     assert iou.max() >= 0.4
     # model files are npz (no pickle) and round-trip exactly
     path = tmp_path / "hog.npz"
@@ -141,7 +142,7 @@ def test_box_regression_moves_jittered_windows_towards_the_true_box(rendered, tm
         crops, wins, boxes, imgs = [], [], [], []
         for img, obs in frames:
             for g in _good(obs):
-                x0, y0, x1, y1 = square_box(g.extra["box_xyxy"])
+                x0, y0, x1, y1 = square_box(g.image.box_xyxy)
                 side = x1 - x0
                 for _ in range(8):
                     s2 = side * np.exp(rng.uniform(np.log(0.85), np.log(1.18)))
@@ -149,7 +150,7 @@ def test_box_regression_moves_jittered_windows_towards_the_true_box(rendered, tm
                     w = (cx - s2 / 2, cy - s2 / 2, cx + s2 / 2, cy + s2 / 2)
                     crops.append(det.crop_for_training(img, w))
                     wins.append(w)
-                    boxes.append(g.extra["box_xyxy"])
+                    boxes.append(g.image.box_xyxy)
                     imgs.append(img)
         return crops, np.array(wins), np.array(boxes), imgs
 

@@ -71,7 +71,7 @@ def test_track_ptb_roundtrip(tmp_path):
 
     mod = experiments()["xz-occlusion"]
     frames, truth = occlusion_sequence(20, rng=np.random.default_rng(0))
-    boxes = [t[0].extra["box_xyxy"] if t[0].extra["visible_fraction"] >= 0.1 else None for t in truth]
+    boxes = [t[0].image.box_xyxy if t[0].image.visible_fraction >= 0.1 else None for t in truth]
     seq = write_ptb(tmp_path / "synth", frames, boxes)
     res = mod.track_ptb(seq, "xz")
     assert res["frames"] == 19 and len(res["boxes"]) == 19
@@ -89,7 +89,7 @@ def test_track_command_on_a_ptb_sequence(tmp_path, capsys):
     from sensors.formats.ptb import write_ptb
 
     frames, truth = occlusion_sequence(12, rng=np.random.default_rng(1))
-    boxes = [t[0].extra["box_xyxy"] if t[0].extra["visible_fraction"] >= 0.1 else None for t in truth]
+    boxes = [t[0].image.box_xyxy if t[0].image.visible_fraction >= 0.1 else None for t in truth]
     seq = write_ptb(tmp_path / "synth", frames, boxes)
     status, out, _ = run_cli(["track", seq, "--json"], capsys)
     res = json.loads(out)

@@ -78,37 +78,37 @@ def test_ground_truth_boxes_contain_the_projected_target():
     assert [f.t for f in frames] == pytest.approx([0.0, 66 / 30])
     assert all(isinstance(f, RGBDFrame) and f.depth_m.shape == (424, 512) for f in frames)
     tt = target_truth(truth)
-    assert len(tt) == 2 and all(g.extra["target"] for g in tt)
+    assert len(tt) == 2 and all(g.target for g in tt)
     assert {g.object_id for g in truth} == {"target", "occluder"}
     for f, g in zip(frames, tt):
         assert g.t == f.t
-        e = g.extra
-        x, y, z = e["camera_xyz_m"]
-        assert e["xz_m"] == [x, z] and 2.5 < z < 3.5
+        e = g.image
+        x, y, z = e.camera_xyz_m
+        assert e.xz_m == (x, z) and 2.5 < z < 3.5
         k = f.intrinsics
         u, v = k.fx * x / z + k.cx, k.fy * y / z + k.cy
-        assert _inside(e["box_xyxy"], u, v)
-        vb = e["visible_box_xyxy"]
-        assert e["box_xyxy"][0] <= vb[0] and vb[2] <= e["box_xyxy"][2] + 1e-9
+        assert _inside(e.box_xyxy, u, v)
+        vb = e.visible_box_xyxy
+        assert e.box_xyxy[0] <= vb[0] and vb[2] <= e.box_xyxy[2] + 1e-9
         # the ground-contact point projects near the bottom of the full box
         vbot = k.fy * (y + 0.5 * g.size_m[2]) / z + k.cy
-        assert abs(vbot - e["box_xyxy"][3]) < 15
-        if g.extra["occlusion"] == "none":  # depth pixels inside the box are the target's
+        assert abs(vbot - e.box_xyxy[3]) < 15
+        if g.image.occlusion == "none":  # depth pixels inside the box are the target's
             x0, y0, x1, y1 = (int(round(c + 0.5)) for c in vb)
             d = f.depth_m[y0:y1, x0:x1]
             assert abs(float(np.median(d[d > 0])) - z) < 0.3
-    assert tt[0].extra["visible_fraction"] == pytest.approx(1.0)
-    assert 0.2 < tt[1].extra["visible_fraction"] < 0.9  # the crossing: partial occlusion
-    assert tt[1].extra["occlusion"] == "partial"
+    assert tt[0].image.visible_fraction == pytest.approx(1.0)
+    assert 0.2 < tt[1].image.visible_fraction < 0.9  # the crossing: partial occlusion
+    assert tt[1].image.occlusion == "partial"
 
 
 def test_static_occluder_hides_the_target_completely():
     _, truth = run_xz_scenario("fig24_static_occluder", frames=[72], noise=False)
     g = target_truth(truth)[0]
-    assert g.extra["visible_fraction"] == 0.0 and g.extra["visible_box_xyxy"] is None
-    assert g.extra["box_xyxy"] is not None and g.extra["occlusion"] == "full"
+    assert g.image.visible_fraction == 0.0 and g.image.visible_box_xyxy is None
+    assert g.image.box_xyxy is not None and g.image.occlusion == "full"
     cab = [t for t in truth if t.object_id == "cabinet"][0]
-    assert cab.cls == "occluder" and cab.extra["visible_fraction"] == pytest.approx(1.0)
+    assert cab.cls == "occluder" and cab.image.visible_fraction == pytest.approx(1.0)
 
 
 def test_same_seed_same_frames_whatever_the_workers():
@@ -117,12 +117,12 @@ def test_same_seed_same_frames_whatever_the_workers():
     for x, y in zip(a, b):
         np.testing.assert_array_equal(x.depth_m, y.depth_m)
         np.testing.assert_array_equal(x.color, y.color)
-    assert [g.extra["box_xyxy"] for g in ta] == [g.extra["box_xyxy"] for g in tb]
+    assert [g.image.box_xyxy for g in ta] == [g.image.box_xyxy for g in tb]
     c, _ = run_xz_scenario("fig19_linear_walk", frames=[3], seed=6)
     assert not np.array_equal(a[0].depth_m, c[0].depth_m)
     (f, tr), = list(iter_xz_scenario("fig19_linear_walk", frames=[4], seed=5))
     np.testing.assert_array_equal(f.depth_m, a[1].depth_m)
-    assert tr[0].extra["box_xyxy"] == ta[1].extra["box_xyxy"]
+    assert tr[0].image.box_xyxy == ta[1].image.box_xyxy
 
 
 def test_generate_dataset(tmp_path):
@@ -133,7 +133,7 @@ def test_generate_dataset(tmp_path):
     assert [f.t for f in frames] == pytest.approx([0.0, 1 / 30, 2 / 30])
     assert frames[0].intrinsics.width == 512 and frames[0].extrinsics.position_m == pytest.approx((0.0, 0.0, 1.0))
     tt = target_truth(ds.ground_truth())
-    assert len(tt) == 3 and tt[0].extra["visible_fraction"] == pytest.approx(1.0)
+    assert len(tt) == 3 and tt[0].image.visible_fraction == pytest.approx(1.0)
     assert ds.manifest["scenario"]["scenario"]["name"] == "fig21_short_full"
     with pytest.raises(FileExistsError):
         generate_xz_dataset("fig21_short_full", out, frames=1, progress=False)

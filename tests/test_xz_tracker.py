@@ -61,7 +61,7 @@ def test_motion_model_keeps_speed_sign():
 
 # --- the tracker on a synthetic occlusion sequence ---------------------------------------------------
 def _run(frames, truth, **kw):
-    tr = XZTracker(seed=0, **kw).init(frames[0], truth[0][0].extra["box_xyxy"])
+    tr = XZTracker(seed=0, **kw).init(frames[0], truth[0][0].image.box_xyxy)
     return [tr.update(f) for f in frames[1:]]
 
 
@@ -73,32 +73,32 @@ def sequence():
 def test_tracker_keeps_target_through_full_occlusion(sequence):
     frames, truth = sequence
     out = _run(frames, truth)
-    vis = np.array([t[0].extra["visible_fraction"] for t in truth[1:]])
+    vis = np.array([t[0].image.visible_fraction for t in truth[1:]])
     assert (vis == 0).any() and (vis[-10:] > 0.99).all()         # the sequence has a full occlusion
     boxes = [o.box_xyxy for o in out]
-    gt = [t[0].extra["box_xyxy"] for t in truth[1:]]
+    gt = [t[0].image.box_xyxy for t in truth[1:]]
     for i in np.nonzero(vis >= 0.3)[0]:                        # visible frames: on the target
         best = max(tm.iou(np.array([boxes[i]]), np.array([gt[i]]))[0],
-                   tm.iou(np.array([boxes[i]]), np.array([truth[i + 1][0].extra["visible_box_xyxy"]]))[0])
+                   tm.iou(np.array([boxes[i]]), np.array([truth[i + 1][0].image.visible_box_xyxy]))[0])
         assert best > 0.5, (i, boxes[i], gt[i])
     for i in np.nonzero(vis == 0)[0]:                          # fully hidden: says so, no box
         assert boxes[i] is None and out[i].status in ("occluded", "lost")
     assert any(o.occluder_boxes for o in out)                  # an occluder track was started
-    occ = [[t[1].extra["box_xyxy"]] for t in truth[1:]]
+    occ = [[t[1].image.box_xyxy] for t in truth[1:]]
     tboxes = [None if v == 0 else g for v, g in zip(vis, gt)]
     assert tm.occluder_switches(boxes, tboxes, occ)[0] == 0
     assert out[-1].status == "tracking"
     xz = np.array(out[-1].xz_m)
-    assert np.hypot(*(xz - np.array(truth[-1][0].extra["xz_m"]) - [0, 0.1])) < 0.15
+    assert np.hypot(*(xz - np.array(truth[-1][0].image.xz_m) - [0, 0.1])) < 0.15
 
 
 def test_tracker_no_switch_to_occluder_dressed_alike():
     frames, truth = occlusion_sequence(60, rng=np.random.default_rng(2), same_colour=True)
     out = _run(frames, truth)
-    vis = [t[0].extra["visible_fraction"] for t in truth[1:]]
-    tboxes = [None if v < 0.1 else t[0].extra["box_xyxy"] for v, t in zip(vis, truth[1:])]
-    occ = [[t[1].extra["box_xyxy"]] for t in truth[1:]]
-    ev = tm.evaluate([o.box_xyxy for o in out], [o.xz_m for o in out], [t[0].extra for t in truth[1:]], occ)
+    vis = [t[0].image.visible_fraction for t in truth[1:]]
+    tboxes = [None if v < 0.1 else t[0].image.box_xyxy for v, t in zip(vis, truth[1:])]
+    occ = [[t[1].image.box_xyxy] for t in truth[1:]]
+    ev = tm.evaluate([o.box_xyxy for o in out], [o.xz_m for o in out], [t[0].image for t in truth[1:]], occ)
     assert ev["switches"] == 0 and ev["success"] >= 0.9
     assert tm.occluder_switches([o.box_xyxy for o in out], tboxes, occ)[0] == 0
 
@@ -109,7 +109,7 @@ def test_tracker_reports_lost_when_target_leaves():
     frames, truth = render_scene([p], 20, rng=np.random.default_rng(0))
     empty, _ = render_scene([], 20, rng=np.random.default_rng(0))
     seq = frames[:10] + empty[10:]
-    tr = XZTracker(seed=0, max_missed=3).init(seq[0], truth[0][0].extra["box_xyxy"])
+    tr = XZTracker(seed=0, max_missed=3).init(seq[0], truth[0][0].image.box_xyxy)
     out = [tr.update(f) for f in seq[1:]]
     assert all(o.status == "tracking" and o.box_xyxy is not None for o in out[:8])
     assert out[-1].status == "lost" and out[-1].box_xyxy is None and out[-1].xz_m is None

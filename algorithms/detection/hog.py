@@ -317,12 +317,12 @@ class TruthBoxDetector:
     vehicles showing less than this share of their silhouette are never detected
     (the occluded vehicle of Fig. 30(b)); ``min_in_image_fraction``: vehicles cut by
     the image border to less than this share of their silhouette
-    (``extra["in_image_fraction"]``) are not detected -- their boxes misstate their
+    (``image.in_image_fraction``) are not detected -- their boxes misstate their
     size; ``min_box_px``: vehicles whose box is
     smaller than this in both width and height are never detected (too far for an
     image detector; HOG's smallest window is 16 px); ``rng``: a ``numpy.random.Generator``.
-    The truth box is ``extra["box_xyxy"]`` of each :class:`GroundTruth`
-    (``None`` = not in view) and its visibility ``extra["visible_fraction"]``.
+    The truth box is ``image.box_xyxy`` of each :class:`GroundTruth`
+    (``None`` = not in view) and its visibility ``image.visible_fraction``.
     """
 
     def __init__(self, box_noise_px: float = 1.0, miss_rate: float = 0.0, false_alarm_rate: float = 0.0,
@@ -347,16 +347,17 @@ class TruthBoxDetector:
         """Detections and, for each, the ``object_id`` it came from (``None`` = false alarm).
         ``image_size`` is ``(width, height)`` in pixels."""
         w, h = image_size
-        cands = [g for g in truths if g.extra.get("box_xyxy") is not None
-                 and g.extra.get("visible_fraction", 1.0) >= self.min_visible_fraction
-                and g.extra.get("in_image_fraction", 1.0) >= self.min_in_image_fraction
-                and max(g.extra["box_xyxy"][2] - g.extra["box_xyxy"][0],
-                        g.extra["box_xyxy"][3] - g.extra["box_xyxy"][1]) >= self.min_box_px]
+        cands = [g for g in truths if g.image is not None and g.image.box_xyxy is not None
+                 and g.image.visible(1.0) >= self.min_visible_fraction
+                 and (1.0 if g.image.in_image_fraction is None else g.image.in_image_fraction)
+                 >= self.min_in_image_fraction
+                 and max(g.image.box_xyxy[2] - g.image.box_xyxy[0],
+                         g.image.box_xyxy[3] - g.image.box_xyxy[1]) >= self.min_box_px]
         n = len(cands)
         dets: list[Detection] = []
         srcs: list[str | None] = []
         if n:
-            boxes = np.array([g.extra["box_xyxy"] for g in cands], dtype=float)
+            boxes = np.array([g.image.box_xyxy for g in cands], dtype=float)
             keep = self.rng.random(n) >= self.miss_rate
             noisy = boxes + self.rng.normal(0.0, self.box_noise_px, size=boxes.shape)
             noisy[:, [0, 2]] = np.clip(noisy[:, [0, 2]], 0, w)

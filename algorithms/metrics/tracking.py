@@ -129,18 +129,21 @@ def occluder_switches(pred, target_truth, occluder_truths, min_iou: float = 0.3)
     return events, int(on.sum())
 
 
-def target_truth_box(extra: dict, full_occlusion_fraction: float = 0.1, prefer: str = "best", pred=None):
-    """The ground-truth box to score against, or None when the target is fully occluded.
+def target_truth_box(image, full_occlusion_fraction: float = 0.1, prefer: str = "best", pred=None):
+    """The ground-truth box to score against (from the target's :class:`sensors.ImageTruth`), or None when the
+    target is fully occluded or has no image truth.
 
     The target counts as fully occluded when ``visible_fraction < full_occlusion_fraction`` (or it has no
     visible box). ``prefer``: ``"full"`` (the amodal box), ``"visible"`` (Princeton: the visible part) or
     ``"best"`` (whichever of the two overlaps ``pred`` more: a tracker that outputs the whole person and one
     that outputs its visible part are both right).
     """
-    vf = extra.get("visible_fraction", 1.0)
-    vis = extra.get("visible_box_xyxy")
-    full = extra.get("box_xyxy")
-    if vf is None or vf < full_occlusion_fraction or (vis is None and full is None):
+    if image is None:
+        return None
+    vf = image.visible(1.0)
+    vis = image.visible_box_xyxy
+    full = image.box_xyxy
+    if vf < full_occlusion_fraction or (vis is None and full is None):
         return None
     if prefer == "full" or vis is None:
         return full
@@ -151,21 +154,21 @@ def target_truth_box(extra: dict, full_occlusion_fraction: float = 0.1, prefer: 
     return full if a >= b else vis
 
 
-def evaluate(pred_boxes, pred_xz, truth_extras, occluder_boxes, *, full_occlusion_fraction: float = 0.1,
+def evaluate(pred_boxes, pred_xz, truth_images, occluder_boxes, *, full_occlusion_fraction: float = 0.1,
              prefer: str = "best", success_threshold: float = 0.5, precision_px: float = 20.0,
              switch_min_iou: float = 0.3) -> dict:
     """All the metrics of one run.
 
     ``pred_boxes``/``pred_xz``: per frame, the tracker's box (px) / x-z (m) or None;
-    ``truth_extras``: per frame, the target's ``GroundTruth.extra`` dict
-    (``box_xyxy``, ``visible_box_xyxy``, ``visible_fraction``, ``xz_m``);
+    ``truth_images``: per frame, the target's :class:`sensors.ImageTruth` (``box_xyxy``,
+    ``visible_box_xyxy``, ``visible_fraction``, ``xz_m``; ``None`` = no truth);
     ``occluder_boxes``: per frame, a list of the other people's/occluders' boxes.
     """
-    tboxes = [target_truth_box(e, full_occlusion_fraction, prefer, p) for e, p in zip(truth_extras, pred_boxes)]
+    tboxes = [target_truth_box(e, full_occlusion_fraction, prefer, p) for e, p in zip(truth_images, pred_boxes)]
     r = ptb_overlap(as_boxes(pred_boxes), as_boxes(tboxes))
     P, T = as_boxes(pred_boxes), as_boxes(tboxes)
     ce = centre_error(P, T) if len(P) else np.zeros(0)
-    txz = [e.get("xz_m") if t is not None else None for e, t in zip(truth_extras, tboxes)]
+    txz = [e.xz_m if t is not None else None for e, t in zip(truth_images, tboxes)]
     xe = xz_error(pred_xz, txz) if len(P) else np.zeros(0)
     ev, fr = occluder_switches(pred_boxes, tboxes, occluder_boxes, switch_min_iou)
     hidden = ~np.isfinite(T).all(axis=1)

@@ -24,7 +24,7 @@ def xz_tracker_frame(n_frames: int = 90, repeats: int = 3) -> dict:
     from algorithms.tracking.xz.tracker import XZTracker
 
     frames, truth = occlusion_sequence(n_frames, rng=np.random.default_rng(0))
-    box0 = truth[0][0].extra["box_xyxy"]
+    box0 = truth[0][0].image.box_xyxy
     threads = cv2.getNumThreads()
     cv2.setNumThreads(1)
     try:

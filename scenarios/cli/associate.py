@@ -106,19 +106,19 @@ def _truth_owners(boxes: np.ndarray, truths, ranges: np.ndarray):
 
     from algorithms.detection.hog import box_iou
 
-    vis = [g for g in truths if g.extra.get("box_xyxy") is not None and g.extra.get("visible_fraction", 0.0) > 0]
+    vis = [g for g in truths if g.image is not None and g.image.box_xyxy is not None and g.image.visible() > 0]
     ids: list[str | None] = [None] * len(boxes)
     if vis and len(boxes):
-        iou = box_iou(boxes, np.array([g.extra["box_xyxy"] for g in vis], dtype=float))
+        iou = box_iou(boxes, np.array([g.image.box_xyxy for g in vis], dtype=float))
         rows, cols = scipy.optimize.linear_sum_assignment(-iou)
         for r, c in zip(rows, cols):
             if iou[r, c] >= 0.5:
                 ids[r] = vis[c].object_id
     # one-to-one: each returning vehicle owns the return nearest its true radar range, within RETURN_TOL_M
-    returning = [g for g in truths if g.extra.get("radar_return") and g.extra.get("radar_range_m") is not None]
+    returning = [g for g in truths if g.radar is not None and g.radar.returns and g.radar.range_m is not None]
     owner = {}
     if returning and ranges.size:
-        cost = np.abs(ranges[:, None] - np.array([g.extra["radar_range_m"] for g in returning])[None, :])
+        cost = np.abs(ranges[:, None] - np.array([g.radar.range_m for g in returning])[None, :])
         rows, cols = scipy.optimize.linear_sum_assignment(cost)
         owner = {returning[c].object_id: int(r) for r, c in zip(rows, cols) if cost[r, c] <= RETURN_TOL_M}
     want = [(-2 if i is None else owner.get(i, -1)) for i in ids]

@@ -44,7 +44,7 @@ def target_boxes(truth, times, target: str, camera: str, where: str) -> list:
 
     by_t = {}
     for g in truth:
-        if g.object_id == target and g.extra.get("camera", camera) == camera:
+        if g.object_id == target and (g.image is None or (g.image.camera or camera) == camera):
             by_t[round(g.t, 6)] = g
     if not by_t:
         raise InputError(where, "groundtruth.csv", f"no ground truth for target {target!r} seen by camera {camera!r}")
@@ -53,18 +53,18 @@ def target_boxes(truth, times, target: str, camera: str, where: str) -> list:
         g = by_t.get(round(t, 6))
         if g is None:
             raise InputError(where, "groundtruth.csv", f"no ground truth for {target!r} at the frame time t={t}")
-        boxes.append(None if _fully_occluded(g.extra) else g.extra.get("visible_box_xyxy"))
+        boxes.append(None if g.image is None or _fully_occluded(g.image) else g.image.visible_box_xyxy)
     return boxes
 
 
-def _fully_occluded(extra: dict) -> bool:
+def _fully_occluded(image) -> bool:
     """PTB marks a frame NaN when the target cannot be seen: out of view, nothing visible, or
     ``occlusion == "full"`` (visible fraction below ``sim.indoor.kinect.FULL_OCCLUSION_BELOW``)."""
-    if extra.get("visible_box_xyxy") is None:
+    if image.visible_box_xyxy is None:
         return True
-    if "occlusion" in extra:
-        return extra["occlusion"] in ("full", "out_of_view")
-    vf = extra.get("visible_fraction")
+    if image.occlusion is not None:
+        return image.occlusion in ("full", "out_of_view")
+    vf = image.visible_fraction
     return vf is not None and not math.isnan(float(vf)) and float(vf) <= 0.0
 
 

@@ -14,7 +14,6 @@ both are picked up when the parser is built.
 
 from __future__ import annotations
 
-import hashlib
 import importlib
 import json
 import os
@@ -105,13 +104,9 @@ def load_default_model(progress: bool = False):
 
 def _code_key() -> str:
     """A key that changes when the algorithm or the data generator changes."""
-    import algorithms.classification.ir_direction as a
-    import scenarios.experiments.ir_direction.data as d
+    from sensors.provenance import code_fingerprint
 
-    h = hashlib.sha256()
-    for mod in (a, d):
-        h.update(Path(mod.__file__).read_bytes())
-    return h.hexdigest()[:12]
+    return code_fingerprint("algorithms.classification.ir_direction", "scenarios.experiments.ir_direction.data")[:12]
 
 
 def _check_positive(value, name: str):

@@ -596,18 +596,10 @@ def plot_name(metric: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in metric) + ".png"
 
 
-def package_version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("depthfusion")
-    except Exception:  # not installed: running from a checkout
-        return "unknown"
-
-
 def write_outputs(sweep: Sweep, result: SweepResult, out: str | Path, *, overwrite: bool = False) -> list[Path]:
     """Write results.csv, summary.csv, sweep.json and one plot per metric into ``out``, atomically."""
     from sensors.atomic import atomic_dir
+    from sensors.provenance import package_version
 
     summary = summarise(sweep, result)
     meta = {

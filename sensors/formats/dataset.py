@@ -26,113 +26,22 @@ so a failed or interrupted run leaves no directory that looks complete.
 
 from __future__ import annotations
 
-import csv
 import heapq
-import io
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Iterator, Sequence
+from typing import Iterator
 
 from sensors.errors import InputError
+from sensors.formats.groundtruth import format_groundtruth_csv, read_groundtruth_csv
 from sensors.formats.irlog import IRLog, format_ir_csv, read_ir_csv
+from sensors.provenance import package_version
 from sensors.records import CameraFrame, GroundTruth, IRReading, RadarScan, RGBDFrame, Record
 from sensors.rig import Rig
-from sensors.validation import open_csv
+from sensors.source import SourceBase
 
 FORMAT = "depthfusion-dataset"
 FORMAT_VERSION = 1
-
-GT_COLUMNS = (
-    "t", "object_id", "class",
-    "x_m", "y_m", "z_m", "heading_rad", "vx_mps", "vy_mps", "vz_mps",
-    "length_m", "width_m", "height_m",
-    "rig_x_m", "rig_y_m", "rig_z_m",
-    "min_x_m", "min_y_m", "min_z_m", "max_x_m", "max_y_m", "max_z_m",
-    "extra",
-)
-
-
-def package_version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("depthfusion")
-    except Exception:  # running from a source tree that is not installed
-        return "0+unknown"
-
-
-def _f(x) -> str:
-    return "" if x is None or (isinstance(x, float) and math.isnan(x)) else repr(float(x))
-
-
-def _json_scalar(x):
-    """numpy scalars and arrays in a record's ``extra`` as plain JSON values."""
-    if hasattr(x, "tolist"):
-        return x.tolist()
-    raise TypeError(f"Object of type {type(x).__name__} is not JSON serializable")
-
-
-def format_groundtruth_csv(truth: Iterable[GroundTruth]) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(GT_COLUMNS)
-    for g in truth:
-        rig = g.position_rig_m or (None, None, None)
-        lo = g.bbox_min_m or (None, None, None)
-        hi = g.bbox_max_m or (None, None, None)
-        w.writerow([
-            repr(float(g.t)), g.object_id, g.cls,
-            *(_f(v) for v in g.position_m), _f(g.heading_rad), *(_f(v) for v in g.velocity_mps),
-            *(_f(v) for v in g.size_m), *(_f(v) for v in rig), *(_f(v) for v in lo), *(_f(v) for v in hi),
-            json.dumps(g.extra, sort_keys=True, separators=(",", ":"), default=_json_scalar) if g.extra else "",
-        ])
-    return buf.getvalue()
-
-
-def _triple(row: dict, names: Sequence[str], where: str, line: int):
-    vals = []
-    for n in names:
-        text = row[n].strip()
-        if text == "":
-            return None
-        try:
-            vals.append(float(text))
-        except ValueError:
-            raise InputError(where, f"line {line}: {n}", f"expected a number, got {text!r}") from None
-    return tuple(vals)
-
-
-def read_groundtruth_csv(path: str | Path) -> list[GroundTruth]:
-    path = Path(path)
-    where = str(path)
-    fh = open_csv(path)
-    out: list[GroundTruth] = []
-    with fh:
-        reader = csv.DictReader(fh)
-        missing = [c for c in GT_COLUMNS if c not in (reader.fieldnames or ())]
-        if missing:
-            raise InputError(where, "header", f"missing column {missing[0]!r}")
-        for line, row in enumerate(reader, start=2):
-            t = _triple(row, ("t",), where, line)
-            pos = _triple(row, ("x_m", "y_m", "z_m"), where, line)
-            if t is None or pos is None:
-                raise InputError(where, f"line {line}", "t, x_m, y_m and z_m are required")
-            heading = _triple(row, ("heading_rad",), where, line)
-            vel = _triple(row, ("vx_mps", "vy_mps", "vz_mps"), where, line) or (0.0, 0.0, 0.0)
-            size = _triple(row, ("length_m", "width_m", "height_m"), where, line) or (0.0, 0.0, 0.0)
-            extra = json.loads(row["extra"]) if row["extra"].strip() else {}
-            out.append(GroundTruth(
-                t=t[0], object_id=row["object_id"], cls=row["class"], position_m=pos,
-                heading_rad=heading[0] if heading else math.nan, velocity_mps=vel, size_m=size,
-                position_rig_m=_triple(row, ("rig_x_m", "rig_y_m", "rig_z_m"), where, line),
-                bbox_min_m=_triple(row, ("min_x_m", "min_y_m", "min_z_m"), where, line),
-                bbox_max_m=_triple(row, ("max_x_m", "max_y_m", "max_z_m"), where, line),
-                extra=extra,
-            ))
-    return out
-
 
 @dataclass
 class DatasetContents:
@@ -204,7 +113,7 @@ def write_dataset_files(directory: Path, contents: DatasetContents) -> None:
     (directory / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n", encoding="utf-8")
 
 
-class Dataset:
+class Dataset(SourceBase):
     """A dataset directory opened for reading; also a :class:`sensors.Source`.
 
     ``Dataset(path)`` validates the manifest; streams are read lazily.
@@ -341,3 +250,8 @@ class Dataset:
             tick.append(rec)
         self._pending = None
         return tick
+
+    def close(self) -> None:
+        """Forget the replay position (the files are read on demand, none is held open)."""
+        self._iter = None
+        self._pending = None

@@ -23,7 +23,7 @@ import math
 import cv2
 import numpy as np
 
-from sensors.records import CameraFrame, CameraIntrinsics, Detection, GroundTruth, Pose
+from sensors.records import CameraFrame, CameraIntrinsics, Detection, GroundTruth, ImageTruth, Pose
 from sensors.rig import CameraSpec
 from sim.highway.vehicles import CLASS_SPECS
 
@@ -96,7 +96,7 @@ class ForwardCamera:
         return uv, z
 
     def observe(self, truths: list[GroundTruth], ego_pose: Pose) -> list[GroundTruth]:
-        """The same records with camera truth added to ``extra``.
+        """The same records with this camera's :class:`sensors.ImageTruth` in ``image``:
 
         ``box_xyxy`` (pixel box of the projected 3-D box, clipped to the image, or
         ``None`` when the vehicle is not in view), ``visible_fraction`` (0..1: the share of
@@ -145,7 +145,6 @@ class ForwardCamera:
             vis_box[u, 3] = np.maximum.reduceat(ys_s, starts) + 1
         out = []
         for i, g in enumerate(truths):
-            extra = dict(g.extra)
             box = None
             frac = 0.0
             if ok[i]:
@@ -155,12 +154,12 @@ class ForwardCamera:
                 if cx1 > cx0 and cy1 > cy0:
                     box = (float(cx0), float(cy0), float(cx1), float(cy1))
                 frac = float(min(1.0, counts[i] / area[i])) if area[i] > 0 else 0.0
-            extra["box_xyxy"] = box
-            extra["visible_fraction"] = frac if box is not None else 0.0
-            extra["in_image_fraction"] = float(min(1.0, area[i] / full_area[i])) if full_area[i] > 0 else 0.0
-            extra["visible_box_xyxy"] = None if np.isnan(vis_box[i, 0]) else tuple(float(v) for v in vis_box[i])
-            extra["depth_m"] = float(np.min(z[i])) if ok[i] else float("nan")
-            out.append(dataclasses.replace(g, extra=extra))
+            image = ImageTruth(
+                camera=self.spec.name, box_xyxy=box, visible_fraction=frac if box is not None else 0.0,
+                in_image_fraction=float(min(1.0, area[i] / full_area[i])) if full_area[i] > 0 else 0.0,
+                visible_box_xyxy=None if np.isnan(vis_box[i, 0]) else tuple(float(v) for v in vis_box[i]),
+                depth_m=float(np.min(z[i])) if ok[i] else float("nan"))
+            out.append(dataclasses.replace(g, image=image))
         return out
 
     # --------------------------------------------------------------- rendering
@@ -184,8 +183,8 @@ class ForwardCamera:
 
 def detections_from_truth(truths: list[GroundTruth]) -> tuple[Detection, ...]:
     """Ground-truth image boxes (label = class) of the vehicles in view, for a frame's ``detections``."""
-    return tuple(Detection(tuple(g.extra["box_xyxy"]), 1.0, g.cls) for g in truths
-                 if g.extra.get("box_xyxy") is not None and g.extra.get("visible_fraction", 0.0) > 0.0)
+    return tuple(Detection(tuple(g.image.box_xyxy), 1.0, g.cls) for g in truths
+                 if g.image is not None and g.image.box_xyxy is not None and g.image.visible() > 0.0)
 
 
 # ---------------------------------------------------------------------------

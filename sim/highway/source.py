@@ -16,14 +16,15 @@ import math
 
 import numpy as np
 
-from sensors.records import Record
+from sensors.records import RadarTruth, Record
 from sensors.rig import Rig
+from sensors.source import SourceBase
 from sim.highway.camera import ForwardCamera, nearest_point_distance
 from sim.highway.config import HighwayScenario
 from sim.highway.traffic import HighwayTraffic
 
 
-class HighwaySource:
+class HighwaySource(SourceBase):
     """Traffic + forward camera + range-only radar; ``render`` draws camera images (~0.1-0.3 s each)."""
 
     def __init__(self, scenario: HighwayScenario, *, render: bool = True, detector=None):
@@ -54,12 +55,12 @@ class HighwaySource:
         rng_m, nearest = nearest_point_distance(obs, radar_world, return_points=True)
         rel = ego.inverse().apply(nearest) - np.asarray(self.radar_spec.position_m) if len(obs) else np.zeros((0, 3))
         az = np.arctan2(rel[:, 0], rel[:, 1]) - math.radians(self.radar_spec.yaw_deg) if len(obs) else np.zeros(0)
-        returns = np.array([bool(g.extra.get("radar_return", True)) for g in obs], dtype=bool) & (rng_m > 0.5)
+        returns = np.array([g.radar is None or g.radar.returns for g in obs], dtype=bool) & (rng_m > 0.5)
         out: list[Record] = []
         for g, r, a, ok in zip(obs, rng_m, az, returns):
-            extra = dict(g.extra, radar_range_m=float(r), radar_azimuth_rad=float(a))
-            extra["radar_return"] = bool(ok and abs(a) <= math.radians(self.radar.params.azimuth_fov_deg) / 2)
-            out.append(dataclasses.replace(g, extra=extra))
+            radar = RadarTruth(range_m=float(r), azimuth_rad=float(a),
+                               returns=bool(ok and abs(a) <= math.radians(self.radar.params.azimuth_fov_deg) / 2))
+            out.append(dataclasses.replace(g, radar=radar))
         t = self.traffic.t
         if self.render:
             out.append(self.camera.render(obs, ego, t, self.traffic.scenario.road.lanes))

@@ -18,7 +18,7 @@ import math
 import numpy as np
 from highway_env.road.road import Road, RoadNetwork
 
-from sensors.records import GroundTruth, Pose
+from sensors.records import GroundTruth, Pose, RadarTruth
 from sensors.rig import Rig
 from sim.highway.config import HighwayScenario
 from sim.highway.vehicles import CLASS_SPECS, VEHICLE_TYPES
@@ -196,6 +196,6 @@ class HighwayTraffic:
                 size_m=tuple(size[i].tolist()), position_rig_m=tuple(rig_pos[i].tolist()),
                 bbox_min_m=(float(pos[i, 0] - ext_x[i]), float(pos[i, 1] - ext_y[i]), 0.0),
                 bbox_max_m=(float(pos[i, 0] + ext_x[i]), float(pos[i, 1] + ext_y[i]), float(size[i, 2])),
-                extra={"lane": int(lane), "radar_return": bool(m["radar_return"]), "staged": m["staged"]},
+                lane=int(lane), staged=m["staged"], radar=RadarTruth(returns=bool(m["radar_return"])),
             ))
         return out

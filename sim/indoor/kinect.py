@@ -83,7 +83,7 @@ from typing import Mapping
 import numpy as np
 
 from sensors.errors import InputError
-from sensors.records import CameraIntrinsics, GroundTruth, Pose, RGBDFrame
+from sensors.records import CameraIntrinsics, GroundTruth, ImageTruth, Pose, RGBDFrame
 from sensors.rig import CameraSpec
 from sim._pybullet import p
 from sim.physics.lighting import LightingSchedule
@@ -308,10 +308,11 @@ class KinectCamera:
         ys, xs = np.nonzero(mask)
         if xs.size == 0:
             return None
-        return [float(xs.min() + u0 - 0.5), float(ys.min() + v0 - 0.5), float(xs.max() + u0 + 0.5), float(ys.max() + v0 + 0.5)]
+        return (float(xs.min() + u0 - 0.5), float(ys.min() + v0 - 0.5), float(xs.max() + u0 + 0.5), float(ys.max() + v0 + 0.5))
 
     def image_truth(self, client: int, body: int, render: Render) -> dict:
-        """Visible/full boxes, pixel counts and visible fraction of ``body`` in a raw render."""
+        """Visible/full boxes, pixel counts and visible fraction of ``body`` in a raw render
+        (keyword arguments of :class:`sensors.ImageTruth`)."""
         seg = render.seg
         W, H = self.intrinsics.width, self.intrinsics.height
         visible = seg == body
@@ -365,7 +366,7 @@ class KinectCamera:
 
     def ground_truth(self, client: int, t: float, object_id: str, body: int, render: Render, cls: str = "person",
                      velocity_mps=None, heading_rad: float | None = None) -> GroundTruth:
-        """A :class:`GroundTruth` for ``body`` with the image truth of this camera in ``extra``."""
+        """A :class:`GroundTruth` for ``body`` with the image truth of this camera in ``image``."""
         pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=client)
         lo, hi = _body_aabb(client, body)
         centre = np.array([pos[0], pos[1], 0.5 * (lo[2] + hi[2])])
@@ -379,14 +380,14 @@ class KinectCamera:
         self._last[object_id] = (float(t), pos_np)
         if heading_rad is None:
             heading_rad = float(p.getEulerFromQuaternion(orn)[2])
-        extra = {"camera": self.name, **self.image_truth(client, body, render),
-                 "xz_m": [float(xyz_c[0]), float(xyz_c[2])], "camera_xyz_m": [float(v) for v in xyz_c]}
+        image = ImageTruth(camera=self.name, **self.image_truth(client, body, render),
+                           xz_m=(float(xyz_c[0]), float(xyz_c[2])), camera_xyz_m=tuple(float(v) for v in xyz_c))
         rig_xyz = self.rig_pose.inverse().apply(pos_np)
         return GroundTruth(
             t=float(t), object_id=object_id, cls=cls, position_m=tuple(float(v) for v in pos_np),
             heading_rad=float(heading_rad), velocity_mps=tuple(float(v) for v in np.asarray(velocity_mps, dtype=float)),
             size_m=tuple(float(v) for v in (hi - lo)), position_rig_m=tuple(float(v) for v in rig_xyz),
-            bbox_min_m=tuple(float(v) for v in lo), bbox_max_m=tuple(float(v) for v in hi), extra=extra,
+            bbox_min_m=tuple(float(v) for v in lo), bbox_max_m=tuple(float(v) for v in hi), image=image,
         )
 
 

@@ -24,6 +24,7 @@ same bit for bit whatever the number of worker processes.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Sequence
 
 import numpy as np
@@ -113,9 +114,7 @@ class RGBDRenderer:
             elif human is None:
                 kw = {"velocity_mps": (0.0, 0.0, 0.0)}
             g = self.cam.ground_truth(self.client, t, oid, body, r, cls, **kw)
-            g.extra["target"] = oid == TARGET_ID
-            g.extra["frame"] = int(index)
-            truth.append(g)
+            truth.append(dataclasses.replace(g, target=oid == TARGET_ID, frame=int(index)))
         return frame, truth
 
 

@@ -36,6 +36,7 @@ import numpy as np
 
 from sensors.records import GroundTruth, IRReading, Record
 from sensors.rig import Rig
+from sensors.source import SourceBase
 from sim._pybullet import p
 from sim.indoor.config import IndoorScenario
 from sim.indoor.scene import Scene
@@ -54,7 +55,7 @@ class SimSensor(Protocol):
     def sample(self, client: int, t: float, rng: np.random.Generator) -> list[Record]: ...
 
 
-class IndoorSimulation:
+class IndoorSimulation(SourceBase):
     """A PyBullet indoor scene with walking people, sampled by the rig's IR array
     (and any ``extra_sensors``); implements :class:`sensors.source.Source`.
 
@@ -145,9 +146,8 @@ class IndoorSimulation:
             x, y = float(pos[0]), float(pos[1])
             rig_xyz = tuple(m[i][0] * x + m[i][1] * y + m[i][3] for i in range(3))
             share = self.ir.weight_of(h.body)
-            extra = {"distance_walked_m": round(float(dist), 6)}
-            if share.any():
-                extra["ir_share"] = {n: round(w, 4) for n, w in zip(self.ir.names, share.tolist()) if w > 0}
+            ir_share = ({n: round(w, 4) for n, w in zip(self.ir.names, share.tolist()) if w > 0}
+                        if share.any() else None)
             out.append(GroundTruth(
                 t=float(t),
                 object_id=h.id,
@@ -159,7 +159,8 @@ class IndoorSimulation:
                 position_rig_m=rig_xyz,
                 bbox_min_m=lo,
                 bbox_max_m=hi,
-                extra=extra,
+                ir_share=ir_share,
+                distance_walked_m=round(float(dist), 6),
             ))
         return out
 
@@ -176,12 +177,6 @@ class IndoorSimulation:
                 p.disconnect(physicsClientId=self.client)
             except Exception:  # already gone (e.g. interpreter shutdown)
                 pass
-
-    def __enter__(self) -> "IndoorSimulation":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
 
     def __del__(self):  # pragma: no cover - best effort
         try:

@@ -6,8 +6,7 @@ are fronto-parallel boxes (two colours: shirt above, trousers below) moving on
 straight lines in the camera's x-z plane; the nearest surface wins. Depth gets
 Gaussian noise growing with z^2 and is quantised to 1 mm. Ground truth per
 frame and object: the full image box, the visible box, the visible fraction
-and the x-z position, with the same keys as the simulator's
-``GroundTruth.extra``.
+and the x-z position, as the simulator's :class:`sensors.ImageTruth`.
 
 Coordinates: camera optical frame (x right, y down, z forward), metres.
 """
@@ -19,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sensors.records import CameraIntrinsics, GroundTruth, Pose, RGBDFrame
+from sensors.records import CameraIntrinsics, GroundTruth, ImageTruth, Pose, RGBDFrame
 
 KINECT = CameraIntrinsics.from_fov(512, 424, math.radians(70.6), math.radians(60.0))
 
@@ -111,13 +110,14 @@ def render_scene(people: list[SynthPerson], n_frames: int, *, fps: float = 30.0,
             frac = float(min(1.0, n_vis / area)) if area > 0 else 0.0
             if n_vis:
                 ys, xs = np.nonzero(mine)
-                vis = [float(xs.min()), float(ys.min()), float(xs.max() + 1), float(ys.max() + 1)]
+                vis = (float(xs.min()), float(ys.min()), float(xs.max() + 1), float(ys.max() + 1))
             else:
                 vis = None
             gts.append(GroundTruth(t=t, object_id=p.object_id, cls="person", position_m=(x, z, 0.0), heading_rad=0.0,
                                    velocity_mps=(p.vx, p.vz, 0.0), size_m=(p.width_m, p.width_m, p.height_m),
-                                   extra={"camera": "kinect", "box_xyxy": [cu0, cv0, cu1, cv1],
-                                          "visible_box_xyxy": vis, "visible_fraction": frac, "xz_m": [x, z]}))
+                                   image=ImageTruth(camera="kinect", box_xyxy=(float(cu0), float(cv0), float(cu1),
+                                                                               float(cv1)),
+                                                    visible_box_xyxy=vis, visible_fraction=frac, xz_m=(x, z))))
         frames_gt = gts
         truth.append(frames_gt)
     return frames, truth

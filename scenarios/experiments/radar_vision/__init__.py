@@ -315,7 +315,7 @@ class _Simulator:
         """``(ids, ranges_m, azimuth_rad, rcs_m2)`` of vehicles that return (radar_return True)."""
         from sim.highway.camera import nearest_point_distance
 
-        ret = [g for g in truths if g.extra.get("radar_return", True)]
+        ret = [g for g in truths if (g.radar is None or g.radar.returns)]
         if not ret:
             return [], np.zeros(0), np.zeros(0), np.zeros(0)
         radar_world = ego.apply(np.asarray(self.radar_spec.position_m))
@@ -356,7 +356,7 @@ def calibrate(sim: _Simulator, rng: np.random.Generator, box_convention=None) ->
                         heading_rad=math.pi / 2, velocity_mps=(0.0, 0.0, 0.0),
                         size_m=(spec.length_m, spec.width_m, spec.height_m))
         (obs,) = sim.camera.observe([g], ego)
-        box = np.array(obs.extra["box_xyxy"]) + rng.normal(0.0, 0.5, 4)
+        box = np.array(obs.image.box_xyxy) + rng.normal(0.0, 0.5, 4)
         if box_convention is not None:
             box = np.array(box_convention(box))
         sizes.append(float((box[2] - box[0]) * (box[3] - box[1])))
@@ -571,7 +571,7 @@ def score_scene(scene: Scene, boxes: np.ndarray, sources: list[str | None], size
     tally.detected = sum(s is not None for s in sources)
     tally.false_alarm_dets = sum(s is None for s in sources)
     tally.extra_returns = len(extra)
-    staged = [i for i, s in enumerate(sources) if s is not None and truth_by_id[s].extra.get("staged") in
+    staged = [i for i, s in enumerate(sources) if s is not None and truth_by_id[s].staged in
               ("near_car", "far_big")]
     tally.staged_total = len(staged)
     assocs = {}
@@ -787,7 +787,7 @@ def _interesting(scene: Scene, srcs, tally: _Tally) -> bool:
     if scene.scene_type == "mixed_cars_trucks":
         return tally.staged_total == 2 and n >= 3
     if scene.scene_type == "occluded_vehicle":
-        hidden = [g for g in scene.truths if g.extra.get("staged") == "hidden"]
+        hidden = [g for g in scene.truths if g.staged == "hidden"]
         return bool(hidden) and hidden[0].object_id in scene.radar_ids and n >= 2
     return n >= 3
 
@@ -801,11 +801,11 @@ def hog_training_set(sim: _Simulator, detector, n_episodes: int, rng: np.random.
     for st in _progress(types, len(types), "hog training frames", progress):
         scene = sim.next_scene(st)
         frames.append(scene)
-        boxes = [g.extra["box_xyxy"] for g in scene.truths if g.extra["box_xyxy"] is not None]
+        boxes = [g.image.box_xyxy for g in scene.truths if g.image.box_xyxy is not None]
         allb = np.array([square_box(b) for b in boxes]).reshape(-1, 4)
         for g in scene.truths:
-            b = g.extra["box_xyxy"]
-            if b is None or g.extra["visible_fraction"] < 0.8 or max(b[2] - b[0], b[3] - b[1]) < 14:
+            b = g.image.box_xyxy
+            if b is None or g.image.visible_fraction < 0.8 or max(b[2] - b[0], b[3] - b[1]) < 14:
                 continue
             c = detector.crop_for_training(scene.image, b)
             pos += [c, np.ascontiguousarray(c[:, ::-1])]
@@ -828,8 +828,8 @@ def _fit_box_regressor(det, frames: list[Scene], rng: np.random.Generator, per_v
     crops, windows, boxes = [], [], []
     for scene in frames:
         for g in scene.truths:
-            b = g.extra["box_xyxy"]
-            if b is None or g.extra["visible_fraction"] < 0.8 or max(b[2] - b[0], b[3] - b[1]) < 14:
+            b = g.image.box_xyxy
+            if b is None or g.image.visible_fraction < 0.8 or max(b[2] - b[0], b[3] - b[1]) < 14:
                 continue
             x0, y0, x1, y1 = square_box(b)
             side = x1 - x0
@@ -848,10 +848,10 @@ def _match_detections(boxes: np.ndarray, truths: list[GroundTruth], min_iou: flo
     """Source vehicle of each detection box (IoU >= ``min_iou`` with its square truth box, one-to-one)."""
     from algorithms.detection.hog import box_iou, square_box
 
-    vis = [g for g in truths if g.extra["box_xyxy"] is not None and g.extra["visible_fraction"] >= 0.3]
+    vis = [g for g in truths if g.image.box_xyxy is not None and g.image.visible_fraction >= 0.3]
     srcs: list[str | None] = [None] * len(boxes)
     if vis and len(boxes):
-        iou = box_iou(boxes, np.array([square_box(g.extra["box_xyxy"]) for g in vis]))
+        iou = box_iou(boxes, np.array([square_box(g.image.box_xyxy) for g in vis]))
         rows, cols = scipy.optimize.linear_sum_assignment(-iou)
         for r, c in zip(rows, cols):
             if iou[r, c] >= min_iou:
@@ -863,8 +863,8 @@ def _detectable(truths: list[GroundTruth]) -> set[str]:
     """Vehicles a detector should find: at least half visible and half inside the image, >= 16 px."""
     out = set()
     for g in truths:
-        b = g.extra["box_xyxy"]
-        if (b is not None and g.extra["visible_fraction"] >= 0.5 and g.extra.get("in_image_fraction", 1.0) >= 0.5
+        b = g.image.box_xyxy
+        if (b is not None and g.image.visible_fraction >= 0.5 and (1.0 if g.image.in_image_fraction is None else g.image.in_image_fraction) >= 0.5
                 and max(b[2] - b[0], b[3] - b[1]) >= 16):
             out.add(g.object_id)
     return out
@@ -914,8 +914,8 @@ def run_hog(n_scenes: int, seed: int, *, cfar="os", progress=False, train_episod
     hard: list = []
     for _round in range(2):
         for scene in train_frames[_round::3]:
-            allb = np.array([square_box(g.extra["box_xyxy"]) for g in scene.truths
-                             if g.extra["box_xyxy"] is not None]).reshape(-1, 4)
+            allb = np.array([square_box(g.image.box_xyxy) for g in scene.truths
+                             if g.image.box_xyxy is not None]).reshape(-1, 4)
             boxes, scores = det.score_windows(scene.image)
             cand = boxes[scores > -0.25]
             if allb.size and len(cand):
@@ -968,7 +968,7 @@ def run_hog(n_scenes: int, seed: int, *, cfar="os", progress=False, train_episod
         windows, boxes, srcs = boxes_of(scene)
         t_detect += time.perf_counter() - t1
         dets = windows
-        truth_box = {g.object_id: g.extra["box_xyxy"] for g in scene.truths}
+        truth_box = {g.object_id: g.image.box_xyxy for g in scene.truths}
         for i, s_ in enumerate(srcs):
             if s_ is not None:
                 bottom_err["window"].append(abs(windows[i, 3] - truth_box[s_][3]))
@@ -1770,8 +1770,8 @@ def _annotate(ax, img, scene: Scene, boxes, srcs, info, method: str) -> None:
                 bbox=dict(facecolor="black", alpha=0.5, pad=0.5, lw=0))
     detected = {s for s in srcs if s is not None}
     for g in scene.truths:
-        b = g.extra.get("box_xyxy")
-        if b is None or g.object_id in detected or g.extra["depth_m"] > 150:
+        b = g.image.box_xyxy
+        if b is None or g.object_id in detected or g.image.depth_m > 150:
             continue
         if g.object_id in scene.radar_ids:
             ax.add_patch(mpatches.Rectangle((b[0], b[1]), b[2] - b[0], b[3] - b[1], fill=False, ec="magenta",

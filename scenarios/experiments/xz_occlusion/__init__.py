@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sensors.records import ImageTruth
+
 NAME = "xz-occlusion"
 HELP = "§3 x-z occlusion tracker vs x-y colour PF and OpenCV MIL on the Figs. 19-25 scenarios"
 ORDER = 50
@@ -95,7 +97,7 @@ def dataset_for(path: Path, seed: int, root: Path = DEFAULT_ROOT, workers: int =
 
 
 def load_sequence(ds_dir: Path, frames: int | None = None):
-    """``(frames, per-frame {object_id: extra})`` of a cached dataset."""
+    """``(frames, per-frame {object_id: ImageTruth})`` of a cached dataset."""
     from sensors.formats.dataset import Dataset
 
     ds = Dataset(ds_dir)
@@ -106,14 +108,14 @@ def load_sequence(ds_dir: Path, frames: int | None = None):
             break
     by_t: dict[float, dict] = {}
     for g in ds.ground_truth():
-        by_t.setdefault(round(g.t, 6), {})[g.object_id] = g.extra
+        by_t.setdefault(round(g.t, 6), {})[g.object_id] = g.image
     truth = [by_t.get(round(f.t, 6), {}) for f in fr]
     return fr, truth
 
 
 def start_frame(truth, target: str = "target") -> int:
     """First frame where the target is fully in view (visible fraction >= 0.95; else the most visible)."""
-    vf = np.array([(t.get(target) or {}).get("visible_fraction") or 0.0 for t in truth])
+    vf = np.array([t[target].visible(0.0) if t.get(target) is not None else 0.0 for t in truth])
     full = np.nonzero(vf >= 0.95)[0]
     return int(full[0]) if full.size else int(np.argmax(vf))
 
@@ -124,16 +126,16 @@ def run_tracker(name: str, frames, truth, seed: int, target: str = "target") -> 
 
     k0 = start_frame(truth, target)
     tr = make_tracker(name, seed)
-    tr.init(frames[k0], truth[k0][target]["box_xyxy"])
+    tr.init(frames[k0], truth[k0][target].box_xyxy)
     outs = []
     t0 = time.perf_counter()
     for f in frames[k0 + 1:]:
         outs.append(tr.update(f))
     elapsed = time.perf_counter() - t0
-    extras = [t.get(target, {"visible_fraction": 0.0}) for t in truth[k0 + 1:]]
-    occ = [[e["box_xyxy"] for oid, e in t.items() if oid != target and e.get("box_xyxy") is not None]
+    images = [t.get(target) for t in truth[k0 + 1:]]
+    occ = [[e.box_xyxy for oid, e in t.items() if oid != target and e is not None and e.box_xyxy is not None]
            for t in truth[k0 + 1:]]
-    ev = evaluate([o.box_xyxy for o in outs], [o.xz_m for o in outs], extras, occ,
+    ev = evaluate([o.box_xyxy for o in outs], [o.xz_m for o in outs], images, occ,
                   full_occlusion_fraction=FULL_OCCLUSION_FRACTION)
     rnd = lambda v, d: None if v is None else round(float(v), d)
     ev["overlap"] = [rnd(v, 4) for v in ev["overlap"]]
@@ -205,11 +207,11 @@ def run(args, progress: bool = True) -> dict:
                 per[name] = {k: ev[k] for k in ("overlap", "centre_error_px", "xz_error_m", "boxes", "status",
                                                 "occluder_boxes", "start_frame")}
                 bar.update(1)
-            tgt = [t.get("target", {}) for t in truth]
-            per["truth"] = {"box_xyxy": [e.get("box_xyxy") for e in tgt],
-                            "visible_fraction": [e.get("visible_fraction") for e in tgt],
-                            "occluders": [[e["box_xyxy"] for oid, e in t.items() if oid != "target"
-                                           and e.get("box_xyxy") is not None] for t in truth],
+            tgt = [t.get("target") or ImageTruth() for t in truth]
+            per["truth"] = {"box_xyxy": [e.box_xyxy for e in tgt],
+                            "visible_fraction": [e.visible_fraction for e in tgt],
+                            "occluders": [[e.box_xyxy for oid, e in t.items() if oid != "target"
+                                           and e is not None and e.box_xyxy is not None] for t in truth],
                             "dataset": str(ds)}
             out["scenarios"][p.stem] = res
             out["per_frame"][p.stem] = per
