@@ -1,114 +1,21 @@
 """The one particle-filter core of depthfusion: predict, weight, resample, estimate.
 
-Every tracker of the project is this core plus a *motion model* and a
-*likelihood* (Stone Soup's split: predictor, updater, resampler). Particles
-are an ``(N, D)`` float array whose columns the motion model defines (for
-example ``[x, vx, y, vy]`` in m and m/s); weights are kept as log-weights so
-that sharp likelihoods never underflow. Everything is vectorised over
-particles.
-
-Resamplers (each returns ``N`` indices into the particle array):
-
-* :func:`multinomial_resample` -- i.i.d. draws, the textbook baseline;
-* :func:`systematic_resample` -- one uniform offset, lowest variance in practice;
-* :func:`stratified_resample` -- one uniform draw per stratum;
-* :func:`residual_resample` -- ``floor(N w_i)`` deterministic copies, the rest
-  drawn from the *normalised* residuals ``N w_i - floor(N w_i)``. (FilterPy's
-  version draws from unnormalised ``w_i - floor(N w_i)/N`` residuals through
-  a cumulative sum that does not end at one, which biases it; this one does not.)
+Every tracker of the project is this core plus a *motion model*
+(:mod:`algorithms.filters.motion`) and a *likelihood*
+(:mod:`algorithms.filters.likelihoods`) -- Stone Soup's split into predictor,
+updater and resampler (:mod:`algorithms.filters.resampling`). Particles are an
+``(N, D)`` float array whose columns the motion model defines; weights are
+kept as log-weights so that sharp likelihoods never underflow. Everything is
+vectorised over particles. Trackers drive the filter through its methods only.
 """
 
 from __future__ import annotations
 
-from typing import Callable, Protocol
-
 import numpy as np
 
+from algorithms.filters.base import Likelihood, MotionModel
+from algorithms.filters.resampling import RESAMPLERS, effective_sample_size, log_normalise
 
-class MotionModel(Protocol):
-    def propagate(self, particles: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
-        """Move ``(N, D)`` particles forward by ``dt`` seconds (may update in place)."""
-        ...
-
-
-class Likelihood(Protocol):
-    def log_likelihood(self, particles: np.ndarray, observation) -> np.ndarray:
-        """``(N,)`` log p(observation | particle), up to a constant."""
-        ...
-
-
-# --- resampling ---------------------------------------------------------------
-
-def _normalised(weights: np.ndarray) -> np.ndarray:
-    w = np.asarray(weights, dtype=float)
-    total = w.sum()
-    if not np.isfinite(total) or total <= 0:
-        raise ValueError("weights must be finite, non-negative and not all zero")
-    return w / total
-
-
-def _search(cumulative: np.ndarray, positions: np.ndarray) -> np.ndarray:
-    idx = np.searchsorted(cumulative, positions, side="right")
-    return np.minimum(idx, len(cumulative) - 1)
-
-
-def multinomial_resample(weights, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
-    w = _normalised(weights)
-    n = len(w) if n is None else n
-    return _search(np.cumsum(w), rng.random(n))
-
-
-def systematic_resample(weights, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
-    w = _normalised(weights)
-    n = len(w) if n is None else n
-    positions = (rng.random() + np.arange(n)) / n
-    return _search(np.cumsum(w), positions)
-
-
-def stratified_resample(weights, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
-    w = _normalised(weights)
-    n = len(w) if n is None else n
-    positions = (rng.random(n) + np.arange(n)) / n
-    return _search(np.cumsum(w), positions)
-
-
-def residual_resample(weights, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
-    w = _normalised(weights)
-    n = len(w) if n is None else n
-    scaled = n * w
-    copies = np.floor(scaled).astype(np.int64)
-    deterministic = np.repeat(np.arange(len(w)), copies)
-    remaining = n - int(copies.sum())
-    if remaining == 0:
-        return deterministic
-    residual = scaled - copies
-    drawn = multinomial_resample(residual, rng, remaining)
-    return np.concatenate([deterministic, drawn])
-
-
-RESAMPLERS: dict[str, Callable] = {
-    "multinomial": multinomial_resample,
-    "systematic": systematic_resample,
-    "stratified": stratified_resample,
-    "residual": residual_resample,
-}
-
-
-def effective_sample_size(weights) -> float:
-    """Kish's ESS, ``1 / sum(w_i^2)`` of the normalised weights (between 1 and N)."""
-    w = _normalised(weights)
-    return float(1.0 / np.dot(w, w))
-
-
-def log_normalise(log_w: np.ndarray) -> np.ndarray:
-    """Shift log-weights so that ``sum(exp(log_w)) == 1`` (log-sum-exp)."""
-    m = np.max(log_w)
-    if not np.isfinite(m):
-        return np.full_like(log_w, -np.log(len(log_w)))
-    return log_w - (m + np.log(np.sum(np.exp(log_w - m))))
-
-
-# --- the filter -----------------------------------------------------------------
 
 class ParticleFilter:
     """A bootstrap particle filter over ``(N, D)`` particles.
@@ -200,40 +107,3 @@ class ParticleFilter:
         self.update(observation)
         self.resample()
         return self.estimate()
-
-
-# --- reusable models ------------------------------------------------------------
-
-class ConstantVelocity:
-    """``[x, vx, y, vy, ...]`` constant-velocity model with white acceleration noise.
-
-    ``accel_std`` (m/s^2) per axis; the state holds (position, velocity) pairs.
-    """
-
-    def __init__(self, accel_std=0.5):
-        self.accel_std = accel_std
-
-    def propagate(self, particles, dt, rng):
-        p = particles
-        n_axes = p.shape[1] // 2
-        a = np.broadcast_to(np.asarray(self.accel_std, dtype=float), (n_axes,)) * rng.standard_normal((p.shape[0], n_axes))
-        pos, vel = p[:, 0::2], p[:, 1::2]
-        pos += vel * dt + 0.5 * a * dt * dt
-        vel += a * dt
-        return p
-
-
-class GaussianPositionLikelihood:
-    """Gaussian likelihood of an observed position over given state columns.
-
-    ``columns`` index the particle state (e.g. ``(0, 2)`` for x and y);
-    ``std`` is the measurement standard deviation (m) per column.
-    """
-
-    def __init__(self, columns=(0, 2), std=0.1):
-        self.columns = tuple(columns)
-        self.std = std
-
-    def log_likelihood(self, particles, observation):
-        d = (particles[:, self.columns] - np.asarray(observation, dtype=float)) / np.asarray(self.std, dtype=float)
-        return -0.5 * np.einsum("ij,ij->i", d, d)

@@ -37,128 +37,14 @@ Units: seconds, metres, metres per second.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
+from algorithms.filters.likelihoods import RobustPointLikelihood
+from algorithms.filters.motion import FeedbackVelocityModel, FixedLinearModel
 from algorithms.filters.particle_filter import ParticleFilter
 
 STATE = ("x", "vx", "y", "vy")
-
-
-class FeedbackVelocityModel:
-    """Motion model with the proportional velocity controller of Eqs. 5-7.
-
-    ``coeff`` (1/s) the controller gain; ``position_std_m`` (m per sqrt(s))
-    position diffusion of the particles; ``tau_s`` (s) the time constant of
-    the bound ``|v0| tau / 2`` of Eqs. 6-7.
-    """
-
-    def __init__(self, coeff: float = 0.6, position_std_m: float = 0.05, tau_s: float = 1.0):
-        self.coeff = float(coeff)
-        self.position_std_m = float(position_std_m)
-        self.tau_s = float(tau_s)
-        self.v0 = np.zeros(2)
-        self.velocity = np.zeros(2)
-
-    def start(self, velocity0) -> None:
-        """Set the initial velocity ``(Xdot_0, Ydot_0)`` (m/s)."""
-        self.v0 = np.asarray(velocity0, dtype=float).copy()
-        self.velocity = self.v0.copy()
-
-    def propagate(self, particles: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
-        p = particles
-        vx, vy = float(self.velocity[0]), float(self.velocity[1])
-        if dt > 0:
-            if self.position_std_m > 0:
-                step = rng.standard_normal((p.shape[0], 2))
-                step *= self.position_std_m * math.sqrt(dt)
-                step += (vx * dt, vy * dt)
-                p[:, 0] += step[:, 0]
-                p[:, 2] += step[:, 1]
-            else:
-                p[:, 0] += vx * dt
-                p[:, 2] += vy * dt
-        p[:, 1] = vx
-        p[:, 3] = vy
-        return p
-
-    def correction(self, observation, predicted) -> np.ndarray:
-        """The velocity change (m/s) Eqs. 5-7 make for ``observation`` vs ``predicted`` (x, y)."""
-        lag_x = float(observation[0]) - float(predicted[0])
-        lag_y = float(observation[1]) - float(predicted[1])
-        difference = math.hypot(lag_x, lag_y)                                  # Eq. 5
-        out = np.zeros(2)
-        for axis, lag in ((0, lag_x), (1, lag_y)):                             # Eqs. 6-7
-            bound = 0.5 * abs(float(self.v0[axis])) * self.tau_s
-            if lag > bound:
-                out[axis] = self.coeff * difference
-            elif lag < -bound:
-                out[axis] = -self.coeff * difference
-        return out
-
-    def feedback(self, observation, predicted) -> None:
-        """Apply Eqs. 5-7 to the model velocity."""
-        self.velocity = self.velocity + self.correction(observation, predicted)
-
-
-class FixedLinearModel:
-    """The baseline: fixed initial velocity plus random velocity noise ``velocity_std_mps`` (m/s)
-    drawn afresh every step, and the same position diffusion (m per sqrt(s))."""
-
-    def __init__(self, velocity_std_mps: float = 0.1, position_std_m: float = 0.05):
-        self.velocity_std_mps = float(velocity_std_mps)
-        self.position_std_m = float(position_std_m)
-        self.v0 = np.zeros(2)
-
-    def start(self, velocity0) -> None:
-        self.v0 = np.asarray(velocity0, dtype=float).copy()
-
-    @property
-    def velocity(self) -> np.ndarray:
-        return self.v0
-
-    def propagate(self, particles: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
-        p = particles
-        noise = rng.standard_normal((p.shape[0], 4))
-        vel = self.v0 + self.velocity_std_mps * noise[:, :2]
-        p[:, 1::2] = vel
-        if dt > 0:
-            p[:, 0::2] += vel * dt + (self.position_std_m * math.sqrt(dt)) * noise[:, 2:]
-        return p
-
-    def feedback(self, observation, predicted) -> None:  # the fixed model ignores it
-        return None
-
-
-class RobustPointLikelihood:
-    """Gaussian likelihood of an observed (x, y) point with a uniform outlier floor.
-
-    ``std_m`` (m) per axis; ``outlier_prob`` the prior probability that a
-    measurement is a noise peak, spread uniformly over ``area_m2`` (m^2). The
-    floor keeps a single noise peak from collapsing the particle cloud.
-    """
-
-    def __init__(self, std_m=(0.1, 0.1), outlier_prob: float = 0.1, area_m2: float = 20.0):
-        self.std_m = np.broadcast_to(np.asarray(std_m, dtype=float), (2,)).copy()
-        self.outlier_prob = float(outlier_prob)
-        self.area_m2 = float(area_m2)
-        norm = 1.0 / (2 * math.pi * self.std_m[0] * self.std_m[1])
-        self._log_in = math.log((1 - self.outlier_prob) * norm)
-        self._log_out = math.log(self.outlier_prob / self.area_m2) if self.outlier_prob > 0 else -math.inf
-        self._inv_std = 1.0 / self.std_m
-
-    def log_likelihood(self, particles: np.ndarray, observation) -> np.ndarray:
-        dx = particles[:, 0] - float(observation[0])
-        dx *= self._inv_std[0]
-        dy = particles[:, 2] - float(observation[1])
-        dy *= self._inv_std[1]
-        dx *= dx
-        dy *= dy
-        dx += dy
-        dx *= -0.5
-        dx += self._log_in
-        return np.logaddexp(dx, self._log_out, out=dx)
 
 
 class IRArrayTracker:

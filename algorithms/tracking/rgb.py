@@ -22,7 +22,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from algorithms.filters.particle_filter import ConstantVelocity, ParticleFilter
+from algorithms.filters.motion import ConstantVelocity
+from algorithms.filters.particle_filter import ParticleFilter
 from algorithms.tracking.xz.appearance import bhattacharyya_distance
 from algorithms.tracking.xz.tracker import TrackState
 from sensors.records import RGBDFrame

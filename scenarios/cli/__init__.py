@@ -1,8 +1,8 @@
-"""The ``depthfusion`` command line.
+"""The ``depthfusion`` command line: thin commands that parse, call and print.
 
-Each sub-command lives in a module of :mod:`scenarios.cli` exposing
-``register(subparsers)``; experiments are registered in
-:mod:`scenarios.experiments`. Bad input anywhere surfaces as
+Each sub-command is a module of this package exposing ``register(subparsers)``
+(and ``ORDER``, its place in ``--help``); the flags every command shares are
+in :mod:`scenarios.cli.common`. Bad input anywhere surfaces as
 :class:`sensors.InputError`: one line on stderr, exit status 2.
 """
 
@@ -10,28 +10,21 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import pkgutil
 import sys
 
+from scenarios.cli.common import Parser
 from sensors.errors import InputError
 
+
 def _command_modules() -> list:
-    """Every module of :mod:`scenarios.cli` with a ``register`` function."""
-    import pkgutil
-
-    import scenarios.cli as pkg
-
-    mods = [importlib.import_module(f"{pkg.__name__}.{i.name}") for i in pkgutil.iter_modules(pkg.__path__)]
+    """Every module of this package with a ``register`` function, in ``ORDER``."""
+    mods = [importlib.import_module(f"{__name__}.{i.name}") for i in pkgutil.iter_modules(__path__)]
     return sorted((m for m in mods if hasattr(m, "register")), key=lambda m: getattr(m, "ORDER", 100))
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # argparse's own usage errors also exit 2
-        self.print_usage(sys.stderr)
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
+    parser = Parser(
         prog="depthfusion",
         description=(
             "Simulation-first testbed for depth-based sensor fusion: generate ground-truthed "
@@ -41,7 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
     for mod in _command_modules():
         mod.register(sub)

@@ -3,25 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
-import pkgutil
-from pathlib import Path
+
+from scenarios.cli.common import add_json, add_out
 
 ORDER = 95
-
-
-def benchmarks() -> dict:
-    """Every ``BENCHMARKS`` entry of the modules in :mod:`scenarios.bench`."""
-    try:
-        import scenarios.bench as pkg
-    except ImportError:
-        return {}
-    found = {}
-    for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda i: i.name):
-        mod = importlib.import_module(f"{pkg.__name__}.{info.name}")
-        found.update(getattr(mod, "BENCHMARKS", {}))
-    return found
 
 
 def register(sub) -> None:
@@ -37,14 +23,16 @@ def register(sub) -> None:
     )
     p.add_argument("names", nargs="*", help="benchmarks to run (default: all); see --list")
     p.add_argument("--list", action="store_true", help="list the benchmarks and exit")
-    p.add_argument("--json", action="store_true", help="print results as JSON")
-    p.add_argument("--out", type=Path, default=None, help="also write the results as JSON to this file")
+    add_json(p, "print the results as JSON")
+    add_out(p, what="also write the results as bench.json")
     p.set_defaults(func=_run)
 
 
 def _run(args) -> int:
     from sensors.atomic import atomic_write_text
     from sensors.errors import InputError
+
+    from scenarios.bench import benchmarks
 
     table = benchmarks()
     if args.list:
@@ -61,7 +49,8 @@ def _run(args) -> int:
             print(f"running {n} ...", flush=True)
         results[n] = table[n]()
     if args.out:
-        atomic_write_text(args.out, json.dumps(results, indent=2, sort_keys=True) + "\n")
+        args.out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(args.out / "bench.json", json.dumps(results, indent=2, sort_keys=True) + "\n")
     if args.json:
         print(json.dumps(results, indent=2, sort_keys=True))
     else:

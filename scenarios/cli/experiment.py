@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
+from scenarios.cli.common import add_json, add_out, add_quiet
 from scenarios.experiments import experiments
+from scenarios.experiments.base import add_config_arguments, config_from_args
+from sensors.atomic import atomic_write_text
 
 ORDER = 20
-from sensors.atomic import atomic_write_text
 
 
 def register(sub) -> None:
@@ -21,16 +22,17 @@ def register(sub) -> None:
     esub.required = True
     for name, mod in experiments().items():
         ep = esub.add_parser(name, help=mod.HELP, description=mod.HELP)
-        ep.add_argument("--seed", type=int, default=0, help="seed of the run's random generator (default 0)")
-        ep.add_argument("--json", action="store_true", help="print the metrics as JSON on stdout")
-        ep.add_argument("--out", type=Path, default=None, help="also write metrics JSON and plots into this directory")
-        mod.add_arguments(ep)
+        add_config_arguments(ep, mod.Config)
+        add_json(ep, "print the metrics as JSON on stdout")
+        add_out(ep, what=f"also write {name}.json (metrics), {name}.md (report section) and the plots")
+        add_quiet(ep)
         ep.set_defaults(func=_run, module=mod)
 
 
 def _run(args) -> int:
     mod = args.module
-    result = mod.run(args, progress=not args.json)
+    config = config_from_args(mod.Config, args)
+    result = mod.run(config, progress=not (args.json or args.quiet))
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         atomic_write_text(args.out / f"{mod.NAME}.json", json.dumps(result, indent=2, sort_keys=True) + "\n")
@@ -38,5 +40,5 @@ def _run(args) -> int:
     if args.json:
         print(json.dumps(result, indent=2, sort_keys=True))
     else:
-        print(mod.summary(result) if hasattr(mod, "summary") else json.dumps(result, indent=2, sort_keys=True))
+        print(mod.summary(result))
     return 0

@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from scenarios.cli.common import add_overwrite, add_quiet, add_seed
+
 ORDER = 10
 
 
@@ -29,9 +31,9 @@ def register(sub) -> None:
     )
     p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file (see scenarios/ir/, scenarios/xz/ and scenarios/highway/ for examples)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="dataset directory to create")
-    p.add_argument("--seed", type=int, default=None, help="random seed (default: the scenario's [scenario] seed)")
-    p.add_argument("--overwrite", action="store_true", help="replace DIR if it exists (only once the new one is complete)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_seed(p, default=None, what="random seed ([scenario] seed in the file)")
+    add_overwrite(p)
+    add_quiet(p)
     p.set_defaults(func=_run)
 
 

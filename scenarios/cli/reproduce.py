@@ -9,6 +9,8 @@ import time
 import traceback
 from pathlib import Path
 
+from scenarios.cli.common import add_out, add_quiet, add_seed
+
 ORDER = 90
 
 
@@ -24,27 +26,18 @@ def register(sub) -> None:
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--out", type=Path, default=Path("results"), help="output directory (default: results/)")
-    p.add_argument("--seed", type=int, default=0, help="seed for every experiment (default 0)")
+    add_out(p, default=Path("results"), what="write REPORT.md, the plots and the metrics JSON here")
+    add_seed(p, what="seed of every experiment")
+    add_quiet(p)
     p.add_argument("--only", default=None, metavar="NAMES", help="comma-separated experiment names to run (default: all)")
     p.add_argument("--no-datasets", action="store_true", help="skip generating the shipped scenario datasets")
     p.add_argument("--no-bench", action="store_true", help="skip the speed benchmarks section")
     p.set_defaults(func=_run)
 
 
-def _experiment_args(mod, seed: int):
-    parser = argparse.ArgumentParser(add_help=False)
-    mod.add_arguments(parser)
-    args = parser.parse_args([])
-    args.seed = seed
-    args.json = False
-    args.out = None
-    return args
-
-
 def _bench_section(out: Path) -> str:
     """Run every benchmark once and render them as a Markdown table (also bench.json)."""
-    from scenarios.cli.bench import benchmarks
+    from scenarios.bench import benchmarks
     from sensors.atomic import atomic_write_text
 
     results = {}
@@ -96,7 +89,7 @@ def _run(args) -> int:
         print(f"== {name}", flush=True)
         t0 = time.perf_counter()
         try:
-            result = mod.run(_experiment_args(mod, args.seed), progress=True)
+            result = mod.run(mod.Config(seed=args.seed), progress=not args.quiet)
             atomic_write_text(out / f"{name}.json", json.dumps(result, indent=2, sort_keys=True) + "\n")
             sections.append(mod.report(result, out))
         except Exception as exc:  # the report says so; the exit status too

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from scenarios.cli.common import add_out, add_overwrite, add_quiet, add_workers
+
 ORDER = 25
 
 _DESCRIPTION = """\
@@ -21,8 +23,9 @@ With --out DIR it writes, atomically (nothing appears until everything is done):
   sweep.json    the sweep file text, the resolved options, the package version, the executor
   METRIC.png    each metric against the first grid axis (error bars: std over seeds)
 
-Example sweep files: scenarios/sweeps/*.toml. Option names are the experiment's argparse dest
-names, e.g. box_noise_px for --box-noise-px ('depthfusion experiment NAME --help' lists them).
+Example sweep files: scenarios/sweeps/*.toml. Option names are the fields of the experiment's
+config, e.g. box_noise_px for --box-noise-px ('depthfusion experiment NAME --help' lists them
+with their defaults), validated by the same rules as on the command line.
 """
 
 
@@ -34,16 +37,15 @@ def register(sub) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("file", type=Path, help="sweep file (TOML), e.g. scenarios/sweeps/feedback_pf_coefficient.toml")
-    p.add_argument("--out", type=Path, default=None, help="write results.csv, summary.csv, sweep.json and plots here")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --out directory (once complete)")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="local worker processes (default: number of cores; 1 = run in this process); with "
-                        "--scheduler local, the number of Dask workers")
+    add_out(p, what="write results.csv, summary.csv, sweep.json and the plots here")
+    add_overwrite(p)
+    add_workers(p, default=None, what="local worker processes (1 = run in this process); with --scheduler "
+                                      "local, the number of Dask workers")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the tasks on a Dask distributed cluster at ADDRESS (e.g. tcp://host:8786; its "
                         "workers need depthfusion installed), or 'local' to start a LocalCluster here")
     p.add_argument("--dry-run", action="store_true", help="validate the file, list the tasks and exit")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_quiet(p)
     p.set_defaults(func=_run)
 
 
@@ -64,7 +66,7 @@ def _run(args) -> int:
         return 0
     if args.out is not None and args.out.exists() and not args.overwrite:
         raise FileExistsError(str(args.out))  # before hours of work, not after
-    result = sw.run_sweep(spec, workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress)
+    result = sw.run_sweep(spec, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet)
     print(sw.summary_text(spec, sw.summarise(spec, result)))
     ex = result.executor
     n = ex.get("workers")

@@ -16,8 +16,6 @@ from sensors.rig import Rig
 from sensors.validation import read_toml, validate
 from sim.indoor.config import IndoorScenario
 
-from scenarios import DATA_DIR as SCENARIO_DIR, RIGS_DIR as RIG_DIR  # noqa: E402
-
 
 @dataclass(frozen=True)
 class LoadedScenario:
@@ -47,8 +45,3 @@ def load_scenario(path: str | Path) -> LoadedScenario:
     else:
         raise InputError(str(path), "scenario.rig", "no rig: name a rig file (scenario.rig) or add a [rig] table")
     return LoadedScenario(path, path.read_text(encoding="utf-8"), scenario, rig)
-
-
-def shipped_scenarios(group: str) -> list[Path]:
-    """The scenario files shipped in ``scenarios/<group>/``, sorted by name."""
-    return sorted((SCENARIO_DIR / group).glob("*.toml"))

@@ -8,7 +8,7 @@ import numpy as np
 from tqdm import tqdm
 
 from scenarios.datasets.generate import generate
-from scenarios.datasets.loader import shipped_scenarios
+from scenarios import shipped as shipped_scenarios
 from sensors.formats.dataset import Dataset
 
 GROUPS = ("ir", "ir_array")

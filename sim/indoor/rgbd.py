@@ -25,7 +25,6 @@ same bit for bit whatever the number of worker processes.
 from __future__ import annotations
 
 import dataclasses
-from typing import Sequence
 
 import numpy as np
 

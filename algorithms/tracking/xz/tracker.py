@@ -64,7 +64,8 @@ import cv2
 import numpy as np
 
 from algorithms.geometry.ground_plane import GroundPlaneRemover
-from algorithms.filters.particle_filter import ParticleFilter, log_normalise
+from algorithms.filters.particle_filter import ParticleFilter
+from algorithms.filters.resampling import log_normalise
 from algorithms.tracking.xz.appearance import (PartModel, SizeByDepth, bhattacharyya_distance, chroma_bins, depth_hist,
                                   masked_hist)
 from sensors.records import RGBDFrame

@@ -1,12 +1,12 @@
 """Experiment ``ir-direction``: section 2.3, kNN motion-direction classification (Tables 2-3, Fig. 6).
 
-Simulates ``--per-class`` (40) instances of each of the seven motion classes
-on the section 2.3 rig with the wall behind at 12.5 ft (see
-:mod:`scenarios.experiments.ir_direction.data` for the instances and for how one
-instance becomes one feature vector), splits them 50/50 into training and
-test halves (stratified, seeded), runs 5-fold cross-validation on the
-training half and measures the accuracy on the test half for k = 1, 3, 5,
-with the confusion matrix at k = 5 (rows = actual class).
+Simulates ``per_class`` (40) instances of each of the seven motion classes
+on the section 2.3 rig with the wall behind at 12.5 ft (:mod:`.data`: the
+instances, and how one instance becomes one feature vector), splits them
+50/50 into training and test halves (stratified, seeded), runs 5-fold
+cross-validation on the training half and measures the accuracy on the test
+half for k = 1, 3, 5, with the confusion matrix at k = 5 (rows = actual
+class) (:mod:`.scoring`); :mod:`.report` writes the plots and the section.
 
 JSON: ``accuracy`` and ``cv_accuracy`` (objects keyed ``"1"``, ``"3"``,
 ``"5"``, fractions; kNN on standardised slopes), ``accuracy_unscaled``
@@ -20,293 +20,24 @@ vector with its label and split), ``per_class``, ``seed``, ``elapsed_s``.
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
-import numpy as np
+from scenarios.experiments.ir_direction.config import Config
+from scenarios.experiments.ir_direction.report import report, summary
+from scenarios.experiments.ir_direction.scoring import evaluate
 
 NAME = "ir-direction"
 HELP = "section 2.3: kNN motion-direction classification from 3 IR sensors (Tables 2-3, Fig. 6)"
 ORDER = 10
 
-KS = (1, 3, 5)
-PAPER_ACCURACY = {"1": 0.912, "3": 0.930, "5": 0.936}
-PAPER_CONFUSION_K5 = [
-    [20, 0, 0, 0, 0, 0, 0],
-    [0, 20, 0, 0, 0, 0, 0],
-    [0, 0, 19, 0, 1, 0, 0],
-    [0, 0, 0, 18, 0, 1, 1],
-    [0, 0, 2, 0, 18, 0, 0],
-    [1, 0, 0, 3, 0, 16, 0],
-    [0, 0, 0, 0, 0, 0, 20],
-]
-OPPOSITES = (("away", "towards"), ("left_to_right", "right_to_left"),
-             ("diagonal_left_to_right", "diagonal_right_to_left"))
+__all__ = ["NAME", "HELP", "ORDER", "Config", "run", "report", "summary"]
 
 
-def add_arguments(parser) -> None:
-    parser.add_argument("--per-class", type=int, default=40, metavar="N",
-                        help="simulated instances per motion class (default 40, i.e. 280 in all)")
-    parser.add_argument("--workers", type=int, default=1, metavar="N",
-                        help="simulate in N processes (default 1; results do not depend on it)")
-
-
-def evaluate(X: np.ndarray, y: np.ndarray, seed: int) -> dict:
-    """Split, cross-validate and test kNN on features ``X`` (NaN rows = missed instances)."""
-    from sklearn.metrics import confusion_matrix
-    from sklearn.model_selection import StratifiedKFold, train_test_split
-
-    from algorithms.classification.ir_direction import LABELS, MotionDirectionClassifier
-
-    idx = np.arange(len(y))
-    tr, te = train_test_split(idx, test_size=0.5, stratify=y, random_state=seed)
-    tr, te = np.sort(tr), np.sort(te)
-    ok = np.all(np.isfinite(X), axis=1)
-    tr_ok = tr[ok[tr]]
-    te_ok = te[ok[te]]
-    n_missed = int(len(te) - len(te_ok))
-
-    cv = {}
-    n_splits = int(min(5, np.bincount(np.unique(y[tr_ok], return_inverse=True)[1]).min()))
-    skf = StratifiedKFold(n_splits=max(2, n_splits), shuffle=True, random_state=seed)
-    for k in KS:
-        scores = []
-        for a, b in skf.split(X[tr_ok], y[tr_ok]):
-            clf = MotionDirectionClassifier(k=k).fit(X[tr_ok][a], y[tr_ok][a])
-            scores.append(clf.score(X[tr_ok][b], y[tr_ok][b]))
-        cv[str(k)] = float(np.mean(scores))
-
-    acc, preds = {}, {}
-    for k in KS:
-        clf = MotionDirectionClassifier(k=k).fit(X[tr_ok], y[tr_ok])
-        pred = clf.predict(X[te_ok])
-        preds[k] = pred
-        acc[str(k)] = float(np.sum(pred == y[te_ok]) / len(te))   # missed instances count as errors
-    raw = {}
-    for k in KS:   # the dissertation's plain kNN on the unscaled slopes, for comparison
-        clf = MotionDirectionClassifier(k=k, scale=False).fit(X[tr_ok], y[tr_ok])
-        raw[str(k)] = float(np.sum(clf.predict(X[te_ok]) == y[te_ok]) / len(te))
-    cm = confusion_matrix(y[te_ok], preds[5], labels=list(LABELS))
-    opp = {}
-    for a, b in OPPOSITES:
-        ia, ib = LABELS.index(a), LABELS.index(b)
-        opp[f"{a}<->{b}"] = int(cm[ia, ib] + cm[ib, ia])
-    split = np.array(["train"] * len(y), dtype=object)
-    split[te] = "test"
-    samples = [
-        {"x_slope_mps": None if not ok[i] else float(X[i, 0]), "y_slope_mps": None if not ok[i] else float(X[i, 1]),
-         "label": str(y[i]), "split": str(split[i])}
-        for i in idx
-    ]
-    return {
-        "accuracy": acc,
-        "cv_accuracy": cv,
-        "accuracy_unscaled": raw,
-        "confusion": {"labels": list(LABELS), "k5": cm.astype(int).tolist()},
-        "n_train": int(len(tr)),
-        "n_test": int(len(te)),
-        "n_missed": n_missed,
-        "n_missed_train": int(len(tr) - len(tr_ok)),
-        "opposite_confusions": opp,
-        "samples": samples,
-    }
-
-
-def run(args, progress: bool = True) -> dict:
+def run(config: Config, progress: bool = True) -> dict:
+    """Simulate the instances, featurise them and score kNN; the metrics (see the module docstring)."""
     from scenarios.experiments.ir_direction.data import make_dataset
 
-    per_class = int(getattr(args, "per_class", 40))
-    if per_class < 4:
-        from sensors.errors import InputError
-
-        raise InputError("--per-class", None, f"expected at least 4 instances per class, got {per_class}")
     t0 = time.perf_counter()
-    X, y, _specs = make_dataset(per_class, seed=int(args.seed), progress=progress,
-                                workers=int(getattr(args, "workers", 1)))
-    out = evaluate(X, y, int(args.seed))
-    out.update(per_class=per_class, seed=int(args.seed), elapsed_s=round(time.perf_counter() - t0, 2))
+    X, y, _specs = make_dataset(config.per_class, seed=config.seed, progress=progress, workers=config.workers)
+    out = evaluate(X, y, config.seed)
+    out.update(per_class=config.per_class, seed=config.seed, elapsed_s=round(time.perf_counter() - t0, 2))
     return out
-
-
-def summary(result: dict) -> str:
-    labels = result["confusion"]["labels"]
-    lines = [
-        f"ir-direction: {result['n_train']} training / {result['n_test']} test instances "
-        f"({result['per_class']} per class, seed {result['seed']}, {result['elapsed_s']} s)",
-        "kNN accuracy on the test half (5-fold CV on the training half):",
-    ]
-    for k in KS:
-        lines.append(f"  k={k}: {100 * result['accuracy'][str(k)]:.1f} %  (CV {100 * result['cv_accuracy'][str(k)]:.1f} %, "
-                     f"unscaled slopes {100 * result['accuracy_unscaled'][str(k)]:.1f} %)"
-                     f"   [paper {100 * PAPER_ACCURACY[str(k)]:.1f} %]")
-    lines.append("confusion matrix, k=5 (rows actual, columns predicted):")
-    short = [_short(lab) for lab in labels]
-    lines.append("  " + " " * 8 + " ".join(f"{s:>5s}" for s in short))
-    for s, row in zip(short, result["confusion"]["k5"]):
-        lines.append(f"  {s:>8s}" + " ".join(f"{v:5d}" for v in row))
-    lines.append("opposite-direction confusions: " + ", ".join(f"{k} {v}" for k, v in result["opposite_confusions"].items()))
-    if result.get("n_missed"):
-        lines.append(f"missed test instances (no cluster in the motion window): {result['n_missed']}")
-    return "\n".join(lines)
-
-
-_SHORT = {"away": "away", "towards": "twd", "left_to_right": "L>R", "right_to_left": "R>L",
-          "diagonal_left_to_right": "dL>R", "diagonal_right_to_left": "dR>L", "stationary": "stat"}
-
-
-def _short(label: str) -> str:
-    return _SHORT.get(label, label)
-
-
-def _plots(result: dict, outdir: Path) -> tuple[str, str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    labels = result["confusion"]["labels"]
-    fig, ax = plt.subplots(figsize=(7, 5.5))
-    markers = "o^s*DPX"
-    for i, lab in enumerate(labels):
-        pts = [(s["x_slope_mps"], s["y_slope_mps"]) for s in result["samples"]
-               if s["label"] == lab and s["x_slope_mps"] is not None]
-        if pts:
-            a = np.array(pts)
-            ax.scatter(a[:, 0], a[:, 1], s=18, marker=markers[i % len(markers)], label=f"{i + 1}. {lab}", alpha=0.8)
-    ax.axhline(0, color="0.7", lw=0.8)
-    ax.axvline(0, color="0.7", lw=0.8)
-    ax.set_xlabel("x-t slope (m/s)")
-    ax.set_ylabel("y-t slope (m/s)")
-    ax.set_title("ir-direction: feature space (cf. dissertation Fig. 6)")
-    ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    f1 = "ir_direction_features.png"
-    fig.savefig(outdir / f1, dpi=110)
-    plt.close(fig)
-
-    cm = np.array(result["confusion"]["k5"])
-    fig, ax = plt.subplots(figsize=(6.2, 5.2))
-    ax.imshow(cm, cmap="Blues")
-    for i in range(cm.shape[0]):
-        for j in range(cm.shape[1]):
-            ax.text(j, i, str(cm[i, j]), ha="center", va="center",
-                    color="white" if cm[i, j] > cm.max() / 2 else "black", fontsize=9)
-    short = [_short(lab) for lab in labels]
-    ax.set_xticks(range(len(labels)), short, rotation=45)
-    ax.set_yticks(range(len(labels)), short)
-    ax.set_xlabel("predicted")
-    ax.set_ylabel("actual")
-    ax.set_title(f"ir-direction: confusion matrix, kNN k=5 (accuracy {100 * result['accuracy']['5']:.1f} %)")
-    fig.tight_layout()
-    f2 = "ir_direction_confusion.png"
-    fig.savefig(outdir / f2, dpi=110)
-    plt.close(fig)
-    return f1, f2
-
-
-def report(result: dict, outdir) -> str:
-    """Write the two plots into ``outdir``; the Markdown section ``## ir-direction``."""
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    f1, f2 = _plots(result, outdir)
-    labels = result["confusion"]["labels"]
-    acc5 = result["accuracy"]["5"]
-    opp_total = sum(result["opposite_confusions"].values())
-    lines = [
-        "## ir-direction",
-        "",
-        "Section 2.3: motion direction of one person from three IR range sensors (0.5 ft apart, 2.42 ft up, "
-        "wall at 12.5 ft), by histogram-seeded iterative range clustering (Eq. 2, 2 ft separation), "
-        "time-domain merging (Eq. 3, read as 0.8 ft per 100 ms tick = 2.44 m/s), the x-t and y-t "
-        "line-fit slopes of the motion's cluster as features, and kNN. "
-        f"{result['per_class']} simulated 10 s instances per class (PyBullet walkers of varied height, girth, "
-        f"speed 0.5-1.8 m/s and path), split 50/50 ({result['n_train']} train / {result['n_test']} test), "
-        f"seed {result['seed']}.",
-        "",
-        "**Table 2 -- classification accuracy** (testbed: the test half; 5-fold cross-validation on the training half; and the test half with the dissertation's unscaled slopes. The dissertation's text calls its Table 2 the results \"on the training data\" after 5-fold cross-validation.)",
-        "",
-        "| classifier | dissertation | testbed | testbed 5-fold CV | testbed, unscaled slopes |",
-        "| --- | --- | --- | --- | --- |",
-    ]
-    for k in KS:
-        unscaled = result.get("accuracy_unscaled", {}).get(str(k))
-        lines.append(f"| kNN, k={k} | {100 * PAPER_ACCURACY[str(k)]:.1f} % | {100 * result['accuracy'][str(k)]:.1f} % "
-                     f"| {100 * result['cv_accuracy'][str(k)]:.1f} % | "
-                     + ("-" if unscaled is None else f"{100 * unscaled:.1f} %") + " |")
-    lines += [
-        "",
-        "**Table 3 -- confusion matrix, kNN k=5** (rows actual, columns predicted; the dissertation's count / the "
-        "testbed's count; classes 1-7 = " + ", ".join(f"{i + 1} `{lab}`" for i, lab in enumerate(labels)) + ")",
-        "",
-        "| actual \\ predicted | " + " | ".join(str(i + 1) for i in range(len(labels))) + " |",
-        "| --- |" + " --- |" * len(labels),
-    ]
-    for i, lab in enumerate(labels):
-        cells = [f"{PAPER_CONFUSION_K5[i][j]} / {result['confusion']['k5'][i][j]}" for j in range(len(labels))]
-        lines.append(f"| {i + 1} `{lab}` | " + " | ".join(cells) + " |")
-    target_ok = acc5 >= 0.95
-    comment = [
-        "",
-        f"| feature space (cf. Fig. 6) | confusion matrix, k=5 (cf. Table 3) |",
-        "| --- | --- |",
-        f"| ![feature space]({f1}) | ![confusion matrix]({f2}) |",
-        "",
-        f"Target: accuracy at k=5 >= 95 % [dissertation 93.6 %] -- **{'met' if target_ok else 'missed'}** "
-        f"({100 * acc5:.1f} %). Opposite directions confused: "
-        + ", ".join(f"{k.replace('<->', ' / ')} {v}" for k, v in result["opposite_confusions"].items())
-        + (" -- never, as in Table 3." if opp_total == 0 else " -- **the dissertation never confused these**."),
-    ]
-    if result.get("n_missed"):
-        comment.append(f"{result['n_missed']} test instance(s) produced no cluster in the motion window and count as errors.")
-    cm = result["confusion"]["k5"]
-    off = sorted(((cm[i][j], labels[i], labels[j]) for i in range(len(labels)) for j in range(len(labels))
-                  if i != j and cm[i][j] > 0), reverse=True)
-    off_text = ", ".join(f"`{a}` as `{b}` {n}" for n, a, b in off) if off else "none"
-    unscaled = result.get("accuracy_unscaled", {}).get("5")
-    comment += [
-        "",
-        f"Errors at k=5 (actual as predicted): {off_text}.",
-        "",
-        "Comment: the method is the dissertation's, with three documented choices: Eq. 3 is read as 0.8 ft per "
-        "100 ms tick (a 2.44 m/s walker) applied to the nearest pair of readings of two range clusters; each "
-        "cluster is pruned of readings more than 0.5 m off its robust (Theil-Sen) y-t line -- the simulated "
-        "3.5 deg beam returns in-between ranges where it straddles a body edge and the wall, and these tilt the "
-        "least-squares slopes of a crossing that lasts only a few 100 ms samples; and the two slopes are "
-        "standardised before the kNN"
-        + (f" (on the raw slopes, as in the dissertation, k=5 gives {100 * unscaled:.1f} %)" if unscaled is not None else "")
-        + ". The synthetic people walk perfectly straight at constant speed, and the instance's cluster comes "
-        "from the 1 s window centred on the known middle of the motion (the dissertation picked the second of "
-        "the motion by hand), so `away`, `towards` and `stationary` are nearly trivial here. As in Table 3 the "
-        "remaining errors are between a straight and a diagonal crossing in the same lateral direction, and "
-        "between a slow diagonal (whose 45 deg body covers several beams at once, flattening its x-t slope) "
-        "and walking straight away/towards. The 0.5 m pruning tolerance (10-fold cross-validation on the data set "
-        "of seed 7) and the standardisation (seeds 7 and 11) were chosen on data sets of other seeds, not on "
-        "this one.",
-        "",
-    ]
-    return "\n".join(lines + comment)
-
-
-def bench_ir_window_classify() -> dict:
-    """Benchmark ``ir_window_classify``: seconds to classify one 1 s window of
-    the 3-sensor rig (Eq. 2 + Eq. 3 + features + kNN with the shipped model),
-    on a simulated left-to-right crossing. Target <= 0.001 s. For
-    ``scenarios/benchmarks``: ``BENCHMARKS = {"ir_window_classify": bench_ir_window_classify}``."""
-    import timeit
-
-    from algorithms.classification.ir_direction import DirectionPipeline, PipelineParams
-    from scenarios.cli.ir import load_default_model
-    from scenarios.experiments.ir_direction.data import load_rig, make_instance, simulate
-
-    rig = load_rig()
-    clf = load_default_model()
-    spec = make_instance("left_to_right", np.random.default_rng(0))
-    log = simulate(spec, rig)
-    pipe = DirectionPipeline(rig, PipelineParams(**clf.meta.get("pipeline", {})), classifier=clf)
-    t, x, y, r, s = pipe.window_arrays(log)
-    m = (t >= spec.motion_mid_s - 0.5) & (t < spec.motion_mid_s + 0.5)
-    args = (t[m], x[m], y[m], r[m], s[m])
-    pipe.classify_window(*args)
-    n = 500
-    per = min(timeit.repeat(lambda: pipe.classify_window(*args), number=n, repeat=3)) / n
-    return {"value": per, "unit": "s", "target": "<= 0.001", "meets_target": per <= 0.001,
-            "note": f"{int(m.sum())} readings in the window, 10 Hz x 3 sensors"}

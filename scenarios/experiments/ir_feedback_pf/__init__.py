@@ -30,13 +30,15 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Literal
+
+import pydantic
 
 import numpy as np
 
-from algorithms.detection.ir_peaks import peak_features
 from algorithms.tracking.ir_array import make_tracker
 from sim.indoor import walks as data
-from sensors.errors import InputError
+from scenarios.experiments.base import ExperimentConfig
 
 NAME = "ir-feedback-pf"
 HELP = "section 2.4: feedback-corrected particle filter vs fixed linear model (synthetic 100-sensor line + PyBullet array)"
@@ -58,28 +60,27 @@ PAPER = {"fixed_model_error_ft": 0.9008, "feedback_error_ft": [0.35, 0.40], "bes
          "real_fixed_ft": 0.64, "real_feedback_ft": 0.34}
 
 
-def _coefficients(text: str) -> tuple[float, ...]:
-    try:
-        vals = tuple(float(v) for v in str(text).split(",") if v.strip())
-    except ValueError:
-        raise InputError("ir-feedback-pf", "--coefficients", f"expected comma-separated numbers, got {text!r}") from None
-    if not vals or any(not math.isfinite(v) or v < 0 for v in vals):
-        raise InputError("ir-feedback-pf", "--coefficients", f"expected numbers >= 0, got {text!r}")
-    return vals
+class Config(ExperimentConfig):
+    """Options of ``depthfusion experiment ir-feedback-pf``."""
 
+    coefficients: tuple[pydantic.NonNegativeFloat, ...] = pydantic.Field(
+        DEFAULT_COEFFICIENTS, min_length=1, description="controller coefficients (1/s) to sweep")
+    runs: int = pydantic.Field(30, ge=1, description="synthetic runs (30, as in the dissertation)")
+    walks: int = pydantic.Field(20, ge=0, description="simulated array walks: half train the SVM, half are "
+                                                      "tracked (0 = skip, else at least 2)")
+    source: Literal["auto", "pybullet", "geometric"] = pydantic.Field(
+        "auto", description="simulator of the array walks (auto: PyBullet when it imports)")
+    particles: int = pydantic.Field(FILTER["n_particles"], ge=1,
+                                    description="particles per filter (500, as in the dissertation)")
+    velocity_std: pydantic.NonNegativeFloat = pydantic.Field(
+        FILTER["velocity_std_mps"], description="the fixed model's random velocity noise (m/s)")
 
-def add_arguments(parser) -> None:
-    parser.add_argument("--coefficients", type=str, default=",".join(str(c) for c in DEFAULT_COEFFICIENTS),
-                        help="controller coefficients to sweep (comma-separated; default 0.1,...,1.0)")
-    parser.add_argument("--runs", type=int, default=30, help="synthetic runs (default 30, as in the dissertation)")
-    parser.add_argument("--walks", type=int, default=20,
-                        help="simulated array walks (half train the SVM, half are tracked; default 20; 0 = skip)")
-    parser.add_argument("--source", choices=("auto", "pybullet", "geometric"), default="auto",
-                        help="simulator for the array walks")
-    parser.add_argument("--particles", type=int, default=FILTER["n_particles"],
-                        help=f"particles per filter (default {FILTER['n_particles']}, as in the dissertation)")
-    parser.add_argument("--velocity-std", type=float, default=FILTER["velocity_std_mps"], dest="velocity_std",
-                        help=f"fixed model's random velocity noise, m/s (default {FILTER['velocity_std_mps']})")
+    @pydantic.field_validator("walks")
+    @classmethod
+    def _walks(cls, v):
+        if v == 1:
+            raise ValueError("expected 0 or at least 2 walks")
+        return v
 
 
 def _bar(total, progress, desc):
@@ -204,27 +205,16 @@ def array_tracks(n_walks: int, seed: int, source: str, progress=False):
     return tracks, skipped, out["runs"][0].source if out["runs"] else "none"
 
 
-def run(args, progress: bool = True) -> dict:
-    coefficients = _coefficients(getattr(args, "coefficients", ",".join(map(str, DEFAULT_COEFFICIENTS))))
-    n_runs = int(getattr(args, "runs", 30))
-    n_walks = int(getattr(args, "walks", 20))
-    if n_runs < 1:
-        raise InputError("ir-feedback-pf", "--runs", f"expected at least 1 run, got {n_runs}")
-    if n_walks == 1 or n_walks < 0:
-        raise InputError("ir-feedback-pf", "--walks", f"expected 0 or at least 2 walks, got {n_walks}")
-    seed = int(args.seed)
-    fp = {**FILTER, "n_particles": int(getattr(args, "particles", FILTER["n_particles"])),
-          "velocity_std_mps": float(getattr(args, "velocity_std", FILTER["velocity_std_mps"]))}
-    if fp["n_particles"] < 1:
-        raise InputError("ir-feedback-pf", "--particles", f"expected at least 1 particle, got {fp['n_particles']}")
-    if not math.isfinite(fp["velocity_std_mps"]) or fp["velocity_std_mps"] < 0:
-        raise InputError("ir-feedback-pf", "--velocity-std", f"expected a number >= 0, got {fp['velocity_std_mps']}")
+def run(config: Config, progress: bool = True) -> dict:
+    coefficients = tuple(config.coefficients)
+    n_runs, n_walks, seed = config.runs, config.walks, config.seed
+    fp = {**FILTER, "n_particles": config.particles, "velocity_std_mps": float(config.velocity_std)}
     tracks, cfg = synthetic_tracks(n_runs, seed)
     result = evaluate(tracks, coefficients, seed, 1, progress, "synthetic", sensitivity=True, filter_params=fp)
     result["config"] = {"synthetic": {k: getattr(cfg, k) for k in cfg.__dataclass_fields__}, "filter": fp,
                         "default_coefficient": DEFAULT_COEFFICIENT}
     if n_walks:
-        wt, skipped, source = array_tracks(n_walks, seed, getattr(args, "source", "auto"), progress)
+        wt, skipped, source = array_tracks(n_walks, seed, config.source, progress)
         pb = evaluate(wt, coefficients, seed, 2, progress, "array walks", filter_params=fp)
         pb["source"] = source
         pb["walks_simulated"] = n_walks

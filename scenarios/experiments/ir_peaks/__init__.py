@@ -31,6 +31,9 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Literal
+
+import pydantic
 
 import numpy as np
 
@@ -38,6 +41,7 @@ from algorithms.detection.ir_peaks import (FEATURE_NAMES, PeakClassifier, PeakEx
                                  select_threshold)
 from scenarios import load_rig
 from sim.indoor import walks as data
+from scenarios.experiments.base import ExperimentConfig
 
 NAME = "ir-peaks"
 HELP = "section 2.4: SVM classification of true-motion vs noise peaks on simulated 10-sensor array walks"
@@ -66,13 +70,14 @@ LABEL_TOLERANCE_S = 0.5
 DEFAULT_RUNS = 120
 
 
-def add_arguments(parser) -> None:
-    parser.add_argument("--runs", type=int, default=DEFAULT_RUNS,
-                        help=f"simulated walks (half train, half test; default {DEFAULT_RUNS})")
-    parser.add_argument("--max-cv-fpr", type=float, default=MAX_CV_FPR,
-                        help=f"operating point: highest cross-validated FPR allowed on the training half (default {MAX_CV_FPR})")
-    parser.add_argument("--source", choices=("auto", "pybullet", "geometric"), default="auto",
-                        help="simulator: PyBullet (auto = when available) or the 2-D geometric fallback")
+class Config(ExperimentConfig):
+    """Options of ``depthfusion experiment ir-peaks``."""
+
+    runs: int = pydantic.Field(DEFAULT_RUNS, ge=2, description="simulated walks (half train, half test)")
+    max_cv_fpr: float = pydantic.Field(MAX_CV_FPR, ge=0.0, le=1.0, description=(
+        "operating point: the highest cross-validated false-positive rate allowed on the training half"))
+    source: Literal["auto", "pybullet", "geometric"] = pydantic.Field(
+        "auto", description="simulator: PyBullet (auto = when available) or the 2-D geometric walks")
 
 
 def _bar(total, progress, desc):
@@ -226,18 +231,9 @@ def false_positives_near_body(peaks, labels, pred, run, lateral_m, range_tol_m: 
     return int(np.sum((np.abs(peaks.range_m[sel] - near_y) < range_tol_m) & (gap < lateral_tol_m)))
 
 
-def run(args, progress: bool = True) -> dict:
-    n_runs = int(getattr(args, "runs", DEFAULT_RUNS))
-    max_cv_fpr = float(getattr(args, "max_cv_fpr", MAX_CV_FPR))
-    if not 0.0 <= max_cv_fpr <= 1.0:
-        from sensors.errors import InputError
-
-        raise InputError("ir-peaks", "--max-cv-fpr", f"expected a rate in [0, 1], got {max_cv_fpr}")
-    if n_runs < 2:
-        from sensors.errors import InputError
-
-        raise InputError("ir-peaks", "--runs", f"expected at least 2 runs, got {n_runs}")
-    out = train_test(n_runs, int(args.seed), getattr(args, "source", "auto"), progress, max_cv_fpr)
+def run(config: Config, progress: bool = True) -> dict:
+    n_runs, max_cv_fpr = config.runs, config.max_cv_fpr
+    out = train_test(n_runs, config.seed, config.source, progress, max_cv_fpr)
     pl, n_train = out["peaks"], out["n_train"]
     y_test = np.concatenate([lab for _, lab in pl[n_train:]]) if len(pl) > n_train else np.zeros(0, int)
     y_pred = np.concatenate(out["test_pred"]) if out["test_pred"] else np.zeros(0, int)
@@ -248,9 +244,9 @@ def run(args, progress: bool = True) -> dict:
     fp_near = sum(false_positives_near_body(pk, lab, pred, run, lat)
                   for (pk, lab), pred, run in zip(pl[n_train:], out["test_pred"], out["runs"][n_train:]))
     # Fig. 10: one extra walk across and back, two neighbouring middle sensors
-    fig = _fig10_walk(out, int(args.seed), getattr(args, "source", "auto"))
+    fig = _fig10_walk(out, config.seed, config.source)
     return {
-        "tpr": r["tpr"], "fpr": r["fpr"], "confusion": r["confusion"], "n_peaks": n_peaks, "seed": int(args.seed),
+        "tpr": r["tpr"], "fpr": r["fpr"], "confusion": r["confusion"], "n_peaks": n_peaks, "seed": config.seed,
         "fp_near_body": int(fp_near), "feature_params": out["feature_params"], "n_true_peaks": n_true, "n_test_peaks": int(len(y_test)), "n_runs": n_runs, "n_train_runs": n_train,
         "source": out["runs"][0].source if out["runs"] else "none",
         "extractor": EXTRACTOR, "features": list(FEATURE_NAMES), "label_tolerance_s": LABEL_TOLERANCE_S,

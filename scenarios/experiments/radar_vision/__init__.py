@@ -101,6 +101,9 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
+
+import pydantic
 
 import numpy as np
 import scipy.optimize
@@ -108,6 +111,7 @@ import scipy.optimize
 from sensors.records import GroundTruth, Pose
 
 from scenarios import DATA_DIR  # noqa: E402
+from scenarios.experiments.base import ExperimentConfig
 
 NAME = "radar-vision"
 HELP = ("section 4: associate radar ranges with camera detections on highway traffic (rank-constrained Eq. 29 vs "
@@ -176,38 +180,37 @@ _ARTEFACTS: dict = {}
 """Example scenes kept by :func:`run` for :func:`report` (images, boxes, scans); not JSON."""
 
 
-def add_arguments(parser) -> None:
-    parser.add_argument("--scenes", type=int, default=None,
-                        help="scenes to simulate (default 1000 with the truth detector, 100 with hog)")
-    parser.add_argument("--hog-scenes", type=int, default=100,
-                        help="scenes for the HOG run when --detector is not given (default 100)")
-    parser.add_argument("--detector", choices=("hog", "truth"), default=None,
-                        help="vision detector (default: both -- truth on --scenes, hog on --hog-scenes)")
-    parser.add_argument("--box-noise-px", type=float, default=1.0,
-                        help="truth detector: st. dev. of each box edge (px, default 1)")
-    parser.add_argument("--miss-rate", type=float, default=0.0, help="truth detector: miss probability (default 0)")
-    parser.add_argument("--false-alarm-rate", type=float, default=0.0,
-                        help="truth detector: false detections per image (default 0)")
-    parser.add_argument("--skip-cost", type=float, default=None,
-                        help="association: cost (m^2) of leaving a detection unassigned (default: none -- "
-                             "exactly min(detections, returns) pairs, as in the dissertation)")
-    parser.add_argument("--gp-calibration-scenes", type=int, default=300,
-                        help="scenes (own random stream, never the reported ones) on which the cue, rank "
-                             "order, cost and gate of the ground-plane extension are selected (default 300; 0: "
-                             "fixed a priori -- bottom-centre cue, box-bottom rank, log cost, 25 %% relative gate)")
-    parser.add_argument("--fluctuation-check-scenes", type=int, default=None,
-                        help="truth detector: also run this many scenes with Swerling-1 (fluctuating) radar "
-                             "returns, the extension re-selected on fluctuating calibration scenes (default: as "
-                             "--scenes; 0: off)")
-    parser.add_argument("--radar-scans", type=int, default=1,
-                        help="truth detector: consecutive radar scans (20 Hz) per scene whose return powers are "
-                             "integrated for the extension's amplitude cue (default 1: a single scan, as the "
-                             "dissertation)")
-    parser.add_argument("--fluctuation-integration-scans", type=int, default=4,
-                        help="the Swerling-1 check is repeated with this many integrated scans per scene "
-                             "(default 4, i.e. 0.15 s at 20 Hz; 1: not repeated)")
-    parser.add_argument("--cfar", choices=("ca", "os"), default="os",
-                        help="CFAR method (default os: CA-CFAR masks a car just behind a truck)")
+class Config(ExperimentConfig):
+    """Options of ``depthfusion experiment radar-vision``."""
+
+    scenes: int | None = pydantic.Field(None, ge=1, description="scenes to simulate", json_schema_extra={
+        "default_text": "1000 with the truth detector, 100 with hog"})
+    hog_scenes: int = pydantic.Field(100, ge=0, description="scenes of the HOG run when --detector is not given")
+    detector: Literal["hog", "truth"] | None = pydantic.Field(None, description="vision detector", json_schema_extra={
+        "default_text": "both: truth on --scenes, hog on --hog-scenes"})
+    box_noise_px: pydantic.NonNegativeFloat = pydantic.Field(
+        1.0, description="truth detector: standard deviation of each box edge (px)")
+    miss_rate: pydantic.NonNegativeFloat = pydantic.Field(0.0, description="truth detector: miss probability")
+    false_alarm_rate: pydantic.NonNegativeFloat = pydantic.Field(
+        0.0, description="truth detector: false detections per image")
+    skip_cost: pydantic.NonNegativeFloat | None = pydantic.Field(None, description=(
+        "association: cost (m^2) of leaving a detection unassigned"), json_schema_extra={
+        "default_text": "none -- exactly min(detections, returns) pairs, as in the dissertation"})
+    gp_calibration_scenes: int = pydantic.Field(300, ge=0, description=(
+        "scenes (own random stream, never the reported ones) on which the cue, rank order, cost and gate of the "
+        "ground-plane extension are selected (0: fixed a priori -- bottom-centre cue, box-bottom rank, log cost, "
+        "25 % relative gate)"))
+    fluctuation_check_scenes: int | None = pydantic.Field(None, ge=0, description=(
+        "truth detector: also run this many scenes with Swerling-1 (fluctuating) radar returns, the extension "
+        "re-selected on fluctuating calibration scenes (0: off)"), json_schema_extra={"default_text": "as --scenes"})
+    radar_scans: int = pydantic.Field(1, ge=1, le=20, description=(
+        "truth detector: consecutive radar scans (20 Hz) per scene whose return powers are integrated for the "
+        "extension's amplitude cue (1: a single scan, as the dissertation)"))
+    fluctuation_integration_scans: int = pydantic.Field(4, ge=1, le=20, description=(
+        "the Swerling-1 check is repeated with this many integrated scans per scene (4 = 0.15 s at 20 Hz; "
+        "1: not repeated)"))
+    cfar: Literal["ca", "os"] = pydantic.Field("os", description="CFAR method (os: CA-CFAR masks a car just "
+                                                                "behind a truck)")
 
 
 # ---------------------------------------------------------------------------
@@ -1036,41 +1039,21 @@ def fluctuation_check(n_scenes: int, n_calibration: int, seed: int, *, cfar="os"
             "best_calibration_accuracy": best}
 
 
-def run(args, progress: bool = True) -> dict:
-    from sensors.errors import InputError
-
-    seed = int(getattr(args, "seed", 0))
-    det = getattr(args, "detector", None)
-    cfar = getattr(args, "cfar", "os")
-    n = getattr(args, "scenes", None)
-    if n is not None and n < 1:
-        raise InputError("--scenes", None, f"expected a positive number of scenes, got {n}")
-    truth_kw = dict(box_noise_px=getattr(args, "box_noise_px", 1.0), miss_rate=getattr(args, "miss_rate", 0.0),
-                    false_alarm_rate=getattr(args, "false_alarm_rate", 0.0))
-    for key, val in truth_kw.items():
-        if not val >= 0:
-            raise InputError(f"--{key.replace('_', '-')}", None, f"expected a number >= 0, got {val}")
-    skip = getattr(args, "skip_cost", None)
-    if skip is not None and not skip >= 0:
-        raise InputError("--skip-cost", None, f"expected a number >= 0 (m^2), got {skip}")
-    n_cal = getattr(args, "gp_calibration_scenes", 300)
-    if n_cal is None or n_cal < 0:
-        raise InputError("--gp-calibration-scenes", None, f"expected a number of scenes >= 0, got {n_cal}")
+def run(config: Config, progress: bool = True) -> dict:
+    seed, det, cfar, n = config.seed, config.detector, config.cfar, config.scenes
+    truth_kw = dict(box_noise_px=config.box_noise_px, miss_rate=config.miss_rate,
+                    false_alarm_rate=config.false_alarm_rate)
+    skip = config.skip_cost
+    n_cal = config.gp_calibration_scenes
     hog_ext = select_extension(0, seed) if n_cal == 0 else None  # None: selected on HOG validation frames
     if det == "hog":
         return run_hog(n or 100, seed, cfar=cfar, progress=progress, skip_cost=skip, extension=hog_ext)
-    scans = getattr(args, "radar_scans", 1)
-    n_int = getattr(args, "fluctuation_integration_scans", 4)
-    for flag, val in (("--radar-scans", scans), ("--fluctuation-integration-scans", n_int)):
-        if not (isinstance(val, int) and 1 <= val <= 20):
-            raise InputError(flag, None, f"expected a whole number of scans from 1 to 20, got {val}")
+    scans, n_int = config.radar_scans, config.fluctuation_integration_scans
     ext = select_extension(n_cal, seed, cfar=cfar, progress=progress, radar_scans=scans, **truth_kw)
     result = run_truth(n or 1000, seed, cfar=cfar, progress=progress, skip_cost=skip, extension=ext,
                        radar_scans=scans, **truth_kw)
-    n_fl = getattr(args, "fluctuation_check_scenes", None)
+    n_fl = config.fluctuation_check_scenes
     n_fl = (n or 1000) if n_fl is None else n_fl
-    if n_fl < 0:
-        raise InputError("--fluctuation-check-scenes", None, f"expected a number of scenes >= 0, got {n_fl}")
     if n_fl > 0 and n_cal > 0:
         result["fluctuation_check"] = fluctuation_check(n_fl, n_cal, seed, cfar=cfar, progress=progress,
                                                         skip_cost=skip, radar_scans=scans, **truth_kw)
@@ -1078,7 +1061,7 @@ def run(args, progress: bool = True) -> dict:
             result["fluctuation_check_integrated"] = fluctuation_check(
                 n_fl, n_cal, seed, cfar=cfar, progress=progress, skip_cost=skip, radar_scans=n_int, **truth_kw)
     if det is None:
-        n_hog = getattr(args, "hog_scenes", 100)
+        n_hog = config.hog_scenes
         if n_hog and n_hog > 0:
             result["hog"] = run_hog(n_hog, seed, cfar=cfar, progress=progress, skip_cost=skip, extension=hog_ext)
     return result

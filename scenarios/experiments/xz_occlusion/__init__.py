@@ -21,10 +21,14 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from typing import Literal
+
+import pydantic
 
 import numpy as np
 
 from sensors.records import ImageTruth
+from scenarios.experiments.base import ExperimentConfig
 
 NAME = "xz-occlusion"
 HELP = "§3 x-z occlusion tracker vs x-y colour PF and OpenCV MIL on the Figs. 19-25 scenarios"
@@ -47,14 +51,18 @@ CLAIMS = {
 }
 
 
-def add_arguments(p) -> None:
-    p.add_argument("--scenarios", nargs="*", default=None, metavar="NAME",
-                   help="scenario names of scenarios/xz to run (default: all)")
-    p.add_argument("--trackers", nargs="*", default=list(TRACKERS), choices=TRACKERS, help="trackers to run")
-    p.add_argument("--datasets", type=Path, default=DEFAULT_ROOT,
-                   help="where rendered datasets are cached (default results/datasets/xz)")
-    p.add_argument("--workers", type=int, default=2, help="render processes for datasets not yet cached (default 2)")
-    p.add_argument("--frames", type=int, default=None, help="use only the first N frames of every scenario")
+class Config(ExperimentConfig):
+    """Options of ``depthfusion experiment xz-occlusion``."""
+
+    scenarios: tuple[str, ...] | None = pydantic.Field(
+        None, description="names of scenarios/xz scenarios to run", json_schema_extra={"default_text": "all",
+                                                                                   "metavar": "NAME"})
+    trackers: tuple[Literal["xz", "xy_color_pf", "opencv_mil"], ...] = pydantic.Field(
+        TRACKERS, min_length=1, description="trackers to run", json_schema_extra={"metavar": "TRACKER"})
+    datasets: Path = pydantic.Field(DEFAULT_ROOT, description="where rendered datasets are cached")
+    workers: int = pydantic.Field(2, ge=1, description="render processes for datasets not cached yet")
+    frames: int | None = pydantic.Field(None, ge=2, description="use only the first N frames of every scenario",
+                                        json_schema_extra={"default_text": "all"})
 
 
 def make_tracker(name: str, seed: int):
@@ -169,13 +177,13 @@ def track_ptb(seq_dir, tracker: str = "xz", seed: int = 0, max_frames: int | Non
     return res
 
 
-def run(args, progress: bool = True) -> dict:
+def run(config: Config, progress: bool = True) -> dict:
     from tqdm import tqdm
 
     from scenarios.datasets.rgbd import shipped_xz_scenarios
 
     paths = shipped_xz_scenarios()
-    wanted = getattr(args, "scenarios", None)
+    wanted = config.scenarios
     if wanted:
         names = {p.stem: p for p in paths}
         unknown = [w for w in wanted if w not in names]
@@ -184,18 +192,17 @@ def run(args, progress: bool = True) -> dict:
 
             raise InputError("--scenarios", unknown[0], f"unknown scenario; have: {', '.join(sorted(names))}")
         paths = [names[w] for w in wanted]
-    trackers = list(getattr(args, "trackers", None) or TRACKERS)
-    seed = int(args.seed)
-    root = Path(getattr(args, "datasets", DEFAULT_ROOT))
+    trackers = list(config.trackers)
+    seed = config.seed
+    root = Path(config.datasets)
     out = {"seed": seed, "trackers": trackers, "full_occlusion_fraction": FULL_OCCLUSION_FRACTION,
            "scenarios": {}, "per_frame": {}, "speed_fps": {}}
     bar = tqdm(total=len(paths) * len(trackers), desc=NAME, unit="run", disable=not progress)
     try:
         for p in paths:
             bar.set_postfix_str(f"{p.stem}: dataset")
-            ds = dataset_for(p, seed, root, getattr(args, "workers", 2), progress=False,
-                             frames=getattr(args, "frames", None))
-            frames, truth = load_sequence(ds, getattr(args, "frames", None))
+            ds = dataset_for(p, seed, root, config.workers, progress=False, frames=config.frames)
+            frames, truth = load_sequence(ds, config.frames)
             res, per = {}, {}
             for name in trackers:
                 bar.set_postfix_str(f"{p.stem}: {name}")
@@ -245,7 +252,6 @@ def summary(result: dict) -> str:
 # --- report ---------------------------------------------------------------------------------------
 def _strip(ds_dir: str, per: dict, sc: str, outdir: Path, n: int = 6) -> str | None:
     """An image strip like Figs. 19-25: target box bold (x-z tracker), its occluder tracks light."""
-    import cv2
     import matplotlib
 
     matplotlib.use("Agg")

@@ -1,0 +1,23 @@
+"""The two parts that differ between trackers built on the one particle-filter core.
+
+Particles are an ``(N, D)`` float array whose columns the motion model
+defines (e.g. ``[x, vx, y, vy]`` in m and m/s).
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+
+class MotionModel(Protocol):
+    def propagate(self, particles: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
+        """Move ``(N, D)`` particles forward by ``dt`` seconds (may update in place)."""
+        ...
+
+
+class Likelihood(Protocol):
+    def log_likelihood(self, particles: np.ndarray, observation) -> np.ndarray:
+        """``(N,)`` log p(observation | particle), up to a constant."""
+        ...

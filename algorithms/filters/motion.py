@@ -1,0 +1,118 @@
+"""Motion models: how particles move between measurements (``propagate(particles, dt, rng)``).
+
+* :class:`ConstantVelocity` -- white-acceleration constant velocity, any number of axes;
+* :class:`FeedbackVelocityModel` -- section 2.4's proportional velocity controller (Eqs. 5-7);
+* :class:`FixedLinearModel` -- section 2.4's baseline, a fixed velocity plus random velocity noise.
+
+Units: seconds, metres, metres per second.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+class ConstantVelocity:
+    """``[x, vx, y, vy, ...]`` constant-velocity model with white acceleration noise.
+
+    ``accel_std`` (m/s^2) per axis; the state holds (position, velocity) pairs.
+    """
+
+    def __init__(self, accel_std=0.5):
+        self.accel_std = accel_std
+
+    def propagate(self, particles, dt, rng):
+        p = particles
+        n_axes = p.shape[1] // 2
+        a = np.broadcast_to(np.asarray(self.accel_std, dtype=float), (n_axes,)) * rng.standard_normal((p.shape[0], n_axes))
+        pos, vel = p[:, 0::2], p[:, 1::2]
+        pos += vel * dt + 0.5 * a * dt * dt
+        vel += a * dt
+        return p
+
+
+class FeedbackVelocityModel:
+    """Motion model with the proportional velocity controller of Eqs. 5-7.
+
+    ``coeff`` (1/s) the controller gain; ``position_std_m`` (m per sqrt(s))
+    position diffusion of the particles; ``tau_s`` (s) the time constant of
+    the bound ``|v0| tau / 2`` of Eqs. 6-7.
+    """
+
+    def __init__(self, coeff: float = 0.6, position_std_m: float = 0.05, tau_s: float = 1.0):
+        self.coeff = float(coeff)
+        self.position_std_m = float(position_std_m)
+        self.tau_s = float(tau_s)
+        self.v0 = np.zeros(2)
+        self.velocity = np.zeros(2)
+
+    def start(self, velocity0) -> None:
+        """Set the initial velocity ``(Xdot_0, Ydot_0)`` (m/s)."""
+        self.v0 = np.asarray(velocity0, dtype=float).copy()
+        self.velocity = self.v0.copy()
+
+    def propagate(self, particles: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
+        p = particles
+        vx, vy = float(self.velocity[0]), float(self.velocity[1])
+        if dt > 0:
+            if self.position_std_m > 0:
+                step = rng.standard_normal((p.shape[0], 2))
+                step *= self.position_std_m * math.sqrt(dt)
+                step += (vx * dt, vy * dt)
+                p[:, 0] += step[:, 0]
+                p[:, 2] += step[:, 1]
+            else:
+                p[:, 0] += vx * dt
+                p[:, 2] += vy * dt
+        p[:, 1] = vx
+        p[:, 3] = vy
+        return p
+
+    def correction(self, observation, predicted) -> np.ndarray:
+        """The velocity change (m/s) Eqs. 5-7 make for ``observation`` vs ``predicted`` (x, y)."""
+        lag_x = float(observation[0]) - float(predicted[0])
+        lag_y = float(observation[1]) - float(predicted[1])
+        difference = math.hypot(lag_x, lag_y)                                  # Eq. 5
+        out = np.zeros(2)
+        for axis, lag in ((0, lag_x), (1, lag_y)):                             # Eqs. 6-7
+            bound = 0.5 * abs(float(self.v0[axis])) * self.tau_s
+            if lag > bound:
+                out[axis] = self.coeff * difference
+            elif lag < -bound:
+                out[axis] = -self.coeff * difference
+        return out
+
+    def feedback(self, observation, predicted) -> None:
+        """Apply Eqs. 5-7 to the model velocity."""
+        self.velocity = self.velocity + self.correction(observation, predicted)
+
+
+class FixedLinearModel:
+    """The baseline: fixed initial velocity plus random velocity noise ``velocity_std_mps`` (m/s)
+    drawn afresh every step, and the same position diffusion (m per sqrt(s))."""
+
+    def __init__(self, velocity_std_mps: float = 0.1, position_std_m: float = 0.05):
+        self.velocity_std_mps = float(velocity_std_mps)
+        self.position_std_m = float(position_std_m)
+        self.v0 = np.zeros(2)
+
+    def start(self, velocity0) -> None:
+        self.v0 = np.asarray(velocity0, dtype=float).copy()
+
+    @property
+    def velocity(self) -> np.ndarray:
+        return self.v0
+
+    def propagate(self, particles: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
+        p = particles
+        noise = rng.standard_normal((p.shape[0], 4))
+        vel = self.v0 + self.velocity_std_mps * noise[:, :2]
+        p[:, 1::2] = vel
+        if dt > 0:
+            p[:, 0::2] += vel * dt + (self.position_std_m * math.sqrt(dt)) * noise[:, 2:]
+        return p
+
+    def feedback(self, observation, predicted) -> None:  # the fixed model ignores it
+        return None

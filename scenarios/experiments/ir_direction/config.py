@@ -1,0 +1,28 @@
+"""The options of ``ir-direction`` and the dissertation's figures it is compared with (Tables 2-3)."""
+
+from __future__ import annotations
+
+import pydantic
+
+from scenarios.experiments.base import ExperimentConfig
+
+KS = (1, 3, 5)
+PAPER_ACCURACY = {"1": 0.912, "3": 0.930, "5": 0.936}
+PAPER_CONFUSION_K5 = [
+    [20, 0, 0, 0, 0, 0, 0],
+    [0, 20, 0, 0, 0, 0, 0],
+    [0, 0, 19, 0, 1, 0, 0],
+    [0, 0, 0, 18, 0, 1, 1],
+    [0, 0, 2, 0, 18, 0, 0],
+    [1, 0, 0, 3, 0, 16, 0],
+    [0, 0, 0, 0, 0, 0, 20],
+]
+OPPOSITES = (("away", "towards"), ("left_to_right", "right_to_left"),
+             ("diagonal_left_to_right", "diagonal_right_to_left"))
+
+
+class Config(ExperimentConfig):
+    """Options of ``depthfusion experiment ir-direction``."""
+
+    per_class: int = pydantic.Field(40, ge=4, description="simulated instances per motion class (7 classes)")
+    workers: int = pydantic.Field(1, ge=1, description="simulation processes (the results do not depend on it)")

@@ -1,0 +1,63 @@
+import numpy as np
+import pytest
+
+from algorithms.filters.likelihoods import GaussianPositionLikelihood
+from algorithms.filters.motion import ConstantVelocity
+from algorithms.filters.particle_filter import ParticleFilter
+from algorithms.filters.resampling import RESAMPLERS, effective_sample_size, log_normalise, residual_resample
+
+
+@pytest.mark.parametrize("name", sorted(RESAMPLERS))
+def test_resamplers_are_unbiased(name):
+    """Mean offspring count of each particle equals N * w_i (over many repeats)."""
+    rng = np.random.default_rng(1)
+    w = rng.random(20) ** 3
+    w /= w.sum()
+    counts = np.zeros(20)
+    reps = 4000
+    for _ in range(reps):
+        idx = RESAMPLERS[name](w, rng)
+        assert idx.shape == (20,)
+        counts += np.bincount(idx, minlength=20)
+    np.testing.assert_allclose(counts / reps, 20 * w, atol=0.08)
+
+
+def test_residual_keeps_deterministic_copies():
+    rng = np.random.default_rng(0)
+    w = np.array([0.5, 0.25, 0.125, 0.125])
+    idx = residual_resample(w, rng)
+    counts = np.bincount(idx, minlength=4)
+    # floor(4 w) = [2, 1, 0, 0] copies are certain; the fourth is drawn from residuals [0, 0, .5, .5]
+    assert counts[0] == 2 and counts[1] == 1 and counts[2] + counts[3] == 1
+
+
+def test_ess_bounds():
+    assert effective_sample_size(np.ones(10)) == pytest.approx(10)
+    assert effective_sample_size(np.eye(10)[3]) == pytest.approx(1)
+
+
+def test_log_normalise_survives_underflow():
+    lw = log_normalise(np.array([-1e4, -1e4 - 1.0, -2e4]))
+    assert np.exp(lw).sum() == pytest.approx(1.0)
+    assert np.argmax(lw) == 0
+
+
+def test_filter_tracks_constant_velocity_target():
+    rng = np.random.default_rng(5)
+    pf = ParticleFilter(ConstantVelocity(0.3), GaussianPositionLikelihood((0, 2), 0.1), n_particles=400, rng=rng)
+    pf.initialize_gaussian([0, 1.0, 2, 0.0], [0.2, 0.3, 0.2, 0.3])
+    errs = []
+    for k in range(1, 60):
+        t = k * 0.1
+        truth = np.array([1.0 * t, 2.0])
+        obs = truth + rng.normal(0, 0.1, 2)
+        est = pf.step(obs if k % 7 else None, 0.1)
+        errs.append(np.hypot(*(est[[0, 2]] - truth)))
+    assert np.mean(errs[20:]) < 0.1
+
+
+def test_bad_parameters_rejected():
+    with pytest.raises(ValueError):
+        ParticleFilter(ConstantVelocity(), GaussianPositionLikelihood(), resampler="magic")
+    with pytest.raises(ValueError):
+        ParticleFilter(ConstantVelocity(), GaussianPositionLikelihood(), n_particles=0)

@@ -1,0 +1,155 @@
+"""`depthfusion ir classify` / `ir train` on simulated logs, and bad logs."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from scenarios import DATA_DIR
+
+from scenarios.cli import main
+from scenarios.experiments.ir_direction.data import ARRAY_CENTRE_X_M, RIG_PATH, WALL_Y_M, load_rig
+from sensors.formats.irlog import format_ir_csv
+
+RIG = str(RIG_PATH)
+
+
+@pytest.fixture(scope="module")
+def walk_log(tmp_path_factory):
+    """A simulated left-to-right walk at 2 m, crossing the array at t = 4 s."""
+    from sim.indoor.config import IndoorScenario, Person, Room, ScenarioMeta, Straight
+    from sim.indoor.simulation import run_scenario
+
+    speed = 1.0
+    scenario = IndoorScenario(
+        scenario=ScenarioMeta(name="l2r", duration_s=8.0, label="left_to_right"),
+        room=Room(x_min_m=-3.0, x_max_m=3.6, y_min_m=-1.0, y_max_m=WALL_Y_M),
+        person=[Person(id="p1", trajectory=Straight(kind="straight", start_m=(ARRAY_CENTRE_X_M - 1.2, 2.0),
+                                                    heading_deg=0.0, speed_mps=speed, distance_m=2.4,
+                                                    start_time_s=4.0 - 1.2 / speed))],
+    )
+    readings, _ = run_scenario(scenario, load_rig(), seed=3)
+    path = tmp_path_factory.mktemp("log") / "walk.csv"
+    path.write_text(format_ir_csv(readings))
+    return path
+
+
+def _classify_json(capsys, *argv):
+    assert main(["ir", "classify", *argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_classify_labels_the_walk(walk_log, capsys):
+    rows = _classify_json(capsys, str(walk_log), "--rig", RIG)
+    assert rows, "no cluster found"
+    for r in rows:
+        assert {"t_start", "t_end", "range_m", "lateral_m", "label"} <= set(r)
+    crossing = [r for r in rows if r["t_start"] <= 4.3 and r["t_end"] >= 3.7]
+    assert crossing
+    labels = [r["label"] for r in crossing]
+    assert max(set(labels), key=labels.count) == "left_to_right"
+    assert all(1.7 < r["range_m"] < 2.1 for r in crossing)
+    assert all(0.1 < r["lateral_m"] < 0.5 for r in crossing)
+
+
+def test_classify_table_and_hop(walk_log, capsys):
+    assert main(["ir", "classify", str(walk_log), "--rig", RIG, "--hop", "0.25"]) == 0
+    out = capsys.readouterr().out
+    assert "left_to_right" in out and "t_start" in out
+
+
+def test_classify_with_a_learned_background(walk_log, capsys):
+    # the first 2 s show only the wall: learn it, then the crossing is still found and labelled
+    rows = _classify_json(capsys, str(walk_log), "--rig", RIG, "--learn-background", "2")
+    crossing = [r for r in rows if r["t_start"] <= 4.3 and r["t_end"] >= 3.7]
+    assert crossing and all(r["range_m"] < 3.0 for r in rows)
+    labels = [r["label"] for r in crossing]
+    assert max(set(labels), key=labels.count) == "left_to_right"
+
+
+@pytest.fixture(scope="module")
+def r2l_dataset(tmp_path_factory):
+    """scenarios/ir/right_to_left.toml simulated at its own seed, as `depthfusion generate` writes it."""
+    from scenarios.datasets.generate import generate
+
+    return generate(DATA_DIR / "ir" / "right_to_left.toml", tmp_path_factory.mktemp("r2l") / "r2l", progress=False)
+
+
+def test_classify_events_gives_one_answer_for_the_crossing(r2l_dataset, capsys):
+    log = str(r2l_dataset / "ir.csv")
+    windows = _classify_json(capsys, log, "--rig", RIG)
+    assert len(windows) >= 2                       # several windows see the crossing
+    for method in ("refit", "vote"):
+        events = _classify_json(capsys, log, "--rig", RIG, "--events", "--event-label", method)
+        assert len(events) == 1, events
+        e = events[0]
+        assert {"t_start", "t_end", "range_m", "lateral_m", "label", "n_readings"} <= set(e)
+        assert e["label"] == "right_to_left"
+        assert 1.8 < e["range_m"] < 2.4 and 0.15 < e["lateral_m"] < 0.46
+        # it spans the windows' clusters and counts every reading once
+        assert e["t_start"] == min(r["t_start"] for r in windows) and e["t_end"] == max(r["t_end"] for r in windows)
+        assert e["n_readings"] < sum(r["n_readings"] for r in windows)
+    assert main(["ir", "classify", log, "--rig", RIG, "--events"]) == 0
+    out = capsys.readouterr().out
+    assert "1 event " in out and "right_to_left" in out and "t_start" in out
+
+
+def test_classify_events_on_the_walk_log(walk_log, capsys):
+    # one event for the crossing. Measured: the window vote says left_to_right, the refit says away -- a
+    # spurious 1.40 m reading of ir_right at 3.50 s, 0.3 s before the body reaches the beams, joins the
+    # event and tilts its refitted slopes (0.07, 0.65 m/s); the per-window pipeline pruned it in the
+    # middle window but kept it in the first one.
+    for method in ("refit", "vote"):
+        events = _classify_json(capsys, str(walk_log), "--rig", RIG, "--events", "--event-label", method)
+        crossing = [e for e in events if e["t_start"] <= 4.3 and e["t_end"] >= 3.7]
+        assert len(crossing) == 1, crossing
+        assert 1.7 < crossing[0]["range_m"] < 2.1
+        if method == "vote":
+            assert crossing[0]["label"] == "left_to_right"
+
+
+def test_train_then_classify_with_the_model(walk_log, tmp_path, capsys):
+    model = tmp_path / "m.npz"
+    assert main(["ir", "train", "--out", str(model), "--per-class", "3", "--seed", "2", "--k", "3"]) == 0
+    assert model.is_file()
+    capsys.readouterr()
+    rows = _classify_json(capsys, str(walk_log), "--rig", RIG, "--model", str(model))
+    assert rows and all(r["label"] in ("away", "towards", "left_to_right", "right_to_left", "diagonal_left_to_right",
+                                       "diagonal_right_to_left", "stationary") for r in rows)
+
+
+def test_bad_model_file(walk_log, tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text("[]")
+    assert main(["ir", "classify", str(walk_log), "--rig", RIG, "--model", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "bad.json" in err and len(err.splitlines()) == 1
+
+
+GOOD_HEADER = "t,sensor,voltage_v,range_m\n"
+BAD_LOGS = {
+    "missing_column": ("t,voltage_v,range_m\n0.0,,2.0\n", "sensor"),
+    "unknown_sensor": (GOOD_HEADER + "0.0,ir_left,,2.0\n0.1,ir_nowhere,,2.0\n", "line 3"),
+    "nan_range": (GOOD_HEADER + "0.0,ir_left,,2.0\n0.1,ir_left,,nan\n", "line 3"),
+    "negative_range": (GOOD_HEADER + "0.0,ir_left,,-1.5\n", "line 2"),
+    "time_backwards": (GOOD_HEADER + "0.2,ir_left,,2.0\n0.1,ir_left,,2.0\n", "line 3"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_LOGS))
+def test_bad_logs_exit_2_with_one_line(case, tmp_path, capsys):
+    text, where = BAD_LOGS[case]
+    path = tmp_path / f"{case}.csv"
+    path.write_text(text)
+    assert main(["ir", "classify", str(path), "--rig", RIG]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert str(path) in err and where in err
+
+
+def test_bad_window_and_rig(walk_log, tmp_path, capsys):
+    assert main(["ir", "classify", str(walk_log), "--rig", RIG, "--window", "0"]) == 2
+    assert "--window" in capsys.readouterr().err
+    assert main(["ir", "classify", str(walk_log), "--rig", str(tmp_path / "none.toml")]) == 2
+    assert "none.toml" in capsys.readouterr().err

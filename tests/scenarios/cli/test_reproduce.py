@@ -1,0 +1,50 @@
+"""`depthfusion reproduce` assembles REPORT.md from every experiment, and says so when one fails."""
+
+import types
+
+import pytest
+
+from tests.conftest import run_cli
+from scenarios.experiments.base import ExperimentConfig
+
+
+def _fake(name, order, result=None, fail=False):
+    class Config(ExperimentConfig):
+        size: int = 3
+
+    mod = types.SimpleNamespace(NAME=name, HELP=name, ORDER=order, Config=Config)
+
+    def run(config, progress=True):
+        if fail:
+            raise RuntimeError("boom")
+        return {"size": config.size, "seed": config.seed, **(result or {})}
+
+    mod.run = run
+    mod.report = lambda result, outdir: f"## {name}\n\nmeasured size {result['size']} seed {result['seed']}\n"
+    return mod
+
+
+@pytest.fixture
+def fake_experiments(monkeypatch):
+    import scenarios.experiments as reg
+
+    mods = {"alpha": _fake("alpha", 1), "beta": _fake("beta", 2, fail=True)}
+    monkeypatch.setattr(reg, "experiments", lambda: mods)
+    return mods
+
+
+def test_report_has_every_section_and_marks_failures(tmp_path, capsys, fake_experiments):
+    status, _, _ = run_cli(["reproduce", "--out", tmp_path, "--no-datasets", "--no-bench", "--seed", 4], capsys)
+    report = (tmp_path / "REPORT.md").read_text()
+    assert status == 1  # beta failed
+    assert "## alpha" in report and "measured size 3 seed 4" in report
+    assert "## beta" in report and "This experiment failed" in report and "boom" in report
+    assert "**Failed experiments:** beta" in report
+    assert (tmp_path / "alpha.json").exists() and not (tmp_path / "beta.json").exists()
+
+
+def test_only_selects_and_unknown_names_exit_2(tmp_path, capsys, fake_experiments):
+    status, _, _ = run_cli(["reproduce", "--out", tmp_path, "--no-datasets", "--only", "alpha"], capsys)
+    assert status == 0 and "## beta" not in (tmp_path / "REPORT.md").read_text()
+    status, _, err = run_cli(["reproduce", "--out", tmp_path, "--only", "gamma"], capsys)
+    assert status == 2 and "unknown experiment 'gamma'" in err

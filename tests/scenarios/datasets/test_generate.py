@@ -1,0 +1,94 @@
+"""`depthfusion generate`: determinism, round trip, and nothing half-written."""
+
+import json
+
+import pytest
+
+from tests.conftest import run_cli
+from scenarios.datasets.loader import load_scenario
+from sensors.formats.dataset import Dataset
+
+
+def _manifest_without_stamp(path):
+    m = json.loads((path / "manifest.json").read_text())
+    assert m.pop("created_utc")
+    return m
+
+
+def test_same_seed_gives_identical_files(tmp_path, repo, capsys):
+    scn = repo / "scenarios/ir/diagonal_left_to_right.toml"
+    for name in ("a", "b"):
+        status, out, _ = run_cli(["generate", scn, "--out", tmp_path / name, "--seed", 5, "--quiet"], capsys)
+        assert status == 0 and "wrote" in out
+    for f in ("ir.csv", "groundtruth.csv"):
+        assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes()
+    assert _manifest_without_stamp(tmp_path / "a") == _manifest_without_stamp(tmp_path / "b")
+    run_cli(["generate", scn, "--out", tmp_path / "c", "--seed", 6, "--quiet"], capsys)
+    assert (tmp_path / "a" / "ir.csv").read_bytes() != (tmp_path / "c" / "ir.csv").read_bytes()
+
+
+def test_dataset_replays_the_simulation(tmp_path, repo, capsys):
+    from sim.indoor.simulation import run_scenario
+
+    scn = repo / "scenarios/ir/towards.toml"
+    run_cli(["generate", scn, "--out", tmp_path / "ds", "--seed", 2, "--quiet"], capsys)
+    ds = Dataset(tmp_path / "ds")
+    loaded = load_scenario(scn)
+    ir, truth = run_scenario(loaded.scenario, loaded.rig, 2)
+    assert ds.ir_readings() == ir
+    assert [(g.t, g.object_id, g.position_m) for g in ds.ground_truth()] == [(g.t, g.object_id, g.position_m) for g in truth]
+    assert ds.manifest["seed"] == 2 and ds.manifest["scenario_text"] == loaded.text
+    assert ds.rig == loaded.rig
+    # ten seconds of 10 Hz readings from three sensors
+    assert len(ir) == 3 * 100
+
+
+def test_existing_output_is_not_clobbered(tmp_path, repo, capsys):
+    scn = repo / "scenarios/ir/stationary.toml"
+    out = tmp_path / "ds"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    status, _, err = run_cli(["generate", scn, "--out", out, "--quiet"], capsys)
+    assert status == 2 and "already exists" in err
+    assert (out / "keep.txt").read_text() == "mine"
+
+
+def test_interrupted_run_leaves_nothing(tmp_path, repo, monkeypatch):
+    import scenarios.datasets.generate as gen
+    import sensors.formats.dataset as dataset
+
+    def broken(directory, contents):
+        (directory / "ir.csv").write_text("partial")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(gen, "write_dataset_files", broken)
+    with pytest.raises(KeyboardInterrupt):
+        gen.generate(repo / "scenarios/ir/stationary.toml", tmp_path / "ds")
+    assert list(tmp_path.iterdir()) == []
+    assert dataset.write_dataset_files is not broken
+
+
+def test_manifest_records_the_simulator_source_and_caches_check_it(tmp_path, repo, capsys):
+    from scenarios.experiments.xz_occlusion import _manifest_matches
+    from sim import source_fingerprint
+
+    run_cli(["generate", repo / "scenarios/ir/stationary.toml", "--out", tmp_path / "ds", "--quiet"], capsys)
+    m = json.loads((tmp_path / "ds" / "manifest.json").read_text())
+    assert m["generator"]["sim_source_sha256"] == source_fingerprint()
+    # a cached RGB-D dataset is reused only if made by the same simulator code
+    fake = tmp_path / "cached"
+    fake.mkdir()
+    good = {"scenario_text": "x", "seed": 1, "streams": {"rgbd": {"kinect": {}}}, "generator": {"sim_source_sha256": source_fingerprint()}}
+    (fake / "manifest.json").write_text(json.dumps(good))
+    assert _manifest_matches(fake, "x", 1)
+    (fake / "manifest.json").write_text(json.dumps({**good, "generator": {"sim_source_sha256": "0" * 64}}))
+    assert not _manifest_matches(fake, "x", 1)
+
+
+def test_an_indoor_rgb_camera_is_reported_not_silently_dropped(tmp_path, repo, capsys):
+    scn = tmp_path / "s25.toml"
+    scn.write_text('[scenario]\nname = "s25"\nduration_s = 0.5\nrig = "%s"\n[room]\nx_min_m = -3.0\n'
+                   'x_max_m = 3.0\ny_max_m = 5.0\n' % (repo / "scenarios/rigs/sec2_5.toml").as_posix())
+    status, out, err = run_cli(["generate", scn, "--out", tmp_path / "ds", "--quiet"], capsys)
+    assert status == 0 and "warning" in err and "'c920'" in err and "not simulated" in err
+    assert Dataset(tmp_path / "ds").ir_readings()
