@@ -15,3 +15,7 @@ class InputError(ValueError):
         self.message = message
         text = f"{self.where}: {field}: {message}" if field else f"{self.where}: {message}"
         super().__init__(" ".join(text.split()))
+
+    def __reduce__(self):
+        # picklable, so an error raised in a worker process reaches the parent intact
+        return (type(self), (self.where, self.field, self.message))

@@ -185,6 +185,33 @@ def _read_boxes(path: Path) -> list[Box | None]:
     return [parse_box_line(ln, str(path), i) for i, ln in enumerate(lines, start=1)]
 
 
+def _frame_files(seq: Path, meta_path: Path) -> tuple[list[tuple[int, Path, Path]], object]:
+    """``([(timestamp, colour file, depth file), ...], K or None)`` from ``frames.json``, or from the file names."""
+    if not meta_path.is_file():
+        rgb = _list_frames(seq / "rgb", "r")
+        dep = _list_frames(seq / "depth", "d")
+        if not rgb:
+            raise InputError(str(seq / "rgb"), None, "no r-<timestamp>-<frame>.png files (and no frames.json)")
+        if len(dep) < len(rgb):
+            raise InputError(str(seq / "depth"), None, f"{len(dep)} depth frames for {len(rgb)} colour frames")
+        return [(ts, f, d[2]) for (_, ts, f), d in zip(rgb, dep)], None
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise InputError(str(meta_path), None, f"not valid JSON: {exc}") from None
+    try:
+        its, iid = list(meta["imageTimestamp"]), list(meta["imageFrameID"])
+        dts, did = list(meta["depthTimestamp"]), list(meta["depthFrameID"])
+    except (KeyError, TypeError) as exc:
+        raise InputError(str(meta_path), str(exc).strip("'"), "required key is missing (a list)") from None
+    n = min(len(its), len(iid), len(dts), len(did))
+    if "length" in meta and isinstance(meta["length"], int):
+        n = min(n, meta["length"])
+    pairs = [(int(its[i]), seq / "rgb" / f"r-{int(its[i])}-{int(iid[i])}.png",
+              seq / "depth" / f"d-{int(dts[i])}-{int(did[i])}.png") for i in range(n)]
+    return pairs, meta.get("K")
+
+
 def read_ptb(
     seq_dir: str | Path,
     *,
@@ -211,35 +238,8 @@ def read_ptb(
     if not init:
         raise InputError(str(init_path), None, "empty: expected one line x,y,w,h")
     init_box = init[0]
-
     meta_path = seq / "frames.json"
-    K = None
-    if meta_path.is_file():
-        try:
-            meta = json.loads(meta_path.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as exc:
-            raise InputError(str(meta_path), None, f"not valid JSON: {exc}") from None
-        try:
-            its, iid = list(meta["imageTimestamp"]), list(meta["imageFrameID"])
-            dts, did = list(meta["depthTimestamp"]), list(meta["depthFrameID"])
-        except (KeyError, TypeError) as exc:
-            raise InputError(str(meta_path), str(exc).strip("'"), "required key is missing (a list)") from None
-        n = min(len(its), len(iid), len(dts), len(did))
-        if "length" in meta and isinstance(meta["length"], int):
-            n = min(n, meta["length"])
-        pairs = [
-            (int(its[i]), seq / "rgb" / f"r-{int(its[i])}-{int(iid[i])}.png", seq / "depth" / f"d-{int(dts[i])}-{int(did[i])}.png")
-            for i in range(n)
-        ]
-        K = meta.get("K")
-    else:
-        rgb = _list_frames(seq / "rgb", "r")
-        dep = _list_frames(seq / "depth", "d")
-        if not rgb:
-            raise InputError(str(seq / "rgb"), None, "no r-<timestamp>-<frame>.png files (and no frames.json)")
-        if len(dep) < len(rgb):
-            raise InputError(str(seq / "depth"), None, f"{len(dep)} depth frames for {len(rgb)} colour frames")
-        pairs = [(ts, f, d[2]) for (_, ts, f), d in zip(rgb, dep)]
+    pairs, K = _frame_files(seq, meta_path)
     if max_frames is not None:
         pairs = pairs[:max_frames]
     if not pairs:

@@ -1,0 +1,57 @@
+"""The one process pool: results in item order, the same in one process or several, failures propagate."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from scenarios.parallel import mp_context, parallel_map
+from sensors.errors import InputError
+
+
+def _square_and_pid(x, offset=0):
+    return x * x + offset, os.getpid()
+
+
+def _fail_on(x, bad):
+    if x == bad:
+        raise InputError("task", None, f"bad item {x}")
+    return x
+
+
+def test_in_process_and_pool_give_the_same_results_in_order():
+    items = [(k, 1) for k in range(7)]
+    here = parallel_map(_square_and_pid, items, workers=1)
+    pooled = parallel_map(_square_and_pid, items, workers=2)
+    assert [r[0] for r in here] == [r[0] for r in pooled] == [k * k + 1 for k in range(7)]
+    assert {r[1] for r in here} == {os.getpid()}
+    assert os.getpid() not in {r[1] for r in pooled}  # the pool really ran them elsewhere
+
+
+def test_on_result_sees_every_item_and_can_stop_the_run():
+    seen = []
+    parallel_map(_fail_on, [(k, -1) for k in range(5)], workers=1, on_result=lambda k, r: seen.append((k, r)))
+    assert sorted(seen) == [(k, k) for k in range(5)]
+
+    def stop(k, r):
+        raise RuntimeError(f"stop at {k}")
+
+    with pytest.raises(RuntimeError, match="stop at 0"):
+        parallel_map(_fail_on, [(k, -1) for k in range(5)], workers=1, on_result=stop)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_failing_task_raises_its_own_error(workers):
+    with pytest.raises(InputError, match="bad item 3"):
+        parallel_map(_fail_on, [(k, 3) for k in range(6)], workers=workers)
+
+
+def test_weights_must_match_the_items():
+    with pytest.raises(ValueError, match="3 weights for 2 items"):
+        parallel_map(_fail_on, [(1, 0), (2, 0)], weights=[1, 1, 1])
+
+
+def test_one_start_method():
+    assert mp_context().get_start_method() in ("forkserver", "spawn")
+    assert mp_context() is mp_context()
