@@ -1,16 +1,8 @@
-"""Registry of experiments: ``depthfusion experiment NAME`` and ``depthfusion reproduce``.
+"""Registry of experiments: ``depthfusion experiment NAME``, ``depthfusion sweep`` and ``depthfusion reproduce``.
 
-Every module in this package that defines ``NAME`` is an experiment. It defines
-
-* ``NAME`` (str), ``HELP`` (one line) and ``ORDER`` (int, its place in the report),
-* ``add_arguments(parser)`` -- its own options (``--seed``, ``--json`` and
-  ``--out`` are added for it),
-* ``run(args, progress=True) -> dict`` -- runs, returns JSON-able metrics
-  (``args`` has ``seed`` and the options it added),
-* ``report(result, outdir) -> str`` -- writes its plots into ``outdir`` and
-  returns its Markdown section of ``results/REPORT.md`` (the dissertation's
-  figure beside the testbed's, with an honest comment where they differ),
-* optionally ``summary(result) -> str`` -- the human-readable console text.
+Every package of this package that defines ``NAME`` is an experiment; what it
+must define (``Config``, ``run``, ``report``, ``summary``, ...) is
+:mod:`scenarios.experiments.base`'s contract.
 """
 
 from __future__ import annotations
