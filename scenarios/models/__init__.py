@@ -1,8 +1,9 @@
-"""Shipped trained models (data: JSON/npz, never pickle) and how to load them.
+"""Shipped trained models (data: JSON/npz, never pickle) and how to train, save and load them.
 
 * ``ir_direction_knn.json`` -- the section 2.3 motion-direction kNN, trained
-  by ``depthfusion ir train --seed 0`` (:func:`train_ir_direction_model`);
-  read by ``depthfusion ir classify`` and the benchmarks.
+  by ``depthfusion ir train --out scenarios/models`` with the defaults below
+  (:func:`train_ir_direction_model`); read by ``depthfusion ir classify``
+  and the benchmarks (:func:`load_ir_direction_model`).
 """
 
 from __future__ import annotations
@@ -11,9 +12,24 @@ import os
 import sys
 from pathlib import Path
 
+from sensors.errors import InputError
+
 MODELS_DIR = Path(__file__).resolve().parent
-IR_DIRECTION_MODEL = MODELS_DIR / "ir_direction_knn.json"
+
+IR_DIRECTION_NAME = "ir_direction_knn"
+"""File name (without suffix) of a motion-direction model in a directory."""
+
+IR_DIRECTION_MODEL = MODELS_DIR / f"{IR_DIRECTION_NAME}.json"
 """The shipped motion-direction model."""
+
+IR_DIRECTION_SEED = 0
+"""Seed of the synthetic data the shipped model is trained on."""
+
+IR_DIRECTION_PER_CLASS = 40
+"""Simulated instances per motion class the shipped model is trained on."""
+
+MODEL_FORMATS = ("json", "npz")
+"""The file formats a model can be saved in; the first is the default."""
 
 
 def cache_dir() -> Path:
@@ -22,20 +38,38 @@ def cache_dir() -> Path:
     return Path(base) / "depthfusion"
 
 
-def train_ir_direction_model(seed: int = 0, per_class: int = 40, k: int = 5, progress: bool = False,
-                             workers: int = 1):
-    """Simulate ``7 * per_class`` section 2.3 instances, featurise them and fit a kNN (``k`` neighbours)."""
+def train_ir_direction_model(seed: int = IR_DIRECTION_SEED, per_class: int = IR_DIRECTION_PER_CLASS,
+                             k: int | None = None, progress: bool = False, workers: int = 1):
+    """Simulate ``7 * per_class`` section 2.3 instances (data seed ``seed``), featurise them and fit a
+    kNN of ``k`` neighbours (default the classifier's); the fitted ``MotionDirectionClassifier``, its
+    ``meta`` recording the pipeline parameters, the seed, ``per_class`` and the instances missed."""
     import numpy as np
 
-    from algorithms.classification.ir_direction import MotionDirectionClassifier, PipelineParams
+    from algorithms.classification.ir_direction import DEFAULT_K, MotionDirectionClassifier, PipelineParams
     from scenarios.experiments.ir_direction.data import make_dataset
 
     params = PipelineParams()
     X, y, _ = make_dataset(per_class, seed=seed, params=params, progress=progress, workers=workers)
     ok = np.all(np.isfinite(X), axis=1)
+    k = DEFAULT_K if k is None else int(k)
+    if ok.sum() < k:
+        raise InputError("training data", None, f"only {int(ok.sum())} of {len(X)} simulated instances gave a "
+                         f"feature vector, fewer than k={k}: simulate more instances per class")
     meta = {"pipeline": params.to_dict(), "seed": seed, "per_class": per_class,
             "n_missed": int((~ok).sum()), "trained_by": "depthfusion ir train"}
     return MotionDirectionClassifier(k=k, meta=meta).fit(X[ok], y[ok])
+
+
+def save_ir_direction_model(clf, out_dir, fmt: str = MODEL_FORMATS[0]) -> Path:
+    """Write ``clf`` atomically as ``out_dir/ir_direction_knn.<fmt>`` (the directory is created; a model
+    of that name already there is replaced); the file's path."""
+    if fmt not in MODEL_FORMATS:
+        raise InputError("--format", None, f"expected one of {', '.join(MODEL_FORMATS)}, got {fmt!r}")
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(str(out_dir), None, "expected a directory for the model, found a file")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    return clf.save(out_dir / f"{IR_DIRECTION_NAME}.{fmt}")
 
 
 def _ir_direction_code_key() -> str:
@@ -45,16 +79,19 @@ def _ir_direction_code_key() -> str:
     return code_fingerprint("algorithms.classification.ir_direction", "scenarios.experiments.ir_direction.data")[:12]
 
 
-def load_ir_direction_model(progress: bool = False):
-    """The shipped model; without it, one trained on first use and cached under :func:`cache_dir`."""
+def load_ir_direction_model(path: str | Path | None = None, progress: bool = False):
+    """The model file ``path`` (.json or .npz); by default the shipped model, and without it one
+    trained on first use and cached under :func:`cache_dir`. A bad file is an ``InputError``."""
     from algorithms.classification.ir_direction import MotionDirectionClassifier
 
+    if path is not None:
+        return MotionDirectionClassifier.load(path)
     if IR_DIRECTION_MODEL.is_file():
         return MotionDirectionClassifier.load(IR_DIRECTION_MODEL)
-    cached = cache_dir() / f"ir_direction_knn-{_ir_direction_code_key()}.json"
+    cached = cache_dir() / f"{IR_DIRECTION_NAME}-{_ir_direction_code_key()}.json"
     if cached.is_file():
         return MotionDirectionClassifier.load(cached)
     print(f"depthfusion: no shipped model; training one from synthetic data (cached in {cached}) ...", file=sys.stderr)
-    clf = train_ir_direction_model(seed=0, per_class=40, progress=progress)
+    clf = train_ir_direction_model(progress=progress)
     clf.save(cached)
     return clf

@@ -50,7 +50,12 @@ works for each of them.
 from __future__ import annotations
 
 from algorithms.classification.ir_direction.background import BackgroundFilter
-from algorithms.classification.ir_direction.classifier import MODEL_FORMAT, MotionDirectionClassifier
+from algorithms.classification.ir_direction.classifier import (
+    DEFAULT_K,
+    DISSERTATION_KS,
+    MODEL_FORMAT,
+    MotionDirectionClassifier,
+)
 from algorithms.classification.ir_direction.cluster import Cluster
 from algorithms.classification.ir_direction.constants import (
     DEFAULT_MAX_SPEED_MPS,
@@ -62,6 +67,7 @@ from algorithms.classification.ir_direction.constants import (
     LABELS,
 )
 from algorithms.classification.ir_direction.events import (
+    DEFAULT_EVENT_LABEL,
     EVENT_FIT_MAX_READINGS,
     EVENT_LABEL_METHODS,
     Event,
@@ -85,10 +91,13 @@ from algorithms.classification.ir_direction.range_clustering import cluster_rang
 __all__ = [
     "BackgroundFilter",
     "Cluster",
+    "DEFAULT_EVENT_LABEL",
+    "DEFAULT_K",
     "DEFAULT_MAX_SPEED_MPS",
     "DEFAULT_MAX_TIME_GAP_S",
     "DEFAULT_SEPARATION_M",
     "DEFAULT_THRESHOLD_M",
+    "DISSERTATION_KS",
     "DirectionPipeline",
     "EVENT_FIT_MAX_READINGS",
     "EVENT_LABEL_METHODS",

@@ -24,8 +24,11 @@ MODEL_FORMAT = "depthfusion.ir_direction.knn"
 MODEL_VERSION = 1
 """The ``version`` of the model files written."""
 
+DISSERTATION_KS = (1, 3, 5)
+"""The neighbour counts of the dissertation's Tables 2-3."""
+
 DEFAULT_K = 5
-"""Neighbours of the kNN (the dissertation tried 1, 3 and 5; 5 did best)."""
+"""Neighbours of the kNN (of :data:`DISSERTATION_KS`, 5 did best)."""
 
 
 class MotionDirectionClassifier:

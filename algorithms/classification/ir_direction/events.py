@@ -29,7 +29,10 @@ if TYPE_CHECKING:
     from algorithms.classification.ir_direction.classifier import MotionDirectionClassifier
 
 EVENT_LABEL_METHODS = ("refit", "vote")
-"""How :func:`group_events` labels an event."""
+"""How :func:`group_events` can label an event."""
+
+DEFAULT_EVENT_LABEL = "refit"
+"""How :func:`group_events` labels an event unless told otherwise."""
 
 EVENT_FIT_MAX_READINGS = 600
 """Above this many readings an event's robust line is estimated from an evenly
@@ -218,7 +221,7 @@ def _vote(e: Event) -> str | None:
 
 def group_events(clusters: Sequence[Cluster], classifier: "MotionDirectionClassifier | None" = None, *,
                  params: PipelineParams | None = None, max_gap_s: float | None = None,
-                 sample_period_s: float = DEFAULT_SAMPLE_PERIOD_S, label_method: str = "refit",
+                 sample_period_s: float = DEFAULT_SAMPLE_PERIOD_S, label_method: str = DEFAULT_EVENT_LABEL,
                  min_phase_s: float | None = None, lateral: bool = True) -> list[Event]:
     """Join per-window clusters into events -- one answer per motion.
 

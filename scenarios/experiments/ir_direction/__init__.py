@@ -1,6 +1,6 @@
 """Experiment ``ir-direction``: section 2.3, kNN motion-direction classification (Tables 2-3, Fig. 6).
 
-Simulates ``per_class`` (40) instances of each of the seven motion classes
+Simulates ``per_class`` instances of each of the seven motion classes
 on the section 2.3 rig with the wall behind at 12.5 ft (:mod:`.data`: the
 instances, and how one instance becomes one feature vector), splits them
 50/50 into training and test halves (stratified, seeded), runs 5-fold

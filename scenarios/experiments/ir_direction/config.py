@@ -4,10 +4,15 @@ from __future__ import annotations
 
 import pydantic
 
+from algorithms.classification.ir_direction import DISSERTATION_KS
 from scenarios.experiments.base import ExperimentConfig
 
-KS = (1, 3, 5)
+KS = DISSERTATION_KS
+"""The neighbour counts scored (Table 2)."""
+
 PAPER_ACCURACY = {"1": 0.912, "3": 0.930, "5": 0.936}
+"""The dissertation's kNN accuracy (fraction) by k (Table 2)."""
+
 PAPER_CONFUSION_K5 = [
     [20, 0, 0, 0, 0, 0, 0],
     [0, 20, 0, 0, 0, 0, 0],
@@ -17,8 +22,11 @@ PAPER_CONFUSION_K5 = [
     [1, 0, 0, 3, 0, 16, 0],
     [0, 0, 0, 0, 0, 0, 20],
 ]
+"""The dissertation's confusion matrix at k=5 (Table 3; counts, rows actual, columns predicted)."""
+
 OPPOSITES = (("away", "towards"), ("left_to_right", "right_to_left"),
              ("diagonal_left_to_right", "diagonal_right_to_left"))
+"""The pairs of opposite directions that the dissertation never confused."""
 
 
 class Config(ExperimentConfig):

@@ -50,15 +50,22 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from algorithms.classification.ir_direction import LABELS, DirectionPipeline, PipelineParams
+from scenarios import rig_path
+from scenarios.parallel import parallel_map
 from sensors.formats.irlog import IRLog
 from sensors.rig import Rig
 
-from scenarios import rig_path  # noqa: E402
-
 RIG_PATH = rig_path("sec2_3")
-WALL_Y_M = 3.81          # 12.5 ft
+"""The section 2.3 rig file."""
+
+WALL_Y_M = 3.81
+"""The back wall's distance (m, 12.5 ft) from the array."""
+
 DURATION_S = 10.0
+"""Length (s) of one instance."""
+
 ARRAY_CENTRE_X_M = 0.3048
+"""Lateral position (m) of the array's middle sensor, the centre line walkers cross."""
 
 HEADING_DEG = {
     "away": 90.0,
@@ -68,6 +75,7 @@ HEADING_DEG = {
     "diagonal_left_to_right": -45.0,
     "diagonal_right_to_left": 135.0,
 }
+"""Walking direction (deg, CCW from +x) of every moving class."""
 
 
 def load_rig() -> Rig:
@@ -77,7 +85,8 @@ def load_rig() -> Rig:
 
 @dataclass
 class InstanceSpec:
-    """What one instance is: the scenario plus the time (s) of the middle of its motion."""
+    """What one instance is: its class, the scenario, the time (s) of the middle of its motion, the
+    simulator's seed and the drawn person/path parameters (SI units, for the record)."""
 
     label: str
     scenario: object            # sim.indoor.config.IndoorScenario
@@ -170,8 +179,8 @@ def motion_feature(log: IRLog, motion_mid_s: float, pipeline: DirectionPipeline)
     return max(cs, key=lambda c: (len(c), -c.mean_range_m))
 
 
-def _simulate_one(args):
-    spec, rig_dict, params_dict = args
+def _simulate_one(spec: InstanceSpec, rig_dict: dict, params_dict: dict):
+    """Simulate one instance and featurise it: its ``[x-t, y-t]`` slopes (m/s), or ``None`` if missed."""
     rig = Rig.from_dict(rig_dict)
     log = simulate(spec, rig)
     pipe = DirectionPipeline(rig, PipelineParams(**params_dict))
@@ -179,36 +188,23 @@ def _simulate_one(args):
     return None if c is None else c.features.tolist()
 
 
-def make_dataset(per_class: int = 40, seed: int = 0, rig: Rig | None = None, params: PipelineParams | None = None,
+def make_dataset(per_class: int, seed: int, rig: Rig | None = None, params: PipelineParams | None = None,
                  progress: bool = False, workers: int = 1):
-    """Simulate and featurise ``7 * per_class`` instances.
+    """Simulate and featurise ``7 * per_class`` instances drawn from ``seed``.
 
     Returns ``(X, y, specs)``: ``X`` an ``(n, 2)`` float array of slopes
     (m/s; NaN rows for missed instances), ``y`` the labels, ``specs`` the
-    :class:`InstanceSpec` list. ``workers > 1`` simulates in that many
-    processes (results are identical: every instance has its own seed).
+    :class:`InstanceSpec` list. ``rig`` defaults to the section 2.3 rig,
+    ``params`` to :class:`PipelineParams`. ``workers > 1`` simulates in that
+    many processes (:func:`scenarios.parallel.parallel_map`; results are
+    identical: every instance has its own seed).
     """
     rig = rig or load_rig()
     params = params or PipelineParams()
     specs = make_instances(per_class, seed)
     jobs = [(s, rig.to_dict(), params.to_dict()) for s in specs]
-    if workers > 1:
-        from concurrent.futures import ProcessPoolExecutor
-        import multiprocessing as mp
-
-        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as ex:
-            it = ex.map(_simulate_one, jobs, chunksize=4)
-            feats = list(_progress(it, len(jobs), progress))
-    else:
-        feats = [_simulate_one(j) for j in _progress(jobs, len(jobs), progress)]
+    feats = parallel_map(_simulate_one, jobs, workers=workers, progress=progress,
+                         desc="ir-direction: simulating", unit="run")
     X = np.array([[math.nan, math.nan] if f is None else f for f in feats], dtype=float).reshape(-1, 2)
     y = np.array([s.label for s in specs])
     return X, y, specs
-
-
-def _progress(it, total: int, enabled: bool):
-    if not enabled:
-        return it
-    from tqdm import tqdm
-
-    return tqdm(it, total=total, desc="ir-direction: simulating", unit="run", leave=False)

@@ -10,6 +10,7 @@ from scenarios.experiments.ir_direction.config import KS, PAPER_ACCURACY, PAPER_
 
 
 def summary(result: dict) -> str:
+    """The console text: accuracy by k beside the dissertation's, the k=5 confusion matrix, the misses."""
     labels = result["confusion"]["labels"]
     lines = [
         f"ir-direction: {result['n_train']} training / {result['n_test']} test instances "
@@ -85,14 +86,12 @@ def _plots(result: dict, outdir: Path) -> tuple[str, str]:
     return f1, f2
 
 
-def report(result: dict, outdir) -> str:
-    """Write the two plots into ``outdir``; the Markdown section ``## ir-direction``."""
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    f1, f2 = _plots(result, outdir)
-    labels = result["confusion"]["labels"]
-    acc5 = result["accuracy"]["5"]
-    opp_total = sum(result["opposite_confusions"].values())
+TARGET_ACCURACY_K5 = 0.95
+"""The testbed's target accuracy (fraction) at k=5; the dissertation reached 0.936."""
+
+
+def _intro_and_table2(result: dict) -> list[str]:
+    """The section's opening paragraph and Table 2 (accuracy by k)."""
     lines = [
         "## ir-direction",
         "",
@@ -104,7 +103,9 @@ def report(result: dict, outdir) -> str:
         f"speed 0.5-1.8 m/s and path), split 50/50 ({result['n_train']} train / {result['n_test']} test), "
         f"seed {result['seed']}.",
         "",
-        "**Table 2 -- classification accuracy** (testbed: the test half; 5-fold cross-validation on the training half; and the test half with the dissertation's unscaled slopes. The dissertation's text calls its Table 2 the results \"on the training data\" after 5-fold cross-validation.)",
+        "**Table 2 -- classification accuracy** (testbed: the test half; 5-fold cross-validation on the training "
+        "half; and the test half with the dissertation's unscaled slopes. The dissertation's text calls its "
+        "Table 2 the results \"on the training data\" after 5-fold cross-validation.)",
         "",
         "| classifier | dissertation | testbed | testbed 5-fold CV | testbed, unscaled slopes |",
         "| --- | --- | --- | --- | --- |",
@@ -114,7 +115,13 @@ def report(result: dict, outdir) -> str:
         lines.append(f"| kNN, k={k} | {100 * PAPER_ACCURACY[str(k)]:.1f} % | {100 * result['accuracy'][str(k)]:.1f} % "
                      f"| {100 * result['cv_accuracy'][str(k)]:.1f} % | "
                      + ("-" if unscaled is None else f"{100 * unscaled:.1f} %") + " |")
-    lines += [
+    return lines
+
+
+def _table3(result: dict) -> list[str]:
+    """Table 3: the k=5 confusion matrix, the dissertation's count beside the testbed's."""
+    labels = result["confusion"]["labels"]
+    lines = [
         "",
         "**Table 3 -- confusion matrix, kNN k=5** (rows actual, columns predicted; the dissertation's count / the "
         "testbed's count; classes 1-7 = " + ", ".join(f"{i + 1} `{lab}`" for i, lab in enumerate(labels)) + ")",
@@ -125,28 +132,38 @@ def report(result: dict, outdir) -> str:
     for i, lab in enumerate(labels):
         cells = [f"{PAPER_CONFUSION_K5[i][j]} / {result['confusion']['k5'][i][j]}" for j in range(len(labels))]
         lines.append(f"| {i + 1} `{lab}` | " + " | ".join(cells) + " |")
-    target_ok = acc5 >= 0.95
-    comment = [
+    return lines
+
+
+def _figures_and_target(result: dict, f1: str, f2: str) -> list[str]:
+    """The two plots, the target line, the opposite-direction confusions and the errors at k=5."""
+    acc5 = result["accuracy"]["5"]
+    opp_total = sum(result["opposite_confusions"].values())
+    lines = [
         "",
-        f"| feature space (cf. Fig. 6) | confusion matrix, k=5 (cf. Table 3) |",
+        "| feature space (cf. Fig. 6) | confusion matrix, k=5 (cf. Table 3) |",
         "| --- | --- |",
         f"| ![feature space]({f1}) | ![confusion matrix]({f2}) |",
         "",
-        f"Target: accuracy at k=5 >= 95 % [dissertation 93.6 %] -- **{'met' if target_ok else 'missed'}** "
-        f"({100 * acc5:.1f} %). Opposite directions confused: "
+        f"Target: accuracy at k=5 >= {100 * TARGET_ACCURACY_K5:.0f} % [dissertation {100 * PAPER_ACCURACY['5']:.1f} %] "
+        f"-- **{'met' if acc5 >= TARGET_ACCURACY_K5 else 'missed'}** ({100 * acc5:.1f} %). Opposite directions confused: "
         + ", ".join(f"{k.replace('<->', ' / ')} {v}" for k, v in result["opposite_confusions"].items())
         + (" -- never, as in Table 3." if opp_total == 0 else " -- **the dissertation never confused these**."),
     ]
     if result.get("n_missed"):
-        comment.append(f"{result['n_missed']} test instance(s) produced no cluster in the motion window and count as errors.")
+        lines.append(f"{result['n_missed']} test instance(s) produced no cluster in the motion window and count as errors.")
+    labels = result["confusion"]["labels"]
     cm = result["confusion"]["k5"]
     off = sorted(((cm[i][j], labels[i], labels[j]) for i in range(len(labels)) for j in range(len(labels))
                   if i != j and cm[i][j] > 0), reverse=True)
     off_text = ", ".join(f"`{a}` as `{b}` {n}" for n, a, b in off) if off else "none"
+    return lines + ["", f"Errors at k=5 (actual as predicted): {off_text}."]
+
+
+def _comment(result: dict) -> list[str]:
+    """The closing comment: the documented choices and why some classes are easy here."""
     unscaled = result.get("accuracy_unscaled", {}).get("5")
-    comment += [
-        "",
-        f"Errors at k=5 (actual as predicted): {off_text}.",
+    return [
         "",
         "Comment: the method is the dissertation's, with three documented choices: Eq. 3 is read as 0.8 ft per "
         "100 ms tick (a 2.44 m/s walker) applied to the nearest pair of readings of two range clusters; each "
@@ -165,4 +182,12 @@ def report(result: dict, outdir) -> str:
         "this one.",
         "",
     ]
-    return "\n".join(lines + comment)
+
+
+def report(result: dict, outdir) -> str:
+    """Write the two plots into ``outdir``; the Markdown section ``## ir-direction``."""
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    f1, f2 = _plots(result, outdir)
+    return "\n".join(_intro_and_table2(result) + _table3(result) + _figures_and_target(result, f1, f2)
+                     + _comment(result))

@@ -7,7 +7,6 @@ import json
 import pytest
 
 from scenarios import DATA_DIR
-
 from scenarios.cli import main
 from scenarios.experiments.ir_direction.data import ARRAY_CENTRE_X_M, RIG_PATH, WALL_Y_M, load_rig
 from sensors.formats.irlog import format_ir_csv
@@ -109,14 +108,68 @@ def test_classify_events_on_the_walk_log(walk_log, capsys):
             assert crossing[0]["label"] == "left_to_right"
 
 
-def test_train_then_classify_with_the_model(walk_log, tmp_path, capsys):
-    model = tmp_path / "m.npz"
-    assert main(["ir", "train", "--out", str(model), "--per-class", "3", "--seed", "2", "--k", "3"]) == 0
-    assert model.is_file()
-    capsys.readouterr()
+@pytest.fixture(scope="module")
+def trained_dir(tmp_path_factory):
+    """``ir train --out DIR`` with a tiny data set (3 instances per class); (DIR, its JSON output)."""
+    out = tmp_path_factory.mktemp("train") / "models"
+    status, stdout = _run_main("ir", "train", "--out", str(out), "--per-class", "3", "--seed", "2", "--k", "3",
+                               "--json")
+    assert status == 0
+    return out, json.loads(stdout)
+
+
+def _run_main(*argv):
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        status = main(list(argv))
+    return status, buf.getvalue()
+
+
+def test_train_writes_the_model_into_the_directory(trained_dir):
+    out, info = trained_dir
+    model = out / "ir_direction_knn.json"
+    assert model.is_file() and sorted(p.name for p in out.iterdir()) == ["ir_direction_knn.json"]
+    assert info["model"] == str(model) and info["k"] == 3 and info["n_instances"] + info["n_missed"] == 21
+    assert 0.0 <= info["training_accuracy"] <= 1.0
+    d = json.loads(model.read_text())
+    assert d["k"] == 3 and d["meta"]["seed"] == 2 and d["meta"]["per_class"] == 3
+
+
+def test_train_then_classify_with_the_model(walk_log, trained_dir, capsys):
+    model = trained_dir[0] / "ir_direction_knn.json"
     rows = _classify_json(capsys, str(walk_log), "--rig", RIG, "--model", str(model))
     assert rows and all(r["label"] in ("away", "towards", "left_to_right", "right_to_left", "diagonal_left_to_right",
                                        "diagonal_right_to_left", "stationary") for r in rows)
+
+
+def test_train_npz_format_and_text_output(tmp_path, capsys):
+    assert main(["ir", "train", "--out", str(tmp_path), "--format", "npz", "--per-class", "1", "--k", "1",
+                 "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert (tmp_path / "ir_direction_knn.npz").is_file()
+    assert out.startswith(f"wrote {tmp_path / 'ir_direction_knn.npz'}: kNN k=1")
+
+
+def test_train_bad_arguments_exit_2(tmp_path, capsys):
+    afile = tmp_path / "model.json"
+    afile.write_text("{}")
+    assert main(["ir", "train", "--out", str(afile), "--per-class", "1", "--k", "1"]) == 2
+    assert "directory" in capsys.readouterr().err
+    assert main(["ir", "train", "--out", str(tmp_path), "--per-class", "0"]) == 2
+    assert "--per-class" in capsys.readouterr().err
+    assert main(["ir", "train", "--out", str(tmp_path), "--per-class", "1", "--workers", "0"]) == 2
+    assert "--workers" in capsys.readouterr().err
+    assert afile.read_text() == "{}"
+
+
+def test_train_help_shows_the_defaults(capsys):
+    with pytest.raises(SystemExit):
+        main(["ir", "train", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--out DIR" in text and "(default: 0)" in text and "(default: 40)" in text and "(default: json)" in text
 
 
 def test_bad_model_file(walk_log, tmp_path, capsys):

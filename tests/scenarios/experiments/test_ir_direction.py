@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from algorithms.classification.ir_direction import LABELS
@@ -37,3 +38,11 @@ def test_report_writes_plots_and_section(small_result, tmp_path):
     assert "93.6" in md and f"{100 * res['accuracy']['5']:.1f} %" in md
     assert (tmp_path / "ir_direction_features.png").stat().st_size > 1000
     assert (tmp_path / "ir_direction_confusion.png").stat().st_size > 1000
+
+
+def test_the_data_set_does_not_depend_on_the_workers():
+    from scenarios.experiments.ir_direction.data import make_dataset
+
+    X1, y1, _ = make_dataset(1, seed=5, workers=1)
+    X2, y2, _ = make_dataset(1, seed=5, workers=2)
+    assert np.array_equal(X1, X2, equal_nan=True) and np.array_equal(y1, y2)

@@ -1,8 +1,7 @@
-"""Section 2.3 events: per-window clusters joined into one answer per motion (``group_events``)."""
+"""Step 8: per-window clusters joined into one answer per motion (``group_events``), on hand-made
+clusters, noise-free logs and the shipped scenarios simulated."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pytest
@@ -20,29 +19,17 @@ from algorithms.classification.ir_direction import (
 )
 from scenarios import DATA_DIR
 from sensors.formats.irlog import IRLog, read_ir_csv
-from sensors.rig import IRSensorSpec, Rig
+
+from tests.algorithms.classification.ir_direction.helpers import SENSOR_X, rig, toy_training, walk
 
 SCENARIOS = DATA_DIR / "ir"
-SENSOR_X = (0.1524, 0.3048, 0.4572)
 
 
 @pytest.fixture(scope="module")
 def toy_classifier():
     """kNN on well separated toy slope clusters (m/s), one per class."""
-    rng = np.random.default_rng(0)
     centres = [(0, 1), (0, -1), (0.6, 0), (-0.6, 0), (0.5, -0.6), (-0.5, 0.6), (0, 0)]
-    X = np.vstack([rng.normal(c, 0.1, size=(10, 2)) for c in centres])
-    y = np.repeat(LABELS, 10)
-    return MotionDirectionClassifier(k=3).fit(X, y)
-
-
-def walk(t0: float, t1: float, y_of_t, x: float = SENSOR_X[1], sensor: int = 1, label=None, window=math.nan) -> Cluster:
-    """A cluster of one sensor's readings every 0.1 s over ``[t0, t1]`` (s), range ``y_of_t(t)`` (m)."""
-    t = np.round(np.arange(round(t0 * 10), round(t1 * 10) + 1) / 10.0, 10)
-    y = np.asarray(y_of_t(t), dtype=float) * np.ones_like(t)
-    c = Cluster(t, np.full(len(t), x), y, y.copy(), np.full(len(t), sensor), window)
-    c.label = label
-    return c
+    return MotionDirectionClassifier(k=3).fit(*toy_training(np.random.default_rng(0), centres, n=10, sd=0.1))
 
 
 # --- grouping on hand-made clusters ------------------------------------------------------------
@@ -154,11 +141,6 @@ def test_unlabelled_clusters_without_a_classifier_give_one_event_per_track():
     assert e.label is None and len(e.clusters) == 2 and e.votes == {}
 
 
-def _sec23_rig() -> Rig:
-    names = ("ir_left", "ir_middle", "ir_right")
-    return Rig(name="t", ir_sensor=tuple(IRSensorSpec(name=n, position_m=(x, 0.0, 0.7376)) for n, x in zip(names, SENSOR_X)))
-
-
 def test_stand_walk_away_stand_is_three_events(toy_classifier):
     """Long phases of one object split where its motion changes (noise-free box person)."""
     t, s, r = [], [], []
@@ -170,13 +152,13 @@ def test_stand_walk_away_stand_is_three_events(toy_classifier):
             s.append(name)
             r.append(y)
     log = IRLog(np.array(t), np.array(s, dtype=object), np.array(r), np.full(len(t), np.nan))
-    events = DirectionPipeline(_sec23_rig(), classifier=toy_classifier).events(log)
+    events = DirectionPipeline(rig(), classifier=toy_classifier).events(log)
     assert [e.label for e in events] == ["stationary", "away", "stationary"]
     away = events[1]
     assert away.t_start <= 3.0 and away.t_end >= 5.0
     assert 0.6 < away.features[1] < 1.1
     # without phases (min_phase_s huge) the whole log is one event
-    assert len(DirectionPipeline(_sec23_rig(), classifier=toy_classifier).events(log, min_phase_s=1e9)) == 1
+    assert len(DirectionPipeline(rig(), classifier=toy_classifier).events(log, min_phase_s=1e9)) == 1
 
 
 # --- simulated crossings of the shipped scenarios ----------------------------------------------------
@@ -204,10 +186,10 @@ def _covering(events, interval):
 
 @pytest.fixture(scope="module")
 def model_and_params():
-    from scenarios.cli.ir import load_default_model
+    from scenarios.models import load_ir_direction_model
 
-    clf = load_default_model()
-    return clf, PipelineParams(**clf.meta["pipeline"])
+    clf = load_ir_direction_model()
+    return clf, PipelineParams.from_dict(clf.meta["pipeline"])
 
 
 @pytest.fixture(scope="module")
