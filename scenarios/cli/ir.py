@@ -52,7 +52,7 @@ CLASSIFY_EPILOG = (
 
 def register_classify(isub) -> None:
     from algorithms.classification.ir_direction import DEFAULT_EVENT_LABEL, EVENT_LABEL_METHODS, PipelineParams
-    from algorithms.classification.ir_direction.constants import DEFAULT_BACKGROUND_MARGIN_M
+    from algorithms.classification.ir_direction.constants import DEFAULT_BACKGROUND_MARGIN_M, DEFAULT_THRESHOLD_M, FT
 
     p = isub.add_parser("classify", help="label the motion direction of every cluster in an IR log (section 2.3)",
                         description=CLASSIFY_DESCRIPTION, epilog=CLASSIFY_EPILOG)
@@ -68,7 +68,7 @@ def register_classify(isub) -> None:
     p.add_argument("--learn-background", type=float, default=None, metavar="S",
                    help=("learn each sensor's background (e.g. a wall) from the log's first S seconds, which "
                          f"must show the empty scene, and drop readings within {DEFAULT_BACKGROUND_MARGIN_M:g} m "
-                         "of it -- instead of the fixed 12 ft threshold"))
+                         f"of it -- instead of the fixed {DEFAULT_THRESHOLD_M / FT:g} ft threshold"))
     p.add_argument("--events", action="store_true",
                    help=("one row per motion event instead of one per window cluster (the default stays "
                          "per-cluster); with --json a list of objects with t_start, t_end, range_m (mean), "
