@@ -8,13 +8,13 @@ period ``1 / sample_rate_hz``.
 The rays of :func:`sim.physics.sharp_ir.beam_pattern` for the whole array are
 cast with ONE ``rayTestBatch`` per sample (split only beyond PyBullet's
 16,383-ray limit), each ``max_ray_length_m`` long; the spot centroid, voltage,
-noise, ADC and Eq. (1) are :mod:`sim.physics.sharp_ir`'s.
+noise, ADC, Eq. (1) and the multiplexed read-out times are
+:mod:`sim.physics.sharp_ir`'s.
 
-Timing: the sensors are read by one multiplexed ADC; sensor ``i`` (rig
-order) is stamped ``t + i * mux_interval_s`` after the sample time ``t``
-(default 1 ms, shrunk to fit in the period for very large arrays). The
-scene is posed once at ``t`` for the whole array (at 1.2 m/s a person moves
-~1 cm in 10 ms). The sensor's own 16.5 ms output delay is not modelled.
+Timing: sensor ``i`` (rig order) is stamped ``i * mux_interval_s`` after the
+sample time ``t`` (:func:`sim.physics.sharp_ir.mux_offsets_s`). The scene
+is posed once at ``t`` for the whole array (at 1.2 m/s a person moves ~1 cm
+in 10 ms). The sensor's own 16.5 ms output delay is not modelled.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import numpy as np
 from sensors.records import IRReading
 from sensors.rig import Rig
 from sim._pybullet import p
-from sim.physics.sharp_ir import beam_pattern, sensor_readout, spot
+from sim.physics.sharp_ir import MUX_INTERVAL_S, beam_pattern, mux_offsets_s, sensor_readout, spot
 
 MAX_RAYS_PER_BATCH = 16383  # PyBullet silently returns nothing for 16,384 or more
 
@@ -34,20 +34,20 @@ class SharpIRArray:
 
     ``sample(client, t, rng)`` casts the array's rays in the scene as it is
     posed and returns one :class:`IRReading` per sensor, in rig order, stamped
-    ``t + i * mux_interval_s``. After each sample, ``last_distance_m``
+    ``t + offsets_s[i]`` (the multiplexed read-out, ``mux_interval_s`` (s) apart
+    at most). After each sample, ``last_distance_m``
     (noise-free effective range per sensor, NaN = no return) and
     ``last_hit_bodies`` ((sensors, rays) PyBullet body ids, -1 = no hit) are
     available for ground truth.
     """
 
-    def __init__(self, rig: Rig, client: int, *, mux_interval_s: float = 1e-3):
+    def __init__(self, rig: Rig, client: int, *, mux_interval_s: float = MUX_INTERVAL_S):
         self.rig = rig
         self.client = client
         self.model = rig.ir_model
         self.period_s = 1.0 / self.model.sample_rate_hz
         self.names = rig.ir_names
         n = len(self.names)
-        self.mux_interval_s = min(mux_interval_s, self.period_s / max(n, 1))
         pattern = beam_pattern(self.model)                                   # (R, 3) sensor frame
         rig_rot = np.asarray(rig.pose.rotation)
         origins, dirs, axes = [], [], []
@@ -65,7 +65,7 @@ class SharpIRArray:
         self.ray_to = self.ray_from + L * self.directions.reshape(-1, 3)
         # distance along the beam axis per unit of ray length
         self.axial = np.einsum("srk,sk->sr", self.directions, self.axes)
-        self.offsets_s = np.arange(n) * self.mux_interval_s
+        self.offsets_s = mux_offsets_s(n, self.model.sample_rate_hz, mux_interval_s)
         self._offsets_list = self.offsets_s.tolist()
         # PyBullet reads contiguous float64 arrays faster than lists of lists
         self._from_arr = np.ascontiguousarray(self.ray_from)

@@ -49,6 +49,10 @@ Model, step by step
 6. **Range.** The quantised voltage converted back with Eq. (1)
    (:func:`sensors.sharp.voltage_to_range_m`). Readings outside the valid
    interval are reported as they are -- filtering is the algorithm's job.
+7. **Timing.** An array's sensors share one multiplexed ADC: sensor ``i`` (rig
+   order) is read ``i * MUX_INTERVAL_S`` after the sample time, the interval
+   shrunk to fit in the sample period for very large arrays
+   (:func:`mux_offsets_s`).
 
 Noise-figure rule of thumb: Eq. (1) gives ``dV/dd = -1.0943 V m / (d - 0.2441 m)^2``,
 so 6 mV of noise is ~0.3 cm at 1 m, ~4 cm at 3 m, ~12 cm at 5 m, ~15 cm at
@@ -66,6 +70,8 @@ from sensors.rig import IRSensorModel
 from sensors.sharp import A, B, V0, range_to_voltage_v
 
 GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
+MUX_INTERVAL_S = 1e-3
+"""Time (s) between the readings of two consecutive sensors on the multiplexed ADC."""
 
 
 def beam_pattern(model: IRSensorModel) -> np.ndarray:
@@ -157,3 +163,10 @@ def sensor_readout(distance_m, model: IRSensorModel, rng: np.random.Generator) -
     v = np.where(flags < model.spurious_probability, spurious, v)
     vq = adc_quantise_v(v, model)
     return vq, (A * vq + B) / (vq - V0) / 100.0                 # Eq. (1); vq > V0 after the ADC
+
+
+def mux_offsets_s(n_sensors: int, sample_rate_hz: float, interval_s: float = MUX_INTERVAL_S) -> np.ndarray:
+    """``(n_sensors,)`` read-out delays (s) of an array's sensors after the sample time (step 7):
+    ``i * min(interval_s, period / n_sensors)``."""
+    step = min(interval_s, (1.0 / sample_rate_hz) / max(n_sensors, 1))
+    return np.arange(n_sensors) * step
