@@ -35,7 +35,7 @@ class RobustPointLikelihood:
     floor keeps a single noise peak from collapsing the particle cloud.
     """
 
-    def __init__(self, std_m=(0.1, 0.1), outlier_prob: float = 0.1, area_m2: float = 20.0):
+    def __init__(self, std_m, outlier_prob: float, area_m2: float = 20.0):
         self.std_m = np.broadcast_to(np.asarray(std_m, dtype=float), (2,)).copy()
         self.outlier_prob = float(outlier_prob)
         self.area_m2 = float(area_m2)

@@ -38,10 +38,12 @@ class FeedbackVelocityModel:
 
     ``coeff`` (1/s) the controller gain; ``position_std_m`` (m per sqrt(s))
     position diffusion of the particles; ``tau_s`` (s) the time constant of
-    the bound ``|v0| tau / 2`` of Eqs. 6-7.
+    the bound ``|v0| tau / 2`` of Eqs. 6-7 (1 s makes the bound numerically
+    the text's ``|v0| / 2``). The tracker's settings are
+    :class:`algorithms.tracking.ir_array.IRArrayParams`.
     """
 
-    def __init__(self, coeff: float = 0.6, position_std_m: float = 0.05, tau_s: float = 1.0):
+    def __init__(self, coeff: float, position_std_m: float, tau_s: float = 1.0):
         self.coeff = float(coeff)
         self.position_std_m = float(position_std_m)
         self.tau_s = float(tau_s)
@@ -93,7 +95,7 @@ class FixedLinearModel:
     """The baseline: fixed initial velocity plus random velocity noise ``velocity_std_mps`` (m/s)
     drawn afresh every step, and the same position diffusion (m per sqrt(s))."""
 
-    def __init__(self, velocity_std_mps: float = 0.1, position_std_m: float = 0.05):
+    def __init__(self, velocity_std_mps: float, position_std_m: float):
         self.velocity_std_mps = float(velocity_std_mps)
         self.position_std_m = float(position_std_m)
         self.v0 = np.zeros(2)

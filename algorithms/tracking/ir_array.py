@@ -37,6 +37,7 @@ Units: seconds, metres, metres per second.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -47,31 +48,42 @@ from algorithms.filters.particle_filter import ParticleFilter
 STATE = ("x", "vx", "y", "vy")
 
 
+@dataclass(frozen=True)
+class IRArrayParams:
+    """Settings of the section 2.4 tracker (both motion models), SI units.
+
+    ``n_particles`` -- 500 in the dissertation; ``position_std_m`` -- position
+    diffusion of the particles (m per sqrt(s)); ``velocity_std_mps`` -- the
+    fixed model's random velocity noise (m/s; the feedback model has none);
+    ``obs_std_m`` -- likelihood std (m) per axis (x, y); ``outlier_prob`` --
+    the likelihood's prior probability of a noise peak; ``init_std_m`` --
+    spread (m) of the initial particle cloud around the first detection.
+    """
+
+    n_particles: int = 500
+    position_std_m: float = 0.05
+    velocity_std_mps: float = 0.1
+    obs_std_m: tuple[float, float] = (0.1, 0.1)
+    outlier_prob: float = 0.1
+    init_std_m: float = 0.1
+
+
 class IRArrayTracker:
     """The section 2.4 tracker: the particle-filter core + a motion model + :class:`RobustPointLikelihood`.
 
-    Parameters
-    ----------
-    model
-        :class:`FeedbackVelocityModel` or :class:`FixedLinearModel`.
-    n_particles
-        500 in the dissertation.
-    obs_std_m, outlier_prob
-        Likelihood parameters (m; probability).
-    init_std_m
-        Spread (m) of the initial particle cloud around the first detection.
-    rng
-        The run's random generator.
+    ``model`` -- :class:`FeedbackVelocityModel` or :class:`FixedLinearModel`;
+    ``params`` -- the likelihood, particle count and initial spread
+    (:class:`IRArrayParams`; its motion settings are the model's business);
+    ``rng`` -- the run's random generator. The core's resampling settings are
+    its defaults (systematic, when the ESS falls below half the particles).
     """
 
-    def __init__(self, model, *, n_particles: int = 500, obs_std_m=(0.1, 0.1), outlier_prob: float = 0.1,
-                 init_std_m: float = 0.1, resampler: str = "systematic", ess_threshold: float = 0.5,
-                 rng: np.random.Generator | None = None):
+    def __init__(self, model, params: IRArrayParams = IRArrayParams(), *, rng: np.random.Generator | None = None):
         self.model = model
-        self.likelihood = RobustPointLikelihood(obs_std_m, outlier_prob)
-        self.init_std_m = float(init_std_m)
-        self.pf = ParticleFilter(model, self.likelihood, n_particles=n_particles, resampler=resampler,
-                                 ess_threshold=ess_threshold, rng=rng)
+        self.params = params
+        self.likelihood = RobustPointLikelihood(params.obs_std_m, params.outlier_prob)
+        self.init_std_m = float(params.init_std_m)
+        self.pf = ParticleFilter(model, self.likelihood, n_particles=params.n_particles, rng=rng)
         self.t = None
         self._uses_feedback = not isinstance(model, FixedLinearModel)
 
@@ -84,7 +96,8 @@ class IRArrayTracker:
         self.t = float(t0)
 
     def step(self, t: float, observation) -> np.ndarray:
-        """Advance to ``t`` (s) and absorb ``observation`` (x, y) (or ``None``); returns the ``[x, vx, y, vy]`` estimate."""
+        """Advance to ``t`` (s) and absorb ``observation`` (x, y) m (or ``None``); returns the
+        ``[x, vx, y, vy]`` estimate (m, m/s)."""
         dt = max(0.0, float(t) - self.t)
         self.t = float(t)
         self.pf.predict(dt)
@@ -116,15 +129,16 @@ class IRArrayTracker:
         return out
 
 
-def make_tracker(kind: str, *, coeff: float = 0.6, rng: np.random.Generator | None = None,
-                 n_particles: int = 500, position_std_m: float = 0.05, velocity_std_mps: float = 0.1,
-                 obs_std_m=(0.1, 0.1), outlier_prob: float = 0.1, init_std_m: float = 0.1) -> IRArrayTracker:
-    """``kind`` ``"feedback"`` or ``"fixed"``: the section 2.4 tracker with that motion model."""
+def make_tracker(kind: str, params: IRArrayParams = IRArrayParams(), *, coeff: float | None = None,
+                 rng: np.random.Generator | None = None) -> IRArrayTracker:
+    """The section 2.4 tracker with motion model ``kind``: ``"feedback"`` (Eqs. 5-7, controller gain
+    ``coeff`` in 1/s, required) or ``"fixed"`` (the baseline; ``coeff`` is ignored)."""
     if kind == "feedback":
-        model = FeedbackVelocityModel(coeff=coeff, position_std_m=position_std_m)
+        if coeff is None:
+            raise ValueError("the feedback tracker needs its controller coefficient coeff (1/s)")
+        model = FeedbackVelocityModel(coeff=coeff, position_std_m=params.position_std_m)
     elif kind == "fixed":
-        model = FixedLinearModel(velocity_std_mps=velocity_std_mps, position_std_m=position_std_m)
+        model = FixedLinearModel(velocity_std_mps=params.velocity_std_mps, position_std_m=params.position_std_m)
     else:
         raise ValueError(f"kind must be 'feedback' or 'fixed', got {kind!r}")
-    return IRArrayTracker(model, n_particles=n_particles, obs_std_m=obs_std_m, outlier_prob=outlier_prob,
-                          init_std_m=init_std_m, rng=rng)
+    return IRArrayTracker(model, params, rng=rng)

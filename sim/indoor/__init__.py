@@ -10,4 +10,5 @@
 * :mod:`sim.indoor.kinect` -- the Kinect v2-like RGB-D camera,
 * :mod:`sim.indoor.rgbd` -- rendering the section 3 RGB-D scenarios frame by frame,
 * :mod:`sim.indoor.walks` -- the section 2.4 array walks and their ground-truth labels.
+* :mod:`sim.indoor.geometric` -- the same walks in an engine-free 2-D ray caster (no PyBullet).
 """

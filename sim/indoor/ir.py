@@ -92,7 +92,8 @@ class SharpIRArray:
             frac = np.ones(total)
             for start in range(0, total, MAX_RAYS_PER_BATCH):
                 stop = min(start + MAX_RAYS_PER_BATCH, total)
-                res = p.rayTestBatch(self._from_arr[start:stop], self._to_arr[start:stop], numThreads=1, physicsClientId=client)
+                res = p.rayTestBatch(self._from_arr[start:stop], self._to_arr[start:stop], numThreads=1,
+                                     physicsClientId=client)
                 cols = list(zip(*res))
                 bodies[start:stop] = cols[0]
                 frac[start:stop] = cols[2]

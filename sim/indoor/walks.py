@@ -1,34 +1,20 @@
-"""Data for the section 2.4 experiments: synthetic line runs and simulated 10-sensor array walks.
+"""People walking across the section 2.4 10-sensor array: the walks, their simulation and ground-truth labels.
 
-Two generators:
-
-* :func:`synthetic_line_run` -- the dissertation's synthetic set-up for the
-  tracker ("2-D points were sampled, enacting motion along a straight line.
-  White noise was added to the sampled points along with some random peaks
-  representing noise. Each recording had 100 observations mimicking an
-  array network of 100 infrared sensors"). Our reading of it, with the noise
-  levels chosen from the text and the sensor (documented in
-  :class:`LineRunConfig`, not tuned to any result): a person walks at 1-3 ft/s
-  along a straight line across a line of 100 sensors 0.15 m apart (the
-  section 2.4 array's spacing, "more than 15 cm"), slightly slanted; each
-  sensor reports one observation, (sensor lateral position, range), when the
-  person crosses its beam; white noise on both coordinates; with a fixed
-  probability an observation is a noise peak: a range uniform over the
-  sensor's 1-5.5 m interval.
-
-* :func:`array_walk_scenario` / :func:`simulate_walk` -- people walking
-  across the 10-sensor section 2.4 rig (``scenarios/rigs/sec2_4.toml``) in
-  the PyBullet indoor simulator (``sim.indoor.simulation.run_scenario``), on
-  straight lines with slight deviations at 1-3 ft/s, at varied distances and
-  in both directions. If the simulator cannot be imported,
-  :func:`simulate_walk` falls back to :func:`geometric_walk`, a 2-D ray model
-  of the same rig (an elliptical body footprint, a 13-ray 3.5 deg beam with
-  mixed edge returns, Eq. 1 voltage noise, 10-bit ADC, spurious readings);
-  the result says which source produced it.
-
-:func:`label_peaks` gives ground-truth labels: a peak is a true-motion peak if
-a person's body entered or left that sensor's beam within ``tolerance_s`` of
-it (from the ground truth).
+* :class:`WalkParams` / :func:`random_walk_params` -- one walk: a person on a
+  straight line with slight deviations at 1-3 ft/s, at varied distances, in
+  either direction, with an optional back wall;
+* :func:`array_walk_scenario` / :func:`simulate_walk` -- the walk across the
+  rig (``scenarios/rigs/sec2_4.toml``) in the PyBullet indoor simulator
+  (``sim.indoor.simulation.run_scenario``), or in the engine-free 2-D ray
+  caster :func:`sim.indoor.geometric.geometric_walk`; both read their IR
+  sensors through the one Sharp model :mod:`sim.physics.sharp_ir`, and the
+  result says which source produced it;
+* :func:`simulate_walk_set` -- the set of walks both section 2.4 experiments
+  use: every other walk with a back wall in range, bursts of wrong readings
+  injected (:func:`inject_bursts`);
+* :func:`label_peaks` -- ground-truth labels: a peak is a true-motion peak if
+  a person's body entered or left that sensor's beam within ``tolerance_s``
+  of it.
 
 Units: seconds, metres, metres per second; rig frame x right, y forward.
 """
@@ -37,83 +23,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
 from sensors.records import GroundTruth, IRReading
 from sensors.rig import Rig
-from sensors.sharp import range_to_voltage_v, voltage_to_range_m
 
 FT = 0.3048
+"""One foot (m)."""
+WalkSource = Literal["auto", "pybullet", "geometric"]
+"""Which simulator runs a walk: PyBullet, the 2-D geometric caster, or ``auto`` (PyBullet when it imports)."""
+LABEL_TOLERANCE_S = 0.5
+"""A peak within this time (s) of a beam entry/exit at its sensor is a true-motion peak."""
+START_DELAY_S = 0.5
+"""The person stands at the first waypoint this long (s) before walking."""
+WALL_RANGE_M = (4.2, 5.3)
+"""Range (m) of the back wall in the walks that have one: inside the sensor's range, where Eq. 1 noise is
+~10-15 cm, so the far background makes noise peaks."""
 
-
-# --- (a) the dissertation's synthetic set-up ------------------------------------
-
-@dataclass(frozen=True)
-class LineRunConfig:
-    """Parameters of the synthetic line runs (SI units).
-
-    ``speed_mps`` 1-3 ft/s (the text's walking speed); ``mid_range_m`` range
-    of the line's midpoint; ``slant_deg`` the line's angle to the array;
-    ``noise_std_m`` white noise (x, y): 5 cm laterally (a 3.5 deg beam is
-    12-21 cm wide at 2-3.5 m, the crossing is known to about a quarter of
-    it) and 10 cm in range (a few per cent of range, the Sharp sensor's
-    typical scatter); ``noise_peak_prob`` the share of observations that are
-    noise peaks (range uniform in ``[min_range_m, max_range_m]``).
-    """
-
-    n_sensors: int = 100
-    spacing_m: float = 0.15
-    speed_mps: tuple[float, float] = (1 * FT, 3 * FT)
-    mid_range_m: tuple[float, float] = (2.0, 3.5)
-    slant_deg: float = 4.0
-    noise_std_m: tuple[float, float] = (0.05, 0.10)
-    noise_peak_prob: float = 0.1
-    min_range_m: float = 1.0
-    max_range_m: float = 5.5
-
-
-@dataclass
-class LineRun:
-    """One track: observation times ``t`` (s), observed points ``obs`` (K, 2) m,
-    true points ``truth`` (K, 2) m, and ``noise`` (K,) which observations are noise peaks."""
-
-    t: np.ndarray
-    obs: np.ndarray
-    truth: np.ndarray
-    noise: np.ndarray
-
-    def init_indices(self) -> tuple[int, int]:
-        """The first two true-motion observations (initialise the tracker from them)."""
-        good = np.flatnonzero(~self.noise)
-        return int(good[0]), int(good[1])
-
-
-def synthetic_line_run(rng: np.random.Generator, cfg: LineRunConfig = LineRunConfig()) -> LineRun:
-    """One synthetic run of ``cfg.n_sensors`` observations (see the module docstring)."""
-    n = cfg.n_sensors
-    speed = rng.uniform(*cfg.speed_mps)
-    direction = 1.0 if rng.random() < 0.5 else -1.0
-    slant = math.radians(rng.uniform(-cfg.slant_deg, cfg.slant_deg))
-    y_mid = rng.uniform(*cfg.mid_range_m)
-    xs = (np.arange(n) - (n - 1) / 2) * cfg.spacing_m          # sensor lateral positions
-    if direction < 0:
-        xs = xs[::-1]
-    vx = direction * speed * math.cos(slant)
-    vy = speed * math.sin(slant)
-    t = (xs - xs[0]) / vx                                       # crossing times
-    truth = np.column_stack([xs, y_mid + (xs - 0.0) * (vy / vx)])
-    obs = truth + rng.standard_normal((n, 2)) * np.asarray(cfg.noise_std_m)
-    noise = rng.random(n) < cfg.noise_peak_prob
-    obs[noise, 1] = rng.uniform(cfg.min_range_m, cfg.max_range_m, int(noise.sum()))
-    obs[noise, 0] = truth[noise, 0]
-    if (~noise).sum() < 2:                                      # practically impossible; keep the run usable
-        noise[:2] = False
-        obs[:2] = truth[:2]
-    return LineRun(t, obs, truth, noise)
-
-
-# --- (b) the 10-sensor array walks --------------------------------------------------
 
 @dataclass(frozen=True)
 class WalkParams:
@@ -147,7 +75,9 @@ def random_walk_params(rng: np.random.Generator, wall_m: float | None = None) ->
                       torso_depth_m=rng.uniform(0.2, 0.32), wall_m=wall_m)
 
 
-def _waypoints(p: WalkParams, n_legs: int = 4) -> np.ndarray:
+def waypoints(p: WalkParams, n_legs: int = 4) -> np.ndarray:
+    """``(K, 2)`` the walk's polyline (m, rig frame): ``n_legs`` straight legs from start to end whose
+    inner corners alternate ``wobble_m`` to either side, and for ``to_and_fro`` the way back."""
     s = np.linspace(0.0, 1.0, n_legs + 1)
     x = p.x_start_m + (p.x_end_m - p.x_start_m) * s
     y = p.y_start_m + (p.y_end_m - p.y_start_m) * s
@@ -162,22 +92,28 @@ def _waypoints(p: WalkParams, n_legs: int = 4) -> np.ndarray:
 
 
 def walk_duration_s(p: WalkParams) -> float:
-    pts = _waypoints(p)
+    """Time (s) to walk the polyline at ``speed_mps``, plus 1 s standing at its end."""
+    pts = waypoints(p)
     return float(np.sum(np.hypot(*np.diff(pts, axis=0).T)) / p.speed_mps) + 1.0
+
+
+def scenario_duration_s(p: WalkParams) -> float:
+    """Length (s) of the simulated walk: the :data:`START_DELAY_S` standing first, then the walk."""
+    return walk_duration_s(p) + START_DELAY_S
 
 
 def array_walk_scenario(p: WalkParams, rig: Rig, name: str = "sec2_4_walk"):
     """The :class:`sim.indoor.config.IndoorScenario` of one walk (imports ``sim`` lazily)."""
     from sim.indoor import config
 
-    pts = _waypoints(p)
+    pts = waypoints(p)
     room = config.Room(x_min_m=-4.0, x_max_m=4.0, y_min_m=-1.0,
                        y_max_m=(p.wall_m if p.wall_m is not None else 7.0), walls=p.wall_m is not None)
     person = config.Person(id="p1", height_m=p.height_m, shoulder_width_m=p.shoulder_width_m,
                            torso_depth_m=p.torso_depth_m,
                            trajectory=config.Waypoints(kind="waypoints", points_m=[tuple(q) for q in pts],
-                                                       speeds_mps=[p.speed_mps], start_time_s=0.5))
-    return config.IndoorScenario(scenario=config.ScenarioMeta(name=name, duration_s=walk_duration_s(p) + 0.5),
+                                                       speeds_mps=[p.speed_mps], start_time_s=START_DELAY_S))
+    return config.IndoorScenario(scenario=config.ScenarioMeta(name=name, duration_s=scenario_duration_s(p)),
                                  rig=rig, room=room, person=[person])
 
 
@@ -239,9 +175,9 @@ def pybullet_available() -> bool:
     return True
 
 
-def simulate_walk(p: WalkParams, rig: Rig, seed: int, source: str = "auto") -> WalkRun:
-    """Simulate one walk. ``source``: ``"pybullet"``, ``"geometric"`` or ``"auto"``
-    (PyBullet when the simulator imports, else the geometric model)."""
+def simulate_walk(p: WalkParams, rig: Rig, seed: int, source: WalkSource = "auto") -> WalkRun:
+    """Simulate one walk with the random stream ``default_rng(seed)``. ``source``: ``"pybullet"``,
+    ``"geometric"`` or ``"auto"`` (PyBullet when the simulator imports, else the geometric model)."""
     if source == "auto":
         source = "pybullet" if pybullet_available() else "geometric"
     if source == "pybullet":
@@ -250,84 +186,31 @@ def simulate_walk(p: WalkParams, rig: Rig, seed: int, source: str = "auto") -> W
         readings, truth = run_scenario(array_walk_scenario(p, rig), rig, seed=seed, progress=False)
         return _from_records(readings, truth, rig, "pybullet", p)
     if source == "geometric":
+        # imported here: the geometric caster builds on this module's WalkParams and WalkRun
+        from sim.indoor.geometric import geometric_walk
+
         return geometric_walk(p, rig, np.random.default_rng(seed))
     raise ValueError(f"unknown source {source!r}")
 
 
-def geometric_walk(p: WalkParams, rig: Rig, rng: np.random.Generator, burst_prob: float = 0.0) -> WalkRun:
-    """The fallback 2-D ray model of one walk (see the module docstring).
+def simulate_walk_set(n_walks: int, rig: Rig, seed: int, source: WalkSource = "auto", progress: bool = False,
+                      desc: str = "walks") -> list[WalkRun]:
+    """The section 2.4 walk set: ``n_walks`` random walks (:func:`random_walk_params`), every other one
+    (the odd-numbered) with a back wall at a range uniform in :data:`WALL_RANGE_M` (m), each with
+    bursts of wrong readings (:func:`inject_bursts`). One generator ``default_rng(seed)`` draws all of
+    it in walk order, so walk ``k`` is the same whatever ``n_walks`` is."""
+    from tqdm import tqdm
 
-    Every ``1 / sample_rate_hz`` s each sensor casts ``rays_per_beam`` rays
-    over its beam width; a ray returns the nearest hit of the body footprint
-    (an ellipse of semi-axes torso_depth/2 along and shoulder_width/2 across
-    the heading) or of the wall; the reading is the mean of the ray ranges
-    weighted by returned power ~ 1/r^2 (mixed returns at edges give
-    in-between readings), a ray without a hit counts as ``max_ray_length_m``. Voltage = inverse Eq. 1 + Gaussian noise, 10-bit
-    ADC, back through Eq. 1. Spurious readings: single (probability
-    ``spurious_probability``) and bursts of 2-4 readings (``burst_prob`` per
-    reading) at a random in-range value.
-    """
-    m = rig.ir_model
-    dt = 1.0 / m.sample_rate_hz
-    pts = _waypoints(p)
-    seg = np.diff(pts, axis=0)
-    seg_len = np.hypot(seg[:, 0], seg[:, 1])
-    cum = np.concatenate([[0.0], np.cumsum(seg_len)])
-    start_t = 0.5
-    duration = walk_duration_s(p) + 0.5
-    times = np.arange(0.0, duration, dt)
-    dist = np.clip((times - start_t) * p.speed_mps, 0.0, cum[-1])
-    k = np.clip(np.searchsorted(cum, dist, side="right") - 1, 0, len(seg) - 1)
-    frac = (dist - cum[k]) / seg_len[k]
-    centre = pts[k] + seg[k] * frac[:, None]
-    heading = np.arctan2(seg[k, 1], seg[k, 0])
-    a_along, a_across = p.torso_depth_m / 2, p.shoulder_width_m / 2
-    xs = np.array([s.position_m[0] for s in rig.ir_sensor])
-    ys = np.array([s.position_m[1] for s in rig.ir_sensor])
-    half = math.radians(m.beam_width_deg) / 2
-    ang = np.linspace(-half, half, m.rays_per_beam)
-    dirs = np.stack([-np.sin(ang), np.cos(ang)], axis=1)                       # (R, 2)
-    # ray-ellipse intersection in the body frame, all ticks x sensors x rays at once
-    o = np.stack([xs, ys], axis=1)[None, :, None, :] - centre[:, None, None, :]  # (T, S, 1, 2)
-    c, s = np.cos(heading)[:, None, None], np.sin(heading)[:, None, None]
-    ox = (o[..., 0] * c + o[..., 1] * s) / a_along
-    oy = (-o[..., 0] * s + o[..., 1] * c) / a_across
-    dx = (dirs[None, None, :, 0] * c + dirs[None, None, :, 1] * s) / a_along
-    dy = (-dirs[None, None, :, 0] * s + dirs[None, None, :, 1] * c) / a_across
-    A = dx * dx + dy * dy
-    B = 2 * (ox * dx + oy * dy)
-    C = ox * ox + oy * oy - 1
-    disc = B * B - 4 * A * C
-    with np.errstate(invalid="ignore"):
-        hit = (-B - np.sqrt(disc)) / (2 * A)
-    far = m.max_ray_length_m if p.wall_m is None else p.wall_m
-    body = np.where((disc >= 0) & (hit > 0), hit, np.inf)
-    wall = (far - ys)[None, :, None] / dirs[None, None, :, 1] if p.wall_m is not None else np.full_like(body, m.max_ray_length_m)
-    ray = np.minimum(np.minimum(body, wall), m.max_ray_length_m)
-    w = 1.0 / np.maximum(ray, 0.1) ** 2                                        # returned power ~ 1/r^2
-    true_range = (w * ray).sum(axis=2) / w.sum(axis=2)                         # (T, S)
-    volt = range_to_voltage_v(np.maximum(true_range, 0.3)) + m.voltage_noise_v * rng.standard_normal(true_range.shape)
-    lsb = m.adc_vref_v / (2 ** m.adc_bits)
-    volt = np.round(volt / lsb) * lsb
-    rng_m = np.asarray(voltage_to_range_m(volt), dtype=float)
-    rng_m = np.where(np.isfinite(rng_m), rng_m, m.max_ray_length_m)
-    spur = rng.random(rng_m.shape) < m.spurious_probability
-    burst = rng.random(rng_m.shape) < burst_prob
-    blen = rng.integers(2, 5, size=rng_m.shape)
-    for ti, si in zip(*np.nonzero(burst)):
-        spur[ti:ti + blen[ti, si], si] = True
-    val = rng.uniform(m.min_range_m, m.max_range_m, rng_m.shape)
-    # a burst holds one value (a consistent wrong reading), single spikes vary
-    rng_m = np.where(spur, val, rng_m)
-    for ti, si in zip(*np.nonzero(burst)):
-        rng_m[ti:ti + blen[ti, si], si] = val[ti, si] + 0.01 * rng.standard_normal(min(blen[ti, si], len(times) - ti))
-    T, S = rng_m.shape
-    # body extent across x for the labels: ellipse's x half-extent
-    half_x = np.sqrt((a_along * np.cos(heading)) ** 2 + (a_across * np.sin(heading)) ** 2)
-    half_y = np.sqrt((a_along * np.sin(heading)) ** 2 + (a_across * np.cos(heading)) ** 2)
-    return WalkRun(np.repeat(times, S), np.tile(np.arange(S), T), rng_m.reshape(-1), times, centre,
-                   centre[:, 1] - half_y, np.column_stack([centre[:, 0] - half_x, centre[:, 0] + half_x]),
-                   "geometric", p)
+    rng = np.random.default_rng(seed)
+    runs = []
+    with tqdm(total=n_walks, disable=not progress, desc=desc, leave=False) as bar:
+        for i in range(n_walks):
+            wall = float(rng.uniform(*WALL_RANGE_M)) if i % 2 else None
+            params = random_walk_params(rng, wall_m=wall)
+            run = simulate_walk(params, rig, seed=int(rng.integers(2**31)), source=source)
+            runs.append(inject_bursts(run, rng))
+            bar.update()
+    return runs
 
 
 def inject_bursts(run: WalkRun, rng: np.random.Generator, rate_hz: float = 0.03, length=(2, 5),
@@ -363,6 +246,11 @@ def inject_bursts(run: WalkRun, rng: np.random.Generator, rate_hz: float = 0.03,
 
 # --- ground-truth labels -------------------------------------------------------------
 
+def lateral_positions(rig: Rig) -> np.ndarray:
+    """``(S,)`` each IR sensor's position along the array (m, rig x), in rig order."""
+    return np.array([s.position_m[0] for s in rig.ir_sensor])
+
+
 def beam_events(run: WalkRun, lateral_m, min_range_m: float = 1.0, max_range_m: float = 5.5):
     """Times (s) at which the body entered or left each sensor's beam: a list of arrays per sensor.
 
@@ -379,8 +267,11 @@ def beam_events(run: WalkRun, lateral_m, min_range_m: float = 1.0, max_range_m: 
     return events
 
 
-def label_peaks(peaks, run: WalkRun, lateral_m, tolerance_s: float = 0.5, **kw) -> np.ndarray:
-    """1 where a peak lies within ``tolerance_s`` (s) of a beam entry/exit at its own sensor, else 0."""
+def label_peaks(peaks, run: WalkRun, lateral_m, tolerance_s: float = LABEL_TOLERANCE_S, **kw) -> np.ndarray:
+    """1 where a peak lies within ``tolerance_s`` (s) of a beam entry/exit at its own sensor, else 0.
+
+    ``peaks`` is anything with per-peak arrays ``t`` (s) and ``sensor`` (index into ``lateral_m``) and
+    a length, such as a detector's peak list; ``**kw`` go to :func:`beam_events`."""
     ev = beam_events(run, lateral_m, **kw)
     y = np.zeros(len(peaks), dtype=int)
     for k in range(len(peaks)):
@@ -399,4 +290,5 @@ def truth_at(run: WalkRun, t) -> np.ndarray:
 def centre_at(run: WalkRun, t) -> np.ndarray:
     """``(K, 2)`` the body centre (x, y) in the rig frame (m) at times ``t`` (s)."""
     t = np.asarray(t, dtype=float)
-    return np.column_stack([np.interp(t, run.truth_t, run.truth_xy[:, 0]), np.interp(t, run.truth_t, run.truth_xy[:, 1])])
+    return np.column_stack([np.interp(t, run.truth_t, run.truth_xy[:, 0]),
+                            np.interp(t, run.truth_t, run.truth_xy[:, 1])])

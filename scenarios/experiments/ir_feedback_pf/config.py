@@ -1,0 +1,66 @@
+"""The options of ``ir-feedback-pf``, the filter settings it fixes, and the dissertation's figures (Figs. 11-14).
+
+Filter settings, fixed before looking at the results (:data:`FILTER`):
+
+* position diffusion 0.1 m/sqrt(s) -- the "slight deviations" of a walker;
+* the fixed model's velocity noise 0.3 m/s -- ~1 ft/s, half the 1-3 ft/s
+  spread of walking speeds the text gives (a sensitivity table over
+  :data:`SENSITIVITY_VELOCITY_STD` is reported beside it, because the baseline
+  depends on it strongly);
+* 500 particles, likelihood sigma 0.1 m with a 10 % uniform outlier floor,
+  initial spread 0.1 m (the tracker's own settings,
+  :class:`algorithms.tracking.ir_array.IRArrayParams`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pydantic
+
+from algorithms.tracking.ir_array import IRArrayParams
+from scenarios.experiments.base import ExperimentConfig
+from sim.indoor.walks import WalkSource
+
+DEFAULT_COEFFICIENT = 0.6
+"""The controller coefficient (1/s) whose errors are the headline figures (the dissertation's best)."""
+DEFAULT_COEFFICIENTS = tuple(round(0.1 * k, 1) for k in range(1, 11))
+FILTER = IRArrayParams(position_std_m=0.1, velocity_std_mps=0.3)
+SENSITIVITY_VELOCITY_STD = (0.1, 0.3, 0.5, 1.0)
+"""The fixed model's velocity noises (m/s) of the baseline sensitivity table (synthetic runs)."""
+LOST_M = 1.0
+"""A run whose mean error exceeds this (m) counts as a lost track."""
+BODY_RADIUS_M = 0.15
+"""Added to a peak's range to map the body surface the beams see onto the body centre: about the
+half-width of a person at the 0.75 m beam height (the simulated walkers read 0.15-0.17 m in front of
+their centre)."""
+PAPER = {"fixed_model_error_ft": 0.9008, "feedback_error_ft": [0.35, 0.40], "best_coefficient": 0.6,
+         "real_fixed_ft": 0.64, "real_feedback_ft": 0.34}
+"""Figs. 11-14 (synthetic) and Fig. 13's real-data errors (ft)."""
+
+
+class Config(ExperimentConfig):
+    """Options of ``depthfusion experiment ir-feedback-pf``."""
+
+    coefficients: tuple[pydantic.NonNegativeFloat, ...] = pydantic.Field(
+        DEFAULT_COEFFICIENTS, min_length=1, description="controller coefficients (1/s) to sweep")
+    runs: int = pydantic.Field(30, ge=1, description="synthetic runs (30, as in the dissertation)")
+    walks: int = pydantic.Field(20, ge=0, description="simulated array walks: half train the SVM, half are "
+                                                      "tracked (0 = skip, else at least 2)")
+    source: WalkSource = pydantic.Field(
+        "auto", description="simulator of the array walks (auto: PyBullet when it imports)")
+    particles: int = pydantic.Field(FILTER.n_particles, ge=1,
+                                    description="particles per filter (500, as in the dissertation)")
+    velocity_std: pydantic.NonNegativeFloat = pydantic.Field(
+        FILTER.velocity_std_mps, description="the fixed model's random velocity noise (m/s)")
+
+    @pydantic.field_validator("walks")
+    @classmethod
+    def _walks(cls, v):
+        if v == 1:
+            raise ValueError("expected 0 or at least 2 walks")
+        return v
+
+    def filter_params(self) -> IRArrayParams:
+        """:data:`FILTER` with this run's particle count and fixed-model velocity noise."""
+        return dataclasses.replace(FILTER, n_particles=self.particles, velocity_std_mps=float(self.velocity_std))

@@ -1,0 +1,48 @@
+"""Experiment ``ir-peaks``: registered, a small run end to end, deterministic."""
+
+import json
+import math
+
+import pytest
+
+from scenarios.experiments import experiments, ir_peaks
+
+
+def test_registered_with_its_interface():
+    assert experiments()["ir-peaks"] is ir_peaks
+    assert {"NAME", "HELP", "ORDER", "Config", "run", "report", "summary"} <= set(dir(ir_peaks))
+    assert ir_peaks.ORDER < experiments()["ir-feedback-pf"].ORDER
+
+
+@pytest.fixture(scope="module")
+def peaks_result():
+    return ir_peaks.run(ir_peaks.Config(seed=3, runs=8), progress=False)
+
+
+def test_ir_peaks_small_run(peaks_result, tmp_path):
+    r = peaks_result
+    assert {"tpr", "fpr", "confusion", "n_peaks"} <= set(r)
+    (tn, fp), (fn, tp) = r["confusion"]
+    assert tn + fp + fn + tp == r["n_test_peaks"] > 0
+    assert r["n_peaks"] >= r["n_test_peaks"]
+    assert r["tpr"] == pytest.approx(tp / (tp + fn))
+    # a sane classifier on the walks: most true-motion peaks are kept
+    assert r["tpr"] >= 0.8
+    assert 0.0 <= r["fpr"] <= 1.0 or math.isnan(r["fpr"])
+    json.dumps(r)                                             # JSON-able
+    md = ir_peaks.report(r, tmp_path)
+    assert md.startswith("## ir-peaks")
+    assert (tmp_path / "ir_peaks_fig10.png").stat().st_size > 1000
+
+
+def test_ir_peaks_is_deterministic(peaks_result):
+    again = ir_peaks.run(ir_peaks.Config(seed=3, runs=8), progress=False)
+    assert again["confusion"] == peaks_result["confusion"] and again["n_peaks"] == peaks_result["n_peaks"]
+
+
+def test_ir_peaks_on_the_geometric_walks(tmp_path):
+    r = ir_peaks.run(ir_peaks.Config(seed=2, runs=8, source="geometric"), progress=False)
+    assert r["source"] == "geometric" and r["n_test_peaks"] > 0
+    assert r["tpr"] >= 0.8
+    assert r["selection"]["max_cv_fpr"] == ir_peaks.Config().max_cv_fpr
+    assert "## ir-peaks" in ir_peaks.report(r, tmp_path) and "geometric" in ir_peaks.summary(r)
