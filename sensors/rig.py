@@ -30,7 +30,7 @@ Vec3 = tuple[float, float, float]
 
 
 class IRSensorModel(StrictModel):
-    """Physics of the Sharp GP2Y0A710K0F (section 2.2); see ``sim.indoor.ir`` for the model.
+    """Physics of the Sharp GP2Y0A710K0F (section 2.2); see :mod:`sim.physics.sharp_ir` for the model.
 
     Ranges in metres, voltages in volts, rates in hertz.
     """
