@@ -1,15 +1,17 @@
-"""Vehicle detectors for the camera image (section 4.3.2).
+"""The vehicle detector of the camera image (section 4.3.2): HOG features and a linear SVM.
 
-* :class:`HOGVehicleDetector` -- the dissertation's choice: histogram-of-oriented-
-  gradient features (``cv2.HOGDescriptor``) and a linear SVM
-  (``sklearn.svm.LinearSVC``), a sliding window over an image pyramid and
-  non-maximum suppression (``cv2.dnn.NMSBoxes``). The window is square; a
-  detection's box is the window, so its size is ``side**2`` in pixels.
-* :class:`TruthBoxDetector` -- detections made from ground-truth image boxes with
-  configurable box noise, misses and false alarms, for controlled ablations.
+:class:`HOGVehicleDetector` is the dissertation's choice: histogram-of-oriented-
+gradient features (``cv2.HOGDescriptor``) and a linear SVM
+(``sklearn.svm.LinearSVC``), a sliding window over an image pyramid and
+non-maximum suppression (``cv2.dnn.NMSBoxes``). The window is square; a
+detection's box is the window, so its size is ``side**2`` in pixels; a learned
+bounding-box regression (:meth:`HOGVehicleDetector.refine`) corrects it to the
+vehicle's box. :func:`square_box` is the window convention.
 
-Both consume plain arrays / :mod:`sensors` records only. Pixel coordinates: x
-right, y down; boxes ``(x0, y0, x1, y1)`` in pixels.
+It consumes plain arrays only and makes :class:`sensors.Detection` records. Pixel
+coordinates: x right, y down; boxes ``(x0, y0, x1, y1)`` in pixels. (The
+ground-truth detector of the controlled ablations is a simulator:
+:class:`sim.highway.truth_detector.TruthBoxDetector`.)
 
 Sliding window, vectorised: for each pyramid level the HOG block features of the
 *whole* image are computed once (a ``HOGDescriptor`` whose window is the image),
@@ -31,7 +33,7 @@ import cv2
 import numpy as np
 
 from sensors.errors import InputError
-from sensors.records import Detection, GroundTruth
+from sensors.records import Detection
 
 
 def square_box(box_xyxy) -> tuple[float, float, float, float]:
@@ -40,21 +42,6 @@ def square_box(box_xyxy) -> tuple[float, float, float, float]:
     side = max(x1 - x0, y1 - y0)
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     return (cx - side / 2, cy - side / 2, cx + side / 2, cy + side / 2)
-
-
-def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """IoU matrix ``(len(a), len(b))`` of two arrays of ``xyxy`` boxes."""
-    a = np.asarray(a, dtype=float).reshape(-1, 4)
-    b = np.asarray(b, dtype=float).reshape(-1, 4)
-    ix0 = np.maximum(a[:, None, 0], b[None, :, 0])
-    iy0 = np.maximum(a[:, None, 1], b[None, :, 1])
-    ix1 = np.minimum(a[:, None, 2], b[None, :, 2])
-    iy1 = np.minimum(a[:, None, 3], b[None, :, 3])
-    inter = np.clip(ix1 - ix0, 0, None) * np.clip(iy1 - iy0, 0, None)
-    area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
-    area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
-    union = area_a[:, None] + area_b[None, :] - inter
-    return np.where(union > 0, inter / np.where(union > 0, union, 1.0), 0.0)
 
 
 def _gray(image: np.ndarray) -> np.ndarray:
@@ -305,78 +292,3 @@ class HOGVehicleDetector:
         if det.box_coef_ is not None and det.box_coef_.shape != (4, expected):
             raise InputError(str(path), "box_coef", f"expected (4, {expected}) weights, got {det.box_coef_.shape}")
         return det
-
-
-class TruthBoxDetector:
-    """Detections from ground-truth image boxes, with controlled imperfections.
-
-    ``box_noise_px``: standard deviation of independent Gaussian noise on each box
-    edge (pixels); ``miss_rate``: probability a visible vehicle is not detected;
-    ``false_alarm_rate``: expected false detections per image (Poisson), boxes of
-    random size (``false_alarm_side_px`` range) and place; ``min_visible_fraction``:
-    vehicles showing less than this share of their silhouette are never detected
-    (the occluded vehicle of Fig. 30(b)); ``min_in_image_fraction``: vehicles cut by
-    the image border to less than this share of their silhouette
-    (``image.in_image_fraction``) are not detected -- their boxes misstate their
-    size; ``min_box_px``: vehicles whose box is
-    smaller than this in both width and height are never detected (too far for an
-    image detector; HOG's smallest window is 16 px); ``rng``: a ``numpy.random.Generator``.
-    The truth box is ``image.box_xyxy`` of each :class:`GroundTruth`
-    (``None`` = not in view) and its visibility ``image.visible_fraction``.
-    """
-
-    def __init__(self, box_noise_px: float = 1.0, miss_rate: float = 0.0, false_alarm_rate: float = 0.0,
-                 rng: np.random.Generator | None = None, min_visible_fraction: float = 0.5,
-                 false_alarm_side_px: tuple[float, float] = (15.0, 80.0), min_box_px: float = 16.0,
-                 min_in_image_fraction: float = 0.5):
-        for name, val, hi in (("box_noise_px", box_noise_px, math.inf), ("miss_rate", miss_rate, 1.0),
-                              ("false_alarm_rate", false_alarm_rate, math.inf),
-                              ("min_visible_fraction", min_visible_fraction, 1.0), ("min_box_px", min_box_px, math.inf),
-                              ("min_in_image_fraction", min_in_image_fraction, 1.0)):
-            if not 0 <= val <= hi:
-                raise InputError("TruthBoxDetector", name, f"expected a number in [0, {hi}], got {val!r}")
-        self.box_noise_px, self.miss_rate, self.false_alarm_rate = float(box_noise_px), float(miss_rate), float(false_alarm_rate)
-        self.min_visible_fraction = float(min_visible_fraction)
-        self.min_box_px = float(min_box_px)
-        self.min_in_image_fraction = float(min_in_image_fraction)
-        self.false_alarm_side_px = tuple(float(v) for v in false_alarm_side_px)
-        self.rng = rng if rng is not None else np.random.default_rng(0)
-
-    def detect_with_sources(self, truths: Sequence[GroundTruth], image_size: tuple[int, int]
-                            ) -> tuple[list[Detection], list[str | None]]:
-        """Detections and, for each, the ``object_id`` it came from (``None`` = false alarm).
-        ``image_size`` is ``(width, height)`` in pixels."""
-        w, h = image_size
-        cands = [g for g in truths if g.image is not None and g.image.box_xyxy is not None
-                 and g.image.visible(1.0) >= self.min_visible_fraction
-                 and (1.0 if g.image.in_image_fraction is None else g.image.in_image_fraction)
-                 >= self.min_in_image_fraction
-                 and max(g.image.box_xyxy[2] - g.image.box_xyxy[0],
-                         g.image.box_xyxy[3] - g.image.box_xyxy[1]) >= self.min_box_px]
-        n = len(cands)
-        dets: list[Detection] = []
-        srcs: list[str | None] = []
-        if n:
-            boxes = np.array([g.image.box_xyxy for g in cands], dtype=float)
-            keep = self.rng.random(n) >= self.miss_rate
-            noisy = boxes + self.rng.normal(0.0, self.box_noise_px, size=boxes.shape)
-            noisy[:, [0, 2]] = np.clip(noisy[:, [0, 2]], 0, w)
-            noisy[:, [1, 3]] = np.clip(noisy[:, [1, 3]], 0, h)
-            x0, x1 = np.minimum(noisy[:, 0], noisy[:, 2]), np.maximum(noisy[:, 0], noisy[:, 2])
-            y0, y1 = np.minimum(noisy[:, 1], noisy[:, 3]), np.maximum(noisy[:, 1], noisy[:, 3])
-            for i in np.flatnonzero(keep & (x1 - x0 >= 1) & (y1 - y0 >= 1)):
-                dets.append(Detection((float(x0[i]), float(y0[i]), float(x1[i]), float(y1[i])), 1.0, cands[i].cls))
-                srcs.append(cands[i].object_id)
-        n_fa = int(self.rng.poisson(self.false_alarm_rate)) if self.false_alarm_rate > 0 else 0
-        if n_fa:
-            side = self.rng.uniform(*self.false_alarm_side_px, size=n_fa)
-            fx = self.rng.uniform(0, np.maximum(w - side, 1))
-            fy = self.rng.uniform(0, np.maximum(h - side, 1))
-            for i in range(n_fa):
-                dets.append(Detection((float(fx[i]), float(fy[i]), float(fx[i] + side[i]), float(fy[i] + side[i])),
-                                      0.5, "false_alarm"))
-                srcs.append(None)
-        return dets, srcs
-
-    def detect(self, truths: Sequence[GroundTruth], image_size: tuple[int, int]) -> list[Detection]:
-        return self.detect_with_sources(truths, image_size)[0]
