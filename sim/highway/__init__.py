@@ -6,8 +6,16 @@
   highway-env's kinematics and IDM behaviour, emitting :class:`sensors.GroundTruth`;
 * :mod:`sim.highway.camera`   -- projection of the 3-D boxes into the forward camera,
   visible fractions (occlusion), and a PyBullet TinyRenderer colour image;
+* :mod:`sim.highway.ego`      -- :class:`EgoSensors`, the rig's camera and radar model (from
+  :mod:`sim.physics.radar`) and what the radar sees of each vehicle;
 * :mod:`sim.highway.source`   -- :class:`HighwaySource`, all of it as a :class:`sensors.Source`
-  (GroundTruth + CameraFrame + RadarScan per frame, radar from :mod:`sim.physics.radar`).
+  (GroundTruth + CameraFrame + RadarScan per frame);
+* :mod:`sim.highway.scenes`   -- :class:`SceneSimulator`, single scenes of several scene types for the
+  radar-vision experiment (vehicles in the beam, their true ranges, scans, optional images);
+* :mod:`sim.highway.truth_detector` -- :class:`TruthBoxDetector`, a simulated vision detector (truth
+  boxes with noise, misses and false alarms).
+
+A radar detector (CFAR) is never built here: the caller passes one in.
 
 Frames (all metres, right-handed, z up):
 

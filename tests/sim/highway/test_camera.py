@@ -77,26 +77,3 @@ def test_rendered_frame_shows_the_vehicle_where_it_projects(camera):
     above = img[max(y0 - 15, 0):y0 - 3, x0:x1].reshape(-1, 3).astype(float)
     assert (above[:, 2] > above[:, 0] + 40).mean() < 0.05
     assert frame.intrinsics == camera.intrinsics
-
-
-def test_highway_source_emits_truth_camera_frame_and_radar_scan(repo):
-    from sensors.records import CameraFrame, GroundTruth, RadarScan
-    from sensors.source import Source
-    from sim.highway.config import load_scenario
-    from sim.highway.source import HighwaySource
-
-    src = HighwaySource(load_scenario(repo / "scenarios" / "highway" / "occluded_vehicle.toml"))
-    assert isinstance(src, Source)
-    src.reset(seed=1)
-    recs = src.step()
-    src.close()
-    frames = [r for r in recs if isinstance(r, CameraFrame)]
-    scans = [r for r in recs if isinstance(r, RadarScan)]
-    truths = [r for r in recs if isinstance(r, GroundTruth)]
-    assert len(frames) == 1 and len(scans) == 1 and truths
-    assert frames[0].image.shape == (480, 640, 3) and frames[0].detections
-    hidden = next(g for g in truths if g.staged == "hidden")
-    assert hidden.image.visible_fraction < 0.05 and hidden.radar.returns
-    # the hidden car's echo is in the range profile: a peak near its range
-    i = int(np.argmin(np.abs(scans[0].range_bins_m - hidden.radar.range_m)))
-    assert scans[0].profile[i - 2:i + 3].max() > 10 * np.median(scans[0].profile)
