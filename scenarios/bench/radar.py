@@ -63,7 +63,9 @@ def radar_scan() -> dict:
 
 def radar_vision_association() -> dict:
     """Seconds to associate 20 detections with 25 radar returns (rank-constrained DP)."""
-    from algorithms.association.radar_vision import associate_hungarian, associate_rank_constrained
+    from algorithms.association.hungarian import associate_hungarian
+    from algorithms.association.rank_constrained import associate_rank_constrained
+    from scenarios.experiments.radar_vision.config import AVERAGE_CAR_REAR_M2
 
     rng = np.random.default_rng(0)
     n, m = 20, 25
@@ -75,7 +77,7 @@ def radar_vision_association() -> dict:
     y1 = 360.0 + fy * 1.3 / z
     boxes = np.column_stack([u - fx * width / 2 / z, y1 - fy * height / z, u + fx * width / 2 / z, y1])
     radar = rng.permutation(np.concatenate([z + rng.normal(0, 0.05, n), rng.uniform(5.0, 150.0, m - n)]))
-    const = fx * fy * 1.8 * 1.5
+    const = fx * fy * AVERAGE_CAR_REAR_M2
     rate = _rate(lambda: associate_rank_constrained(radar, boxes, const))
     rate_h = _rate(lambda: associate_hungarian(radar, boxes, const))
     seconds = 1.0 / rate

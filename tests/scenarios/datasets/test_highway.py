@@ -1,12 +1,12 @@
-"""Highway datasets (section 4): camera and radar streams on disk, `depthfusion generate` on a highway
-scenario, and `depthfusion associate` on the result -- the simulator replaced by a recorded log."""
+"""Highway datasets (section 4, scenarios/datasets/highway.py): camera and radar streams on disk, `depthfusion
+generate` on a highway scenario, and the result replayed as a source -- the simulator replaced by a recorded log.
+(`depthfusion associate` on such a dataset: tests/scenarios/cli/test_associate.py.)"""
 
 import json
 
 import numpy as np
 import pytest
 
-from tests.conftest import run_cli
 from sensors import CameraIntrinsics, InputError, Pose
 from sensors.formats.camera import iter_camera_stream, write_camera_stream
 from sensors.formats.dataset import Dataset
@@ -136,37 +136,3 @@ def test_highway_dataset_replays_as_a_source(highway_dataset):
     ranges = np.array([d.range_m for d in scan.detections])
     for g in [g for g in truth if g.t == scan.t and g.radar.returns and g.radar.range_m < 100]:
         assert np.min(np.abs(ranges - g.radar.range_m)) < 0.3, g.object_id
-
-
-def test_associate_on_a_generated_dataset_scores_against_truth(highway_dataset, capsys):
-    from scenarios.cli.associate import associate_dataset
-
-    res = {m: associate_dataset(highway_dataset / "a", m) for m in ("eq29", "hungarian", "ground-plane")}
-    s = res["ground-plane"]["summary"]
-    assert s["frames"] >= 2 and s["scored_vehicles"] >= 5
-    assert s["accuracy"] >= res["hungarian"]["summary"]["accuracy"]
-    assert s["accuracy"] >= 0.8
-    for fr in res["ground-plane"]["frames"]:
-        for d in fr["detections"]:
-            if d["range_m"] is not None:
-                # the 3-D position lies on the road and at the assigned range (ahead of the rig)
-                x, y, z = d["position_rig_m"]
-                assert abs(z) < 0.05 and y > 0
-    status, out, err = run_cli(["associate", highway_dataset / "a", "--method", "ground-plane"], capsys)
-    assert status == 0 and "ground truth:" in out and "correct" in out.splitlines()[0]
-
-
-def test_associate_bad_input_exit_2(highway_dataset, tmp_path, capsys):
-    status, _, err = run_cli(["associate", tmp_path / "nope"], capsys)
-    assert status == 2 and "not a dataset directory" in err
-    status, _, err = run_cli(["associate", highway_dataset / "a", "--size-const", "-1"], capsys)
-    assert status == 2 and "--size-const" in err
-    bad = tmp_path / "prior.json"
-    bad.write_text("{not json")
-    status, _, err = run_cli(["associate", highway_dataset / "a", "--method", "ground-plane", "--rcs-prior", bad],
-                             capsys)
-    assert status == 2 and "not valid JSON" in err and len(err.strip().splitlines()) == 1
-    bad.write_text(json.dumps({"extension": {"rcs_prior": None}}))
-    status, _, err = run_cli(["associate", highway_dataset / "a", "--method", "ground-plane", "--rcs-prior", bad],
-                             capsys)
-    assert status == 2 and "no RCS prior" in err

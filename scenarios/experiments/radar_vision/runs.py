@@ -1,0 +1,145 @@
+"""The experiment's runs: the truth-detector run, the HOG run, the Swerling-1 check, and :func:`run` that
+does them in turn.
+
+Without ``--detector`` both detectors run: the truth detector on ``--scenes`` (default 1,000) scenes -- its
+metrics are the top-level keys -- and HOG on ``--hog-scenes`` (default 100) rendered scenes, reported under
+``hog`` with the same keys (plus ``vision``: precision, recall, threshold, timings). Every run cycles through
+the four scene types. What the report draws but the JSON does not hold (example scenes, the trained
+detector, the RCS prior's samples) travels with the result as :attr:`RunResult.artefacts`.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from scenarios.experiments.radar_vision.config import (
+    GP_KEYS,
+    SCENE_TYPES,
+    TRUTH_STREAM,
+    Config,
+)
+from scenarios.experiments.radar_vision.harness import make_simulator, progress_bar, scene_type_cycle
+from scenarios.experiments.radar_vision.hog_runs import run_hog
+from scenarios.experiments.radar_vision.scoring import score_scene
+from scenarios.experiments.radar_vision.selection import calibrate, extension_info, select_extension
+from scenarios.experiments.radar_vision.tally import Tally, summarise
+from sim.highway.scenes import Scene
+from sim.highway.truth_detector import TruthBoxDetector
+
+
+class RunResult(dict):
+    """The run's metrics (this dict, JSON-able) and, as ``artefacts``, what only the report needs: example
+    scenes (``"truth"``, ``"hog"``), the trained HOG detector, the RCS prior's labelled returns. Pickled or
+    copied it is the plain metrics."""
+
+    def __init__(self, metrics: dict, artefacts: dict | None = None):
+        super().__init__(metrics)
+        self.artefacts = artefacts if artefacts is not None else {}
+
+    def __reduce__(self):
+        return dict, (dict(self),)
+
+
+def interesting(scene: Scene, srcs, tally: Tally) -> bool:
+    """A good example for the annotated figure: several detections, staged vehicles seen."""
+    n = sum(s is not None for s in srcs)
+    if scene.scene_type == "mixed_cars_trucks":
+        return tally.staged_total == 2 and n >= 3
+    if scene.scene_type == "occluded_vehicle":
+        hidden = [g for g in scene.truths if g.staged == "hidden"]
+        return bool(hidden) and hidden[0].object_id in scene.radar_ids and n >= 2
+    return n >= 3
+
+
+def run_truth(n_scenes: int, seed: int, *, box_noise_px=1.0, miss_rate=0.0, false_alarm_rate=0.0, cfar="os",
+              progress=False, keep_examples=True, skip_cost=None, extension: dict | None = None,
+              gp_calibration_scenes: int = 300, swerling: int | None = None, radar_scans: int = 1,
+              artefacts: dict | None = None) -> dict:
+    """Truth-detector run on ``n_scenes`` scenes of stream ``[seed, 40, 1]``. ``extension``: the extension's
+    parameters (e.g. from :func:`select_extension`); ``None`` selects them here on ``gp_calibration_scenes``
+    separate scenes. With ``keep_examples``, ``artefacts["truth"]`` receives an example scene per type."""
+    if extension is None:
+        extension = select_extension(gp_calibration_scenes, seed, box_noise_px=box_noise_px, miss_rate=miss_rate,
+                                     false_alarm_rate=false_alarm_rate, cfar=cfar, progress=progress,
+                                     swerling=swerling, radar_scans=radar_scans, artefacts=artefacts)
+    t0 = time.perf_counter()
+    rng = np.random.default_rng([seed, 40, TRUTH_STREAM])
+    sim = make_simulator(rng, cfar=cfar, swerling=swerling, radar_scans=radar_scans)
+    calib = calibrate(sim, rng)
+    k = sim.camera.intrinsics
+    det = TruthBoxDetector(box_noise_px=box_noise_px, miss_rate=miss_rate, false_alarm_rate=false_alarm_rate, rng=rng)
+    tallies = {s: Tally() for s in SCENE_TYPES}
+    examples = {}
+    for st in progress_bar(scene_type_cycle(n_scenes), n_scenes, "radar-vision (truth)", progress):
+        scene = sim.next_scene(st)
+        dets, srcs = det.detect_with_sources(scene.truths, (k.width, k.height))
+        boxes = np.array([d.box_xyxy for d in dets], dtype=float).reshape(-1, 4)
+        tally, info = score_scene(scene, boxes, srcs, calib["size_constant_px2_m2"], k, sim.camera.extrinsics,
+                                  sim.radar_spec.position_m, skip_cost, extension)
+        tallies[st].merge(tally)
+        if keep_examples and st not in examples and interesting(scene, srcs, tally):
+            examples[st] = (scene, boxes, srcs, info)
+    sim.close()
+    if keep_examples and artefacts is not None:
+        artefacts["truth"] = {"examples": examples, "calibration": calib, "seed": seed}
+    return summarise(tallies, time.perf_counter() - t0, calib, "truth",
+                     {"truth_detector": {"box_noise_px": box_noise_px, "miss_rate": miss_rate,
+                                         "false_alarm_rate": false_alarm_rate}, "cfar": cfar,
+                      "radar_scans": radar_scans,
+                      "skip_cost_m2": skip_cost, "extension": extension_info(extension)})
+
+
+def fluctuation_check(n_scenes: int, n_calibration: int, seed: int, *, cfar="os", progress=False, skip_cost=None,
+                      radar_scans: int = 1, artefacts: dict | None = None, **truth_kw) -> dict:
+    """The truth-detector run again with Swerling-1 radar returns (Rayleigh amplitude per scan) instead of the
+    rig's constant class-mean RCS: the extension re-selected from ``GP_GRID`` on its calibration scenes (same
+    streams, fluctuating radar) and scored on ``n_scenes`` scenes. Measures how much of the amplitude cue's gain
+    survives realistic RCS fluctuation. With ``radar_scans`` > 1 each return's power is integrated over that
+    many consecutive scans (``integrate_amplitudes``), which Swerling-1's scan-to-scan independence rewards.
+    Returns ``{"swerling", "radar_scans", "scenes", "extension", "accuracy", "by_scene_type": {type: accuracy},
+    "best_calibration_accuracy": {family: accuracy}}``."""
+    ext = select_extension(n_calibration, seed, cfar=cfar, progress=progress, swerling=1, radar_scans=radar_scans,
+                           artefacts=artefacts, **truth_kw)
+    r = run_truth(n_scenes, seed, cfar=cfar, progress=progress, keep_examples=False, skip_cost=skip_cost,
+                  extension=ext, swerling=1, radar_scans=radar_scans, **truth_kw)
+    fams = {"log_or_squared": lambda g: g["cost"] in ("log", "squared"),
+            "normalized": lambda g: g["cost"] == "normalized" and not g.get("amp_weight"),
+            "normalized_with_amplitude": lambda g: bool(g.get("amp_weight"))}
+    best = {k: max((g["accuracy"] for g in ext["grid"] if f(g) and g["accuracy"] is not None), default=None)
+            for k, f in fams.items()}
+    return {"swerling": 1, "radar_scans": radar_scans, "scenes": r["scenes"], "detected_vehicles": r["detected_vehicles"],
+            "extension": {**{k: ext[k] for k in GP_KEYS}, "rcs_prior": ext.get("rcs_prior")}, "accuracy": r["accuracy"],
+            "by_scene_type": {st: b["accuracy"] for st, b in r["by_scene_type"].items()},
+            "best_calibration_accuracy": best}
+
+
+def run(config: Config, progress: bool = True) -> RunResult:
+    """The experiment: extension selection, the truth-detector run, the Swerling-1 checks, the HOG run."""
+    seed, det, cfar = config.seed, config.detector, config.cfar
+    truth_kw = dict(box_noise_px=config.box_noise_px, miss_rate=config.miss_rate,
+                    false_alarm_rate=config.false_alarm_rate)
+    skip = config.skip_cost
+    n_cal = config.gp_calibration_scenes
+    art: dict = {}
+    hog_ext = select_extension(0, seed) if n_cal == 0 else None  # None: selected on HOG validation frames
+    if det == "hog":
+        return RunResult(run_hog(config.scenes or 100, seed, cfar=cfar, progress=progress, skip_cost=skip,
+                                 extension=hog_ext, artefacts=art), art)
+    scans, n_int = config.radar_scans, config.fluctuation_integration_scans
+    ext = select_extension(n_cal, seed, cfar=cfar, progress=progress, radar_scans=scans, artefacts=art, **truth_kw)
+    result = run_truth(config.truth_scenes, seed, cfar=cfar, progress=progress, skip_cost=skip, extension=ext,
+                       radar_scans=scans, artefacts=art, **truth_kw)
+    n_fl = config.fluctuation_scenes
+    if n_fl > 0 and n_cal > 0:
+        result["fluctuation_check"] = fluctuation_check(n_fl, n_cal, seed, cfar=cfar, progress=progress,
+                                                        skip_cost=skip, radar_scans=scans, artefacts=art, **truth_kw)
+        if n_int > 1:
+            result["fluctuation_check_integrated"] = fluctuation_check(
+                n_fl, n_cal, seed, cfar=cfar, progress=progress, skip_cost=skip, radar_scans=n_int, artefacts=art,
+                **truth_kw)
+    if det is None and config.hog_scenes > 0:
+        result["hog"] = run_hog(config.hog_scenes, seed, cfar=cfar, progress=progress, skip_cost=skip,
+                                extension=hog_ext, artefacts=art)
+    return RunResult(result, art)
