@@ -3,6 +3,9 @@
 * ``ir_direction_knn.json`` -- the section 2.3 motion-direction kNN, trained
   by ``depthfusion ir train --seed 0`` (:func:`train_ir_direction_model`);
   read by ``depthfusion ir classify`` and the benchmarks.
+* ``radar_vision_hog_detector.npz`` -- the section 4 HOG + linear SVM vehicle
+  detector the radar-vision experiment's HOG run trains with seed 0; read by
+  ``depthfusion associate --hog`` (path: ``scenarios.experiments.radar_vision.config.HOG_MODEL``).
 """
 
 from __future__ import annotations
