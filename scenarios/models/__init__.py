@@ -4,6 +4,9 @@
   by ``depthfusion ir train --out scenarios/models`` with the defaults below
   (:func:`train_ir_direction_model`); read by ``depthfusion ir classify``
   and the benchmarks (:func:`load_ir_direction_model`).
+* ``radar_vision_hog_detector.npz`` -- the section 4 HOG + linear SVM vehicle
+  detector the radar-vision experiment's HOG run trains with seed 0; read by
+  ``depthfusion associate --hog`` (path: ``scenarios.experiments.radar_vision.config.HOG_MODEL``).
 """
 
 from __future__ import annotations
