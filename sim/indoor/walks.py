@@ -29,9 +29,8 @@ import numpy as np
 
 from sensors.records import GroundTruth, IRReading
 from sensors.rig import Rig
+from sensors.units import FT
 
-FT = 0.3048
-"""One foot (m)."""
 WalkSource = Literal["auto", "pybullet", "geometric"]
 """Which simulator runs a walk: PyBullet, the 2-D geometric caster, or ``auto`` (PyBullet when it imports)."""
 LABEL_TOLERANCE_S = 0.5

@@ -24,8 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-FT = 0.3048
-"""One foot (m)."""
+from sensors.units import FT
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,8 @@ is written here once; :class:`~.params.PipelineParams` collects them for a run.
 
 from __future__ import annotations
 
+from sensors.units import FT
+
 LABELS: tuple[str, ...] = (
     "away",
     "towards",
@@ -20,7 +22,6 @@ LABELS: tuple[str, ...] = (
 FEATURE_NAMES: tuple[str, str] = ("x_slope_mps", "y_slope_mps")
 """The two features: slopes (m/s) of the x-t and y-t line fits of a cluster."""
 
-FT = 0.3048
 """One foot in metres."""
 
 DEFAULT_THRESHOLD_M = 12 * FT
