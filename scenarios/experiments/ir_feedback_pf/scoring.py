@@ -31,7 +31,8 @@ from scenarios import load_rig
 from scenarios.experiments.ir_feedback_pf.config import (BODY_RADIUS_M, DEFAULT_COEFFICIENT, LOST_M,
                                                          SENSITIVITY_VELOCITY_STD)
 from sim.indoor import walks
-from sim.synthetic.line_run import FT, LineRunConfig, synthetic_line_run
+from sensors.units import FT
+from sim.synthetic.line_run import LineRunConfig, synthetic_line_run
 
 
 def _bar(total, progress, desc):

@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from sim.synthetic.line_run import FT, LineRunConfig, synthetic_line_run
+from sensors.units import FT
+from sim.synthetic.line_run import LineRunConfig, synthetic_line_run
 
 
 def test_a_run_crosses_every_sensor_once_in_time_order():
