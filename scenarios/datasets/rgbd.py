@@ -25,10 +25,10 @@ from sensors.rig import Rig
 from sim.indoor.config import IndoorScenario
 from sim.indoor.rgbd import (
     TARGET_ID,
-    _renderer_for,
     check_rgbd_scenario,
     plan_frames,
     render_chunk,
+    renderer_for,
     rgbd_camera,
     write_chunk,
 )
@@ -113,7 +113,7 @@ def iter_xz_scenario(
     sc, rig, _, _ = load_xz_scenario(scenario)
     seed = sc.scenario.seed if seed is None else int(seed)
     items = plan_frames(sc, rig, camera, camera_params, frames)
-    with _renderer_for(sc, rig, camera, camera_params, items, cache=False) as r:
+    with renderer_for(sc, rig, camera, camera_params, items, cache=False) as r:
         for i, t in items:
             yield r.frame(i, t, seed)
 

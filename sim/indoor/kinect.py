@@ -21,7 +21,7 @@ Depth
 PyBullet's depth buffer ``d`` in [0, 1] is the non-linear OpenGL one; the
 metric distance along the optical axis is ``z = far*near / (far - (far -
 near) * d)`` (for this projection matrix this is exactly the optical-frame
-Z, not the ray length; ``tests/test_kinect.py`` checks it on a plane).
+Z, not the ray length; ``tests/sim/indoor/test_kinect.py`` checks it on a plane).
 
 Noise
 -----
@@ -88,6 +88,23 @@ DEFAULT_PARAMS = {
     "noise": True,
     "lighting": [],
 }
+
+
+FULL_OCCLUSION_BELOW = 0.10
+"""Visible fraction under which a body counts as fully occluded (``occlusion = "full"``):
+a sliver seen through a gap between an occluder's legs is not a trackable target, and
+a human annotator (e.g. of the Princeton benchmark) would mark the frame occluded."""
+PARTIAL_OCCLUSION_BELOW = 0.95
+"""Visible fraction under which a body counts as partially occluded."""
+
+
+def occlusion_level(visible_fraction: float) -> str:
+    """``"none"``, ``"partial"`` or ``"full"`` from a visible fraction (see the thresholds)."""
+    if visible_fraction < FULL_OCCLUSION_BELOW:
+        return "full"
+    if visible_fraction < PARTIAL_OCCLUSION_BELOW:
+        return "partial"
+    return "none"
 
 
 def projection_matrix(intr: CameraIntrinsics, near: float, far: float) -> np.ndarray:
@@ -326,23 +343,6 @@ class KinectCamera:
             size_m=tuple(float(v) for v in (hi - lo)), position_rig_m=tuple(float(v) for v in rig_xyz),
             bbox_min_m=tuple(float(v) for v in lo), bbox_max_m=tuple(float(v) for v in hi), image=image,
         )
-
-
-FULL_OCCLUSION_BELOW = 0.10
-"""Visible fraction under which a body counts as fully occluded (``occlusion = "full"``):
-a sliver seen through a gap between an occluder's legs is not a trackable target, and
-a human annotator (e.g. of the Princeton benchmark) would mark the frame occluded."""
-PARTIAL_OCCLUSION_BELOW = 0.95
-"""Visible fraction under which a body counts as partially occluded."""
-
-
-def occlusion_level(visible_fraction: float) -> str:
-    """``"none"``, ``"partial"`` or ``"full"`` from a visible fraction (see the thresholds)."""
-    if visible_fraction < FULL_OCCLUSION_BELOW:
-        return "full"
-    if visible_fraction < PARTIAL_OCCLUSION_BELOW:
-        return "partial"
-    return "none"
 
 
 def _link_aabb_corners(client: int, body: int) -> np.ndarray:

@@ -9,7 +9,7 @@ occluder a potential occluder. Lighting changes are part of the camera's
 :class:`RGBDRenderer` is one PyBullet client with the scene and the Kinect-like
 camera; :func:`render_chunk` and :func:`write_chunk` render a list of frames
 in a worker process (keeping the worker's renderer between chunks of the same
-job). Fanning chunks out over processes and assembling datasets is the
+job); :func:`renderer_for` gives a renderer for frames rendered in this process. Fanning chunks out over processes and assembling datasets is the
 application's job (:mod:`scenarios.datasets.rgbd`).
 
 Frames are at ``t_k = k / fps`` (s) for ``t_k < duration_s``. Ground truth: one
@@ -24,7 +24,10 @@ same bit for bit whatever the number of worker processes.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import json
+from typing import Iterator
 
 import numpy as np
 
@@ -122,44 +125,44 @@ _WORKER_RENDERER: dict = {}
 """In a worker process: the one renderer it keeps between chunks of the same job."""
 
 
-class _renderer_for:
-    """Context: a fresh renderer here (``cache=False``), or the worker's cached one."""
-
-    def __init__(self, scenario, rig, camera, camera_params, items, cache: bool):
-        self.args, self.items, self.cache = (scenario, rig, camera, camera_params), items, cache
-
-    def __enter__(self) -> RGBDRenderer:
-        import json
-
-        if not self.cache:
-            self.r = RGBDRenderer(*self.args)
-        else:
-            sc, rig, camera, params = self.args
-            key = (sc.model_dump_json(), rig.model_dump_json(), camera, json.dumps(params, sort_keys=True, default=str))
-            if _WORKER_RENDERER.get("key") != key:
-                if "r" in _WORKER_RENDERER:
-                    _WORKER_RENDERER["r"].close()
-                _WORKER_RENDERER.update(key=key, r=RGBDRenderer(*self.args))
-            self.r = _WORKER_RENDERER["r"]
-        self.r.plan([t for _, t in self.items])
-        return self.r
-
-    def __exit__(self, *exc):
-        if not self.cache:
-            self.r.close()
+@contextlib.contextmanager
+def renderer_for(scenario, rig, camera, camera_params, items, cache: bool) -> Iterator[RGBDRenderer]:
+    """A renderer planned for the ``(index, t)`` frames ``items``: a fresh one, closed on exit
+    (``cache=False``), or the worker process's cached one, rebuilt only when the job changes
+    (building the PyBullet scene costs more than rendering a chunk of frames)."""
+    args = (scenario, rig, camera, camera_params)
+    if not cache:
+        r = RGBDRenderer(*args)
+    else:
+        key = (scenario.model_dump_json(), rig.model_dump_json(), camera,
+               json.dumps(camera_params, sort_keys=True, default=str))
+        if _WORKER_RENDERER.get("key") != key:
+            if "r" in _WORKER_RENDERER:
+                _WORKER_RENDERER["r"].close()
+            _WORKER_RENDERER.update(key=key, r=RGBDRenderer(*args))
+        r = _WORKER_RENDERER["r"]
+    try:
+        r.plan([t for _, t in items])
+        yield r
+    finally:
+        if not cache:
+            r.close()
 
 
 def render_chunk(scenario, rig, camera, camera_params, seed, items, cache=False):
-    with _renderer_for(scenario, rig, camera, camera_params, items, cache) as r:
+    """``[(index, RGBDFrame, [GroundTruth, ...]), ...]`` of the ``(index, t)`` frames ``items``."""
+    with renderer_for(scenario, rig, camera, camera_params, items, cache) as r:
         return [(i, *r.frame(i, t, seed)) for i, t in items]
 
 
 def write_chunk(scenario, rig, camera, camera_params, seed, items, out_dir, sensor, cache=False):
+    """Render the ``(index, t)`` frames ``items`` and write their images into ``out_dir``'s stream ``sensor``;
+    returns ``([(index, t, [GroundTruth, ...]), ...], intrinsics, extrinsics)`` for the stream's index."""
     from sensors.formats.rgbd import RGBDStreamWriter
 
     w = RGBDStreamWriter(out_dir, sensor)
     out = []
-    with _renderer_for(scenario, rig, camera, camera_params, items, cache) as r:
+    with renderer_for(scenario, rig, camera, camera_params, items, cache) as r:
         for i, t in items:
             f, truth = r.frame(i, t, seed)
             w.write_at(i, f)
@@ -168,6 +171,8 @@ def write_chunk(scenario, rig, camera, camera_params, seed, items, out_dir, sens
 
 
 def plan_frames(scenario: IndoorScenario, rig: Rig, camera, camera_params, frames) -> list[tuple[int, float]]:
+    """The ``(index, t)`` (t in s) of the frames to render: all (``frames=None``), the first ``frames``
+    (an int) or the listed indices, at the camera's ``fps``."""
     spec = rgbd_camera(rig, camera)
     fps = float({**spec.params, **camera_params}.get("fps", 30.0))
     times = frame_times(scenario.scenario.duration_s, fps)

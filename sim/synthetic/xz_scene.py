@@ -23,7 +23,7 @@ from sensors.records import CameraIntrinsics, GroundTruth, ImageTruth, Pose, RGB
 KINECT = CameraIntrinsics.from_fov(512, 424, math.radians(70.6), math.radians(60.0))
 
 
-@dataclass
+@dataclass(frozen=True)
 class SynthPerson:
     """A box person: centre ``x0, z0`` (m) at t=0, velocity ``vx, vz`` (m/s), size (m), colours (RGB 0..255)."""
 
@@ -99,28 +99,27 @@ def render_scene(people: list[SynthPerson], n_frames: int, *, fps: float = 30.0,
         noisy[(depth < 0.5) | (depth > 4.5)] = 0.0
         frames.append(RGBDFrame(t=t, sensor="kinect", color=img, depth_m=noisy.astype(np.float32), intrinsics=K,
                                 extrinsics=Pose()))
-        gts = []
-        for k, p in enumerate(people):
-            x, z = p.xz(t)
-            u0, v0, u1, v1 = boxes[order.index(k)]
-            cu0, cv0, cu1, cv1 = max(u0, 0), max(v0, 0), min(u1, W - 1), min(v1, H - 1)
-            area = max(cu1 - cu0, 0) * max(cv1 - cv0, 0)
-            mine = owner == k
-            n_vis = int(mine.sum())
-            frac = float(min(1.0, n_vis / area)) if area > 0 else 0.0
-            if n_vis:
-                ys, xs = np.nonzero(mine)
-                vis = (float(xs.min()), float(ys.min()), float(xs.max() + 1), float(ys.max() + 1))
-            else:
-                vis = None
-            gts.append(GroundTruth(t=t, object_id=p.object_id, cls="person", position_m=(x, z, 0.0), heading_rad=0.0,
-                                   velocity_mps=(p.vx, p.vz, 0.0), size_m=(p.width_m, p.width_m, p.height_m),
-                                   image=ImageTruth(camera="kinect", box_xyxy=(float(cu0), float(cv0), float(cu1),
-                                                                               float(cv1)),
-                                                    visible_box_xyxy=vis, visible_fraction=frac, xz_m=(x, z))))
-        frames_gt = gts
-        truth.append(frames_gt)
+        truth.append([_truth(p, t, boxes[order.index(k)], owner == k, W, H) for k, p in enumerate(people)])
     return frames, truth
+
+
+def _truth(p: SynthPerson, t: float, box, mine: np.ndarray, W: int, H: int) -> GroundTruth:
+    """Ground truth of person ``p`` at ``t`` (s): ``box`` its full image box (px), ``mine`` its visible pixels."""
+    x, z = p.xz(t)
+    u0, v0, u1, v1 = box
+    cu0, cv0, cu1, cv1 = max(u0, 0), max(v0, 0), min(u1, W - 1), min(v1, H - 1)
+    area = max(cu1 - cu0, 0) * max(cv1 - cv0, 0)
+    n_vis = int(mine.sum())
+    frac = float(min(1.0, n_vis / area)) if area > 0 else 0.0
+    if n_vis:
+        ys, xs = np.nonzero(mine)
+        vis = (float(xs.min()), float(ys.min()), float(xs.max() + 1), float(ys.max() + 1))
+    else:
+        vis = None
+    return GroundTruth(t=t, object_id=p.object_id, cls="person", position_m=(x, z, 0.0), heading_rad=0.0,
+                       velocity_mps=(p.vx, p.vz, 0.0), size_m=(p.width_m, p.width_m, p.height_m),
+                       image=ImageTruth(camera="kinect", box_xyxy=(float(cu0), float(cv0), float(cu1), float(cv1)),
+                                        visible_box_xyxy=vis, visible_fraction=frac, xz_m=(x, z)))
 
 
 def occlusion_sequence(n_frames: int = 60, *, rng=None, same_colour: bool = False):
