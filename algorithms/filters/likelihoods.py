@@ -55,3 +55,69 @@ class RobustPointLikelihood:
         dx *= -0.5
         dx += self._log_in
         return np.logaddexp(dx, self._log_out, out=dx)
+
+
+def bhattacharyya_distance(p, q) -> np.ndarray:
+    """``sqrt(1 - rho)`` between normalised histograms along the last axis (broadcasts)."""
+    rho = np.sum(np.sqrt(np.asarray(p) * np.asarray(q)), axis=-1)
+    return np.sqrt(np.clip(1.0 - rho, 0.0, 1.0))
+
+
+class XZPositionLikelihood:
+    """The particle-dependent factor of Eq. 26: ``exp(-d_Euc^2 / 2 sigma_3^2)`` in the x-z plane.
+
+    Particles ``[X, Xdot, Z, Zdot]``; the observation ``(x, z)``; ``sigma_m`` (m) is sigma_3.
+    """
+
+    def __init__(self, sigma_m: float):
+        self.sigma_m = sigma_m
+
+    def log_likelihood(self, particles, observation):
+        dx = particles[:, 0] - observation[0]
+        dz = particles[:, 2] - observation[1]
+        return -(dx * dx + dz * dz) / (2 * self.sigma_m ** 2)
+
+
+def box_histograms(bin_image: np.ndarray, centres_u, centres_v, widths, heights, grid: int,
+                   n_bins: int) -> np.ndarray:
+    """``(M, n_bins)`` normalised histograms of the bin indices of ``bin_image`` (``(H, W)`` ints in
+    ``[0, n_bins)``) inside M boxes (centres, widths and heights in px), each sampled on a fixed
+    ``grid x grid`` lattice so that all M come from one ``np.bincount``."""
+    g = (np.arange(grid) + 0.5) / grid - 0.5
+    H, W = bin_image.shape
+    us = np.clip((centres_u[:, None] + widths[:, None] * g[None, :]).astype(np.int64), 0, W - 1)   # (M, g)
+    vs = np.clip((centres_v[:, None] + heights[:, None] * g[None, :]).astype(np.int64), 0, H - 1)
+    samples = bin_image[vs[:, :, None], us[:, None, :]].reshape(len(us), -1)                      # (M, g*g)
+    offs = np.arange(len(us))[:, None] * n_bins
+    h = np.bincount((samples + offs).ravel(), minlength=len(us) * n_bins).reshape(len(us), n_bins)
+    return h / h.sum(axis=1, keepdims=True)
+
+
+class HistogramBoxLikelihood:
+    """The colour-histogram likelihood of Pérez et al. (2002): ``exp(-d_B^2 / 2 sigma^2)``.
+
+    Particles ``[u, u_dot, v, v_dot, log_s]`` (box centre in px, log of the box
+    scale); each particle's box is ``box_size_px`` (w, h) times ``exp(log_s)``;
+    the observation is the frame's per-pixel bin image; ``d_B`` the
+    Bhattacharyya distance of each box's histogram (:func:`box_histograms`) to
+    ``reference`` (``(n_bins,)``), which :meth:`blend` can adapt.
+    """
+
+    def __init__(self, reference: np.ndarray, box_size_px, sigma: float, grid: int):
+        self.reference = np.asarray(reference, dtype=float)
+        self.w0, self.h0 = float(box_size_px[0]), float(box_size_px[1])
+        self.sigma, self.grid = sigma, grid
+
+    def blend(self, histogram: np.ndarray, rate: float) -> None:
+        """Reference <- (1 - rate) reference + rate histogram."""
+        self.reference = (1 - rate) * self.reference + rate * histogram
+
+    def distances(self, particles, bin_image) -> np.ndarray:
+        s = np.exp(particles[:, 4])
+        hist = box_histograms(bin_image, particles[:, 0], particles[:, 2], self.w0 * s, self.h0 * s, self.grid,
+                              self.reference.size)
+        return bhattacharyya_distance(hist, self.reference[None, :])
+
+    def log_likelihood(self, particles, observation):
+        d = self.distances(particles, observation)
+        return -d * d / (2 * self.sigma ** 2)

@@ -118,3 +118,49 @@ class FixedLinearModel:
 
     def feedback(self, observation, predicted) -> None:  # the fixed model ignores it
         return None
+
+
+class XZMotion:
+    """Section 3's x-z walker (Eqs. 22-25) on ``[X, Xdot, Z, Zdot]`` (m, m/s).
+
+    Positions advance with the previous velocity; the speed magnitudes get
+    N(0, sigma^2) per step (``sigma_vx``, ``sigma_vz`` in m/s), signs kept, and
+    are clipped to ``max_speed_mps`` (m/s); plus a position jitter of
+    ``sigma_pos_m`` (m) per step. :meth:`scale_velocity_noise` scales both
+    velocity noises (e.g. while the target is hidden).
+    """
+
+    def __init__(self, sigma_vx: float, sigma_vz: float, sigma_pos_m: float, max_speed_mps: float):
+        self.sigma_vx, self.sigma_vz, self.sigma_pos_m, self.max_speed = sigma_vx, sigma_vz, sigma_pos_m, max_speed_mps
+        self.noise_scale = 1.0
+
+    def scale_velocity_noise(self, factor: float) -> None:
+        """From the next step on, velocity noise = ``factor`` x (``sigma_vx``, ``sigma_vz``); 1 restores it."""
+        self.noise_scale = float(factor)
+
+    def propagate(self, p, dt, rng):
+        n = p.shape[0]
+        p[:, 0] += p[:, 1] * dt
+        p[:, 2] += p[:, 3] * dt
+        if self.sigma_pos_m > 0:
+            p[:, (0, 2)] += self.sigma_pos_m * rng.standard_normal((n, 2))
+        for col, s in ((1, self.sigma_vx * self.noise_scale), (3, self.sigma_vz * self.noise_scale)):
+            sign = np.where(p[:, col] < 0, -1.0, 1.0)
+            p[:, col] = sign * (np.abs(p[:, col]) + s * rng.standard_normal(n))
+            np.clip(p[:, col], -self.max_speed, self.max_speed, out=p[:, col])
+        return p
+
+
+class ScaleConstantVelocity(ConstantVelocity):
+    """``[u, u_dot, v, v_dot, log_s]``: constant velocity with white acceleration ``accel_std`` on the
+    (position, velocity) pairs of the first four columns (units of the state, e.g. px/s^2), and a random
+    walk of ``scale_std`` per step on the log-scale in the last column."""
+
+    def __init__(self, accel_std, scale_std):
+        super().__init__(accel_std)
+        self.scale_std = scale_std
+
+    def propagate(self, particles, dt, rng):
+        particles[:, :4] = super().propagate(particles[:, :4], dt, rng)
+        particles[:, 4] += self.scale_std * rng.standard_normal(len(particles))
+        return particles

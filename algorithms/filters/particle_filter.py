@@ -6,7 +6,8 @@ Every tracker of the project is this core plus a *motion model*
 updater and resampler (:mod:`algorithms.filters.resampling`). Particles are an
 ``(N, D)`` float array whose columns the motion model defines; weights are
 kept as log-weights so that sharp likelihoods never underflow. Everything is
-vectorised over particles. Trackers drive the filter through its methods only.
+vectorised over particles. Trackers drive the filter through its methods only: its
+state is exposed read-only.
 """
 
 from __future__ import annotations
@@ -33,6 +34,12 @@ class ParticleFilter:
         ``N`` (1.0 = every step, 0 = never).
     rng
         The run's random generator (all randomness flows from it).
+
+    The state is read through read-only properties (``particles``,
+    ``log_weights``, ``weights``) and changed only by the methods: the four
+    steps, :meth:`initialize`, :meth:`add_log_prior` (a weight factor that is
+    not a measurement) and :meth:`set_column` (overwrite one state column of
+    some particles, e.g. sensor resetting).
     """
 
     def __init__(self, motion_model: MotionModel, likelihood: Likelihood, *, n_particles: int = 500,
@@ -44,62 +51,110 @@ class ParticleFilter:
             raise ValueError(f"resampler must be one of {sorted(RESAMPLERS)}, got {resampler!r}")
         if not 0.0 <= ess_threshold <= 1.0:
             raise ValueError("ess_threshold must lie in [0, 1]")
-        self.motion_model = motion_model
-        self.likelihood = likelihood
-        self.n_particles = int(n_particles)
-        self.resampler = resampler
-        self.ess_threshold = float(ess_threshold)
-        self.rng = rng if rng is not None else np.random.default_rng(0)
-        self.particles: np.ndarray | None = None
-        self.log_weights: np.ndarray | None = None
+        self._motion_model = motion_model
+        self._likelihood = likelihood
+        self._n = int(n_particles)
+        self._resampler = resampler
+        self._ess_threshold = float(ess_threshold)
+        self._rng = rng if rng is not None else np.random.default_rng(0)
+        self._particles: np.ndarray | None = None
+        self._log_weights: np.ndarray | None = None
+
+    # configuration (read-only) -----------------------------------------------------
+    @property
+    def motion_model(self) -> MotionModel:
+        return self._motion_model
+
+    @property
+    def likelihood(self) -> Likelihood:
+        return self._likelihood
+
+    @property
+    def n_particles(self) -> int:
+        return self._n
+
+    @property
+    def resampler(self) -> str:
+        return self._resampler
+
+    @property
+    def ess_threshold(self) -> float:
+        return self._ess_threshold
+
+    @property
+    def rng(self) -> np.random.Generator:
+        return self._rng
 
     # state ---------------------------------------------------------------------
     def initialize(self, particles: np.ndarray) -> "ParticleFilter":
         p = np.array(particles, dtype=float)
-        if p.ndim != 2 or p.shape[0] != self.n_particles:
-            raise ValueError(f"expected ({self.n_particles}, D) particles, got {p.shape}")
-        self.particles = p
-        self.log_weights = np.full(self.n_particles, -np.log(self.n_particles))
+        if p.ndim != 2 or p.shape[0] != self._n:
+            raise ValueError(f"expected ({self._n}, D) particles, got {p.shape}")
+        self._particles = p
+        self._log_weights = np.full(self._n, -np.log(self._n))
         return self
 
     def initialize_gaussian(self, mean, std) -> "ParticleFilter":
         """Particles drawn around ``mean`` with per-dimension standard deviation ``std``."""
         mean = np.asarray(mean, dtype=float)
         std = np.broadcast_to(np.asarray(std, dtype=float), mean.shape)
-        return self.initialize(mean + std * self.rng.standard_normal((self.n_particles, mean.size)))
+        return self.initialize(mean + std * self._rng.standard_normal((self._n, mean.size)))
 
     @property
     def initialized(self) -> bool:
-        return self.particles is not None
+        return self._particles is not None
+
+    @property
+    def particles(self) -> np.ndarray | None:
+        """The ``(N, D)`` particles, as a read-only view (change them through the methods)."""
+        return _read_only(self._particles)
+
+    @property
+    def log_weights(self) -> np.ndarray | None:
+        """The ``(N,)`` normalised log-weights, as a read-only view."""
+        return _read_only(self._log_weights)
 
     @property
     def weights(self) -> np.ndarray:
-        return np.exp(self.log_weights)
+        return np.exp(self._log_weights)
+
+    def add_log_prior(self, log_prior) -> None:
+        """Multiply the weights by ``exp(log_prior)`` (``(N,)``, up to a constant) and renormalise:
+        knowledge about the state that is not a measurement of the likelihood's kind."""
+        self._log_weights = log_normalise(self._log_weights + log_prior)
+
+    def set_column(self, column: int, values, rows=None) -> None:
+        """Overwrite state column ``column`` of the particles ``rows`` (indices; default all) with
+        ``values``; the weights are kept."""
+        if rows is None:
+            self._particles[:, column] = values
+        else:
+            self._particles[rows, column] = values
 
     # the four steps ------------------------------------------------------------
     def predict(self, dt: float) -> None:
-        self.particles = self.motion_model.propagate(self.particles, dt, self.rng)
+        self._particles = self._motion_model.propagate(self._particles, dt, self._rng)
 
     def update(self, observation) -> None:
         """Weight by the likelihood of ``observation`` (``None`` = no measurement)."""
         if observation is None:
             return
-        ll = np.asarray(self.likelihood.log_likelihood(self.particles, observation), dtype=float)
-        self.log_weights = log_normalise(self.log_weights + ll)
+        ll = np.asarray(self._likelihood.log_likelihood(self._particles, observation), dtype=float)
+        self._log_weights = log_normalise(self._log_weights + ll)
 
     def resample(self, force: bool = False) -> bool:
         """Resample if forced or if ESS < ``ess_threshold * N``; returns whether it did."""
-        w = self.weights
-        if not force and effective_sample_size(w) >= self.ess_threshold * self.n_particles:
+        w = np.exp(self._log_weights)
+        if not force and effective_sample_size(w) >= self._ess_threshold * self._n:
             return False
-        idx = RESAMPLERS[self.resampler](w, self.rng, self.n_particles)
-        self.particles = self.particles[idx]
-        self.log_weights = np.full(self.n_particles, -np.log(self.n_particles))
+        idx = RESAMPLERS[self._resampler](w, self._rng, self._n)
+        self._particles = self._particles[idx]
+        self._log_weights = np.full(self._n, -np.log(self._n))
         return True
 
     def estimate(self) -> np.ndarray:
         """The posterior mean ``(D,)``."""
-        return self.weights @ self.particles
+        return np.exp(self._log_weights) @ self._particles
 
     def step(self, observation, dt: float) -> np.ndarray:
         """predict -> update -> resample -> estimate."""
@@ -107,3 +162,11 @@ class ParticleFilter:
         self.update(observation)
         self.resample()
         return self.estimate()
+
+
+def _read_only(a: np.ndarray | None) -> np.ndarray | None:
+    if a is None:
+        return None
+    v = a.view()
+    v.flags.writeable = False
+    return v

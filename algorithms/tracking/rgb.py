@@ -1,7 +1,9 @@
 """RGB baselines for the §3 experiment: an x-y colour-histogram particle filter and OpenCV's MIL tracker.
 
-Both take an :class:`~sensors.records.RGBDFrame` (they use only ``color``) and
-return :class:`~algorithms.tracking.xz.tracker.TrackState` like the x-z tracker, so the
+Both implement :class:`~algorithms.tracking.base.Tracker`: they take an
+:class:`~sensors.records.RGBDFrame` (they use only ``color``; the depth only
+to report an x-z position) and return a
+:class:`~algorithms.tracking.base.TrackState` like the x-z tracker, so the
 experiment scores them the same way. Neither has an "occluded" state: they
 always report a box (status ``"tracking"``), which is exactly what the
 Princeton scoring penalises on fully occluded frames.
@@ -9,12 +11,14 @@ Princeton scoring penalises on fully occluded frames.
 :class:`ColorHistogramPF` is the classical colour-based particle filter
 (Pérez et al. 2002; Nummiaro et al. 2003) on the project's particle-filter
 core: state ``[u, u_dot, v, v_dot, log_s]`` (image centre in px, px/s, and
-log box scale), constant-velocity motion with white acceleration noise, an
-HSV histogram (``h_bins x s_bins`` hue-saturation plus ``v_bins`` value bins
-for the unsaturated pixels) of each particle's box, likelihood
+log box scale), constant-velocity motion with white acceleration noise
+(:class:`~algorithms.filters.motion.ScaleConstantVelocity`), an HSV histogram
+(``h_bins x s_bins`` hue-saturation plus ``v_bins`` value bins for the
+unsaturated pixels) of each particle's box, likelihood
 ``exp(-d_B^2 / 2 sigma^2)`` with the Bhattacharyya distance ``d_B`` to the
-reference histogram. Histograms are computed for all particles at once from a
-fixed ``grid x grid`` sampling of every box (one ``np.bincount``).
+reference histogram (:class:`~algorithms.filters.likelihoods.HistogramBoxLikelihood`).
+Histograms are computed for all particles at once from a fixed ``grid x grid``
+sampling of every box (one ``np.bincount``).
 """
 
 from __future__ import annotations
@@ -22,10 +26,10 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from algorithms.filters.motion import ConstantVelocity
+from algorithms.filters.likelihoods import HistogramBoxLikelihood, box_histograms
+from algorithms.filters.motion import ScaleConstantVelocity
 from algorithms.filters.particle_filter import ParticleFilter
-from algorithms.tracking.xz.appearance import bhattacharyya_distance
-from algorithms.tracking.xz.tracker import TrackState
+from algorithms.tracking.base import TrackState
 from sensors.records import RGBDFrame
 
 
@@ -56,30 +60,16 @@ def box_to_xz(depth_m: np.ndarray, intrinsics, box) -> tuple[float, float] | Non
     return (0.5 * (x0 + x1) - intrinsics.cx) / intrinsics.fx * z, z
 
 
-class _ScaleCV(ConstantVelocity):
-    """Constant velocity on (u, v) pixel pairs plus a random walk on log-scale (last column)."""
-
-    def __init__(self, accel_std, scale_std):
-        super().__init__(accel_std)
-        self.scale_std = scale_std
-
-    def propagate(self, particles, dt, rng):
-        particles[:, :4] = super().propagate(particles[:, :4], dt, rng)
-        particles[:, 4] += self.scale_std * rng.standard_normal(len(particles))
-        return particles
-
-
-class _HistLikelihood:
-    def __init__(self, tracker):
-        self.t = tracker
-
-    def log_likelihood(self, particles, observation):
-        d = self.t._distances(particles, observation)
-        return -d * d / (2 * self.t.sigma ** 2)
-
-
 class ColorHistogramPF:
-    """Classical x-y colour-histogram particle filter (baseline). Units: px, px/s, seconds."""
+    """Classical x-y colour-histogram particle filter (baseline).
+
+    ``n_particles``; ``accel_std_pxps2`` (px/s^2) white acceleration of the box
+    centre; ``scale_std`` per-step random walk of the log box scale;
+    ``sigma`` of the likelihood ``exp(-d_B^2 / 2 sigma^2)`` (``d_B`` in [0, 1]);
+    ``grid`` the ``grid x grid`` sampling of each box; ``h_bins``, ``s_bins``,
+    ``v_bins`` the HSV histogram's bins; ``model_update_rate`` (per frame) the
+    blending of the reference histogram towards the estimate's (0 = fixed).
+    """
 
     def __init__(self, *, n_particles: int = 200, accel_std_pxps2: float = 600.0, scale_std: float = 0.01,
                  sigma: float = 0.2, grid: int = 12, h_bins: int = 10, s_bins: int = 10, v_bins: int = 10,
@@ -89,23 +79,13 @@ class ColorHistogramPF:
         self.n_bins = h_bins * s_bins + v_bins
         self.model_update_rate = model_update_rate
         self.rng = rng if rng is not None else np.random.default_rng(seed)
-        self.pf = None
+        self.pf: ParticleFilter | None = None
+        self.likelihood: HistogramBoxLikelihood | None = None
 
-    def _hists(self, bins_img, centres_u, centres_v, widths, heights):
-        """``(M, B)`` normalised histograms of M boxes, sampled on a ``grid x grid`` lattice."""
-        g = (np.arange(self.grid) + 0.5) / self.grid - 0.5
-        H, W = bins_img.shape
-        us = np.clip((centres_u[:, None] + widths[:, None] * g[None, :]).astype(np.int64), 0, W - 1)   # (M, g)
-        vs = np.clip((centres_v[:, None] + heights[:, None] * g[None, :]).astype(np.int64), 0, H - 1)
-        samples = bins_img[vs[:, :, None], us[:, None, :]].reshape(len(us), -1)                       # (M, g*g)
-        offs = np.arange(len(us))[:, None] * self.n_bins
-        h = np.bincount((samples + offs).ravel(), minlength=len(us) * self.n_bins).reshape(len(us), self.n_bins)
-        return h / h.sum(axis=1, keepdims=True)
-
-    def _distances(self, particles, bins_img):
-        s = np.exp(particles[:, 4])
-        hist = self._hists(bins_img, particles[:, 0], particles[:, 2], self.w0 * s, self.h0 * s)
-        return bhattacharyya_distance(hist, self.ref[None, :])
+    def _hist(self, bins_img, u, v, w, h) -> np.ndarray:
+        """The histogram of one box (centre ``u, v``, size ``w x h``, px)."""
+        return box_histograms(bins_img, np.array([u]), np.array([v]), np.array([w]), np.array([h]), self.grid,
+                              self.n_bins)[0]
 
     def init(self, frame: RGBDFrame, box_xyxy) -> "ColorHistogramPF":
         x0, y0, x1, y1 = (float(v) for v in box_xyxy)
@@ -113,14 +93,17 @@ class ColorHistogramPF:
         self.t = frame.t
         bins_img = hsv_bins(frame.color, self.h_bins, self.s_bins, self.v_bins)
         uc, vc = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-        self.ref = self._hists(bins_img, np.array([uc]), np.array([vc]), np.array([self.w0]), np.array([self.h0]))[0]
-        self.pf = ParticleFilter(_ScaleCV(self.accel_std, self.scale_std), _HistLikelihood(self),
+        ref = self._hist(bins_img, uc, vc, self.w0, self.h0)
+        self.likelihood = HistogramBoxLikelihood(ref, (self.w0, self.h0), self.sigma, self.grid)
+        self.pf = ParticleFilter(ScaleConstantVelocity(self.accel_std, self.scale_std), self.likelihood,
                                  n_particles=self.n_particles, resampler="systematic", ess_threshold=0.5, rng=self.rng)
         self.pf.initialize_gaussian([uc, 0.0, vc, 0.0, 0.0], [2.0, 20.0, 2.0, 20.0, 0.01])
         self.size = frame.color.shape[1], frame.color.shape[0]
         return self
 
     def update(self, frame: RGBDFrame) -> TrackState:
+        if self.pf is None:
+            raise RuntimeError("init() first")
         dt = frame.t - self.t
         dt = dt if dt > 0 else 1.0 / 30.0
         self.t = frame.t
@@ -133,13 +116,13 @@ class ColorHistogramPF:
         w, h = self.w0 * s, self.h0 * s
         box = (u - w / 2, v - h / 2, u + w / 2, v + h / 2)
         if self.model_update_rate > 0:
-            cur = self._hists(bins_img, np.array([u]), np.array([v]), np.array([w]), np.array([h]))[0]
-            self.ref = (1 - self.model_update_rate) * self.ref + self.model_update_rate * cur
+            self.likelihood.blend(self._hist(bins_img, u, v, w, h), self.model_update_rate)
         box = tuple(float(b) for b in np.clip(box, 0, [self.size[0], self.size[1]] * 2))
-        return TrackState(box, box_to_xz(frame.depth_m, frame.intrinsics, box), "tracking", [])
+        return TrackState(box, box_to_xz(frame.depth_m, frame.intrinsics, box), "tracking")
 
 
 def opencv_tracker_available(name: str = "MIL") -> bool:
+    """Whether this OpenCV build has ``Tracker<name>`` (e.g. ``"MIL"``)."""
     return hasattr(cv2, f"Tracker{name}") or hasattr(cv2, f"Tracker{name}_create")
 
 
@@ -169,9 +152,11 @@ class OpenCVTracker:
         return self
 
     def update(self, frame: RGBDFrame) -> TrackState:
+        if self.tracker is None:
+            raise RuntimeError("init() first")
         bgr = cv2.cvtColor(np.ascontiguousarray(frame.color), cv2.COLOR_RGB2BGR)
         ok, (x, y, w, h) = self.tracker.update(bgr)
         if not ok:
-            return TrackState(None, None, "lost", [])
+            return TrackState(None, None, "lost")
         box = (float(x), float(y), float(x + w), float(y + h))
-        return TrackState(box, box_to_xz(frame.depth_m, frame.intrinsics, box), "tracking", [])
+        return TrackState(box, box_to_xz(frame.depth_m, frame.intrinsics, box), "tracking")

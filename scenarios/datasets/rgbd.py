@@ -8,11 +8,14 @@ memory, :func:`iter_xz_scenario` frame by frame, and :func:`generate_xz_dataset`
 writes it as a dataset directory (``rgbd/<camera>/`` + ``groundtruth.csv``,
 plus ``ir.csv`` when the rig has IR sensors). Rendering is
 :mod:`sim.indoor.rgbd`'s; chunks of frames go to worker processes through
-:func:`scenarios.parallel.parallel_map`.
+:func:`scenarios.parallel.parallel_map`. :func:`export_ptb` writes a dataset's
+RGB-D stream and its target's visible boxes as a Princeton RGB-D Tracking
+Benchmark sequence (:mod:`sensors.formats.ptb`).
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Iterator, Sequence
 
@@ -176,3 +179,53 @@ def generate_xz_dataset(
 def target_truth(truth: Sequence[GroundTruth], object_id: str = TARGET_ID) -> list[GroundTruth]:
     """The target's ground-truth records, in time order."""
     return sorted((g for g in truth if g.object_id == object_id), key=lambda g: g.t)
+
+
+def ptb_truth_boxes(truth: Sequence[GroundTruth], times, target: str, camera: str, where: str) -> list:
+    """The target's visible box (px) at every frame time ``times`` (s) as the Princeton benchmark annotates it:
+    ``None`` when it is fully occluded or out of view (see :func:`_hidden`). A frame without ground truth
+    for the target is an ``InputError``."""
+    by_t = {}
+    for g in truth:
+        if g.object_id == target and (g.image is None or (g.image.camera or camera) == camera):
+            by_t[round(g.t, 6)] = g
+    if not by_t:
+        raise InputError(where, "groundtruth.csv", f"no ground truth for target {target!r} seen by camera {camera!r}")
+    boxes = []
+    for t in times:
+        g = by_t.get(round(t, 6))
+        if g is None:
+            raise InputError(where, "groundtruth.csv", f"no ground truth for {target!r} at the frame time t={t}")
+        boxes.append(None if g.image is None or _hidden(g.image) else g.image.visible_box_xyxy)
+    return boxes
+
+
+def _hidden(image) -> bool:
+    """The benchmark marks a frame NaN when the target cannot be seen: nothing visible, or ``occlusion`` is
+    ``"full"`` (visible fraction below ``sim.indoor.kinect.FULL_OCCLUSION_BELOW``) or ``"out_of_view"``;
+    without an occlusion label, a visible fraction of 0."""
+    if image.visible_box_xyxy is None:
+        return True
+    if image.occlusion is not None:
+        return image.occlusion in ("full", "out_of_view")
+    vf = image.visible_fraction
+    return vf is not None and not math.isnan(float(vf)) and float(vf) <= 0.0
+
+
+def export_ptb(dataset: str | Path, out: str | Path, *, camera: str | None = None, target: str = TARGET_ID,
+               overwrite: bool = False) -> tuple[int, int]:
+    """Write the RGB-D stream ``camera`` (default: the first) of ``dataset`` and ``target``'s boxes as the PTB
+    sequence directory ``out`` (atomic); ``(frames written, frames without a visible target)``."""
+    from sensors.formats.dataset import Dataset
+    from sensors.formats.ptb import write_ptb
+
+    ds = Dataset(dataset)
+    camera = camera or (ds.rgbd_sensors() or [None])[0]
+    # frame times from the index (cheap); the images are streamed one at a time by write_ptb
+    times = [t for _, t, _, _ in ds.rgbd_index(camera)]
+    boxes = ptb_truth_boxes(ds.ground_truth(), times, target, camera, str(dataset))
+    if boxes[0] is None:
+        raise InputError(str(dataset), target, "the target is not visible in the first frame, so PTB's init.txt "
+                                               "cannot be written")
+    write_ptb(out, ds.rgbd_frames(camera), boxes, boxes[0], overwrite=overwrite)
+    return len(boxes), sum(b is None for b in boxes)

@@ -5,7 +5,8 @@
   (``size ~ a / z + b``) extrapolation outside it;
 * normalised colour histograms (rg chromaticity, so a global dimming of the
   light leaves them unchanged) and 50-bin normalised depth histograms
-  (Fig. 18c), compared by the Bhattacharyya distance ``sqrt(1 - rho)``;
+  (Fig. 18c), compared by the Bhattacharyya distance ``sqrt(1 - rho)``
+  (:func:`algorithms.filters.likelihoods.bhattacharyya_distance`);
 * :class:`PartModel` -- the part-based template (a grid of parts over the
   target's box, one colour histogram per part) used to associate partly
   visible targets with the model learnt before occlusion (§3.3.3).
@@ -119,12 +120,6 @@ class SizeByDepth:
 
 
 # --- histograms -------------------------------------------------------------------
-
-def bhattacharyya_distance(p, q) -> np.ndarray:
-    """``sqrt(1 - rho)`` between normalised histograms along the last axis (broadcasts)."""
-    rho = np.sum(np.sqrt(np.asarray(p) * np.asarray(q)), axis=-1)
-    return np.sqrt(np.clip(1.0 - rho, 0.0, 1.0))
-
 
 def chroma_bins(color: np.ndarray, bins: int = 8, min_intensity: float = 40.0) -> np.ndarray:
     """Per-pixel rg-chromaticity bin index (``-1`` for pixels too dark to have a colour).

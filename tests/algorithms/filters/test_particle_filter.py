@@ -61,3 +61,64 @@ def test_bad_parameters_rejected():
         ParticleFilter(ConstantVelocity(), GaussianPositionLikelihood(), resampler="magic")
     with pytest.raises(ValueError):
         ParticleFilter(ConstantVelocity(), GaussianPositionLikelihood(), n_particles=0)
+
+
+def _filter(seed=0, n=50):
+    pf = ParticleFilter(ConstantVelocity(0.3), GaussianPositionLikelihood((0, 2), 0.1), n_particles=n,
+                        rng=np.random.default_rng(seed))
+    return pf.initialize_gaussian([0, 1.0, 2, 0.0], [0.2, 0.3, 0.2, 0.3])
+
+
+def test_state_is_read_only_from_outside():
+    pf = _filter()
+    for name in ("particles", "log_weights", "motion_model", "likelihood", "n_particles", "rng"):
+        with pytest.raises(AttributeError):
+            setattr(pf, name, None)
+    with pytest.raises(ValueError):
+        pf.particles[0, 0] = 1.0                       # a read-only view
+    with pytest.raises(ValueError):
+        pf.log_weights[0] = 0.0
+    before = pf.particles.copy()
+    pf.predict(0.1)
+    assert not np.array_equal(pf.particles, before)    # the filter itself still moves them
+
+
+def test_add_log_prior_reweights_and_normalises():
+    pf = _filter()
+    prior = np.where(np.arange(50) < 10, 0.0, -4.0)
+    lw = pf.log_weights.copy()
+    pf.add_log_prior(prior)
+    np.testing.assert_array_equal(pf.log_weights, log_normalise(lw + prior))
+    assert pf.weights.sum() == pytest.approx(1.0)
+    assert pf.weights[:10].sum() > 0.9
+
+
+def test_set_column_overwrites_some_particles_and_keeps_the_weights():
+    pf = _filter()
+    pf.update([0.0, 2.0])
+    lw = pf.log_weights.copy()
+    pf.set_column(1, 5.0)
+    assert (pf.particles[:, 1] == 5.0).all()
+    idx = np.array([3, 7])
+    pf.set_column(0, [10.0, 11.0], idx)
+    assert pf.particles[3, 0] == 10.0 and pf.particles[7, 0] == 11.0 and pf.particles[4, 0] != 10.0
+    np.testing.assert_array_equal(pf.log_weights, lw)
+
+
+def test_the_same_draws_in_the_same_order():
+    """The filter consumes the run's generator exactly as the textbook bootstrap filter does: the initial
+    draws, the motion noise, the resampling draws -- nothing else, in that order."""
+    pf = _filter(seed=7)
+    rng = np.random.default_rng(7)
+    p = np.array([0, 1.0, 2, 0.0]) + np.array([0.2, 0.3, 0.2, 0.3]) * rng.standard_normal((50, 4))
+    np.testing.assert_array_equal(pf.particles, p)
+    pf.predict(0.1)
+    p = ConstantVelocity(0.3).propagate(p, 0.1, rng)
+    np.testing.assert_array_equal(pf.particles, p)
+    pf.update([0.05, 2.0])
+    lw = log_normalise(np.full(50, -np.log(50)) + GaussianPositionLikelihood((0, 2), 0.1).log_likelihood(p, [0.05, 2.0]))
+    np.testing.assert_array_equal(pf.log_weights, lw)
+    assert pf.resample(force=True)
+    p = p[RESAMPLERS["systematic"](np.exp(lw), rng, 50)]
+    np.testing.assert_array_equal(pf.particles, p)
+    np.testing.assert_array_equal(pf.estimate(), np.full(50, np.exp(-np.log(50))) @ p)

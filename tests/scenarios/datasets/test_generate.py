@@ -69,7 +69,7 @@ def test_interrupted_run_leaves_nothing(tmp_path, repo, monkeypatch):
 
 
 def test_manifest_records_the_simulator_source_and_caches_check_it(tmp_path, repo, capsys):
-    from scenarios.experiments.xz_occlusion import _manifest_matches
+    from scenarios.experiments.xz_occlusion.data import manifest_matches as _manifest_matches
     from sim import source_fingerprint
 
     run_cli(["generate", repo / "scenarios/ir/stationary.toml", "--out", tmp_path / "ds", "--quiet"], capsys)
