@@ -127,8 +127,10 @@ def chroma_bins(color: np.ndarray, bins: int = 8, min_intensity: float = 40.0) -
     ``color`` ``(..., 3)`` uint8 RGB; the index is ``r_bin * bins + g_bin`` with
     ``r = R / (R + G + B)``, ``g = G / (R + G + B)``.
     """
-    c = color.astype(np.float32)
-    s = c.sum(axis=-1)
+    c = np.asarray(color, dtype=np.float32)
+    # the channel sum written out: numpy's reduction over a length-3 axis is several times slower (same sum,
+    # same order of additions)
+    s = c[..., 0] + c[..., 1] + c[..., 2]
     safe = np.maximum(s, 1.0)
     r = np.minimum((c[..., 0] / safe * bins).astype(np.int32), bins - 1)
     g = np.minimum((c[..., 1] / safe * bins).astype(np.int32), bins - 1)
