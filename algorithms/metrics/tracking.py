@@ -68,7 +68,8 @@ def rmse(errors) -> float:
 
 def ptb_overlap(pred, truth) -> np.ndarray:
     """Per-frame Princeton overlap ``r``: IoU if both boxes exist, 1 if neither, -1 if only one does."""
-    p, t = as_boxes(pred) if not isinstance(pred, np.ndarray) else pred, as_boxes(truth) if not isinstance(truth, np.ndarray) else truth
+    p = pred if isinstance(pred, np.ndarray) else as_boxes(pred)
+    t = truth if isinstance(truth, np.ndarray) else as_boxes(truth)
     hp, ht = np.isfinite(p).all(axis=1), np.isfinite(t).all(axis=1)
     r = np.full(len(p), -1.0)
     both = hp & ht
@@ -90,6 +91,7 @@ def success_auc(overlaps, thresholds=None) -> float:
 
 
 def success_rate(overlaps, threshold: float = 0.5) -> float:
+    """Share of frames whose overlap exceeds ``threshold``."""
     return float(np.mean(np.asarray(overlaps, float) > threshold))
 
 
@@ -165,8 +167,8 @@ def evaluate(pred_boxes, pred_xz, truth_images, occluder_boxes, *, full_occlusio
     ``occluder_boxes``: per frame, a list of the other people's/occluders' boxes.
     """
     tboxes = [target_truth_box(e, full_occlusion_fraction, prefer, p) for e, p in zip(truth_images, pred_boxes)]
-    r = ptb_overlap(as_boxes(pred_boxes), as_boxes(tboxes))
     P, T = as_boxes(pred_boxes), as_boxes(tboxes)
+    r = ptb_overlap(P, T)
     ce = centre_error(P, T) if len(P) else np.zeros(0)
     txz = [e.xz_m if t is not None else None for e, t in zip(truth_images, tboxes)]
     xe = xz_error(pred_xz, txz) if len(P) else np.zeros(0)

@@ -49,12 +49,15 @@ def _generate(n: int, workers: int) -> tuple[float, float]:
     """``(frames per wall-clock second, CPU seconds per frame over this process and its workers)``."""
     import os
 
-    from scenarios.datasets.rgbd import generate_xz_dataset
+    from scenarios.datasets.rgbd import generate_xz_dataset, load_xz_scenario
+    from sim.indoor.rgbd import plan_frames
 
+    sc, rig, _, _ = load_xz_scenario(SCENARIO)
+    last = len(plan_frames(sc, rig, None, {}, None)) - 1
     tmp = Path(tempfile.mkdtemp(prefix="kinect-bench-"))
     try:
         # frames spread over the scenario so the occlusion (and its silhouette passes) is included
-        frames = [int(round(i * 149 / max(n - 1, 1))) for i in range(n)]
+        frames = [int(round(i * last / max(n - 1, 1))) for i in range(n)]
         t0, c0 = time.perf_counter(), os.times()
         generate_xz_dataset(SCENARIO, tmp / "ds", frames=frames, workers=workers, progress=False)
         wall, c1 = time.perf_counter() - t0, os.times()

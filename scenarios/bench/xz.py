@@ -21,7 +21,7 @@ def xz_tracker_frame(n_frames: int = 90, repeats: int = 3) -> dict:
     import cv2
 
     from sim.synthetic.xz_scene import occlusion_sequence
-    from algorithms.tracking.xz.tracker import XZTracker
+    from algorithms.tracking.xz import XZTracker
 
     frames, truth = occlusion_sequence(n_frames, rng=np.random.default_rng(0))
     box0 = truth[0][0].image.box_xyxy

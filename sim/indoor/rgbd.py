@@ -9,7 +9,8 @@ occluder a potential occluder. Lighting changes are part of the camera's
 :class:`RGBDRenderer` is one PyBullet client with the scene and the Kinect-like
 camera; :func:`render_chunk` and :func:`write_chunk` render a list of frames
 in a worker process (keeping the worker's renderer between chunks of the same
-job); :func:`renderer_for` gives a renderer for frames rendered in this process. Fanning chunks out over processes and assembling datasets is the
+job); :func:`renderer_for` gives a renderer for frames rendered in this
+process. Fanning chunks out over processes and assembling datasets is the
 application's job (:mod:`scenarios.datasets.rgbd`).
 
 Frames are at ``t_k = k / fps`` (s) for ``t_k < duration_s``. Ground truth: one

@@ -156,12 +156,13 @@ class Occluders:
 
     def owns(self, c: Candidate) -> bool:
         """Whether candidate ``c`` is an occluder's blob (near its depth and overlapping its box)."""
+        p = self.p
         for o in self.tracks:
             ox, oz = o.xz
             ob = self.grid.clip_half(o.box)
             if ob is None:
                 continue
-            if abs(c.z - oz) < self.p.band_m + self.p.occluder_owned_depth_m and iou(c.box, ob) > self.p.occluder_owned_iou:
+            if abs(c.z - oz) < p.band_m + p.occluder_owned_depth_m and iou(c.box, ob) > p.occluder_owned_iou:
                 return True
         return False
 

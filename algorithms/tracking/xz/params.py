@@ -34,9 +34,10 @@ class XZTrackerParams:
 
     Candidates (depth slices)
         slices centred from ``slice_min_m`` to ``slice_max_m`` (m) around the predicted depth
-        ``z_p``, every ``slice_step_m``, each ``slice_width_m`` deep (m); ``close_px`` (kx, ky) half-resolution px the slice
-        masks are dilated by before labelling; ``min_blob_fraction`` smallest blob (share of
-        a person's expected pixels); ``band_m`` (m) depth band of a blob's own pixels;
+        ``z_p``, every ``slice_step_m``, each ``slice_width_m`` deep (m); ``close_px`` (kx, ky)
+        half-resolution px the slice masks are dilated by before labelling;
+        ``min_blob_fraction`` smallest blob (share of a person's expected pixels); ``band_m``
+        (m) depth band of a blob's own pixels;
         ``split_ratio`` blobs wider than this many person widths are split into person-wide
         hypotheses, each keeping at least ``split_min_fill`` of its share of the pixels;
         blobs within ``dedup_depth_m`` (m) in depth and above ``dedup_iou`` overlap are one;
@@ -84,10 +85,10 @@ class XZTrackerParams:
         track needs ``occluder_min_px`` (half-resolution) nearer pixels and a depth at least
         ``occluder_merge_depth_m`` (m) from every existing track; each frame a track looks for
         its blob in slices up to ``occluder_slice_half_m`` (m) either side of its depth, every
-        ``occluder_slice_step_m`` (m), in the image columns seeing ``occluder_roi_half_width_m`` plus
-        ``roi_margin_m`` (m) either side of it within ``occluder_roi_depth_m`` (m) of its depth, preferring blobs at least
-        ``occluder_body_height_ratio`` of a person tall, nearer than ``occluder_gate_m`` (m);
-        it is dropped after ``occluder_max_missed`` frames without a blob or
+        ``occluder_slice_step_m`` (m), in the image columns seeing ``occluder_roi_half_width_m``
+        plus ``roi_margin_m`` (m) either side of it within ``occluder_roi_depth_m`` (m) of its
+        depth, preferring blobs at least ``occluder_body_height_ratio`` of a person tall, nearer
+        than ``occluder_gate_m`` (m); it is dropped after ``occluder_max_missed`` frames without a blob or
         ``occluder_keep_frames`` frames away from the target. A candidate within
         ``band_m`` plus ``occluder_owned_depth_m`` (m) of a track and overlapping its box by more
         than ``occluder_owned_iou`` is the occluder's. While the target is fully hidden the

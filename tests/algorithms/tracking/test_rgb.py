@@ -4,7 +4,7 @@ import pytest
 from algorithms.metrics import tracking as tm
 from algorithms.tracking.rgb import ColorHistogramPF, OpenCVTracker, box_to_xz, hsv_bins, opencv_tracker_available
 from sim.synthetic.xz_scene import SynthPerson, render_scene
-from algorithms.tracking.xz.tracker import TrackState
+from algorithms.tracking.base import TrackState
 
 
 @pytest.fixture(scope="module")

@@ -156,3 +156,26 @@ def test_generate_dataset_with_ir_sensors_on_the_rig(tmp_path, repo):
     assert ir and {r.sensor for r in ir} == {"ir_c"} and max(r.t for r in ir) <= 3 / 30 + 1e-9
     sc, rig, _, _ = load_xz_scenario(scn)
     assert ir == [r for r in run_scenario(sc, rig, sc.scenario.seed)[0] if r.t <= 3 / 30 + 1e-9]
+
+
+def test_ptb_truth_boxes_mark_hidden_frames_like_the_benchmark():
+    from scenarios.datasets.rgbd import ptb_truth_boxes
+    from sensors.records import GroundTruth, ImageTruth
+
+    box = (1.0, 2.0, 30.0, 60.0)
+
+    def g(t, **image):
+        return GroundTruth(t=t, object_id="target", cls="person", position_m=(0, 0, 0), heading_rad=0.0,
+                           velocity_mps=(0, 0, 0), size_m=(0.5, 0.5, 1.7),
+                           image=ImageTruth(camera="kinect", **image))
+
+    truth = [g(0.0, visible_box_xyxy=box, occlusion="partial", visible_fraction=0.5),
+             g(0.1, visible_box_xyxy=box, occlusion="full", visible_fraction=0.05),
+             g(0.2, visible_box_xyxy=None, occlusion="none"),
+             g(0.3, visible_box_xyxy=box, visible_fraction=0.0),     # no occlusion label: nothing visible
+             g(0.4, visible_box_xyxy=box, visible_fraction=0.05)]
+    assert ptb_truth_boxes(truth, [0.0, 0.1, 0.2, 0.3, 0.4], "target", "kinect", "ds") == [box, None, None, None, box]
+    with pytest.raises(InputError):
+        ptb_truth_boxes(truth, [0.5], "target", "kinect", "ds")          # no truth at that frame time
+    with pytest.raises(InputError):
+        ptb_truth_boxes(truth, [0.0], "target", "other_camera", "ds")
