@@ -1,7 +1,10 @@
 """Likelihoods: ``log_likelihood(particles, observation) -> (N,)`` log p(observation | particle) + const.
 
 * :class:`GaussianPositionLikelihood` -- Gaussian on chosen state columns;
-* :class:`RobustPointLikelihood` -- Gaussian (x, y) with a uniform outlier floor (section 2.4).
+* :class:`RobustPointLikelihood` -- Gaussian (x, y) with a uniform outlier floor (section 2.4);
+* :class:`XZPositionLikelihood` -- the particle-dependent factor of Eq. 26 in the x-z plane (section 3);
+* :class:`HistogramBoxLikelihood` -- the colour-histogram likelihood of a box per particle (Pérez et al.),
+  with :func:`box_histograms` and :func:`bhattacharyya_distance`.
 """
 
 from __future__ import annotations

@@ -2,9 +2,12 @@
 
 * :class:`ConstantVelocity` -- white-acceleration constant velocity, any number of axes;
 * :class:`FeedbackVelocityModel` -- section 2.4's proportional velocity controller (Eqs. 5-7);
-* :class:`FixedLinearModel` -- section 2.4's baseline, a fixed velocity plus random velocity noise.
+* :class:`FixedLinearModel` -- section 2.4's baseline, a fixed velocity plus random velocity noise;
+* :class:`XZMotion` -- section 3's x-z walker (Eqs. 22-25): speed noise with the sign kept, a speed limit;
+* :class:`ScaleConstantVelocity` -- constant velocity in the image plus a random walk of the box's log-scale
+  (the colour-histogram baseline of section 3).
 
-Units: seconds, metres, metres per second.
+Units: seconds, metres, metres per second (pixels and px/s for the image-plane model).
 """
 
 from __future__ import annotations

@@ -177,3 +177,29 @@ def test_export_errors_exit_2(tmp_path, capsys):
     assert main(["export", "ptb", str(ds2), "--out", str(tmp_path / "seq2")]) == 2
     assert "000001.png" in capsys.readouterr().err
     assert not (tmp_path / "seq2").exists()
+
+
+def test_export_function_is_what_the_command_runs(tmp_path):
+    from scenarios.datasets.rgbd import export_ptb
+
+    ds, fr = _dataset(tmp_path)
+    n, hidden = export_ptb(ds, tmp_path / "seq")
+    assert (n, hidden) == (4, 1)
+    _, init, gt = read_ptb(tmp_path / "seq")
+    assert init == BOXES[0] and gt == BOXES
+
+
+def test_track_command_scores_like_the_experiment(tmp_path, capsys):
+    """`track` on an exported sequence: the experiment's tracker names, seed default and scores."""
+    from scenarios.experiments.xz_occlusion.scoring import track_ptb
+    from sim.synthetic.xz_scene import occlusion_sequence
+    from tests.conftest import run_cli
+
+    frames_, truth = occlusion_sequence(8, rng=np.random.default_rng(3))
+    seq = write_ptb(tmp_path / "synth", frames_, [t[0].image.box_xyxy for t in truth])
+    status, out, _ = run_cli(["track", seq, "--tracker", "xy_color_pf", "--json"], capsys)
+    assert status == 0 and json.loads(out) == json.loads(json.dumps(track_ptb(seq, "xy_color_pf", 0)))
+    status, _, err = run_cli(["track", seq, "--max-frames", "1"], capsys)
+    assert status == 2 and "--max-frames" in err
+    status, _, err = run_cli(["track", seq, "--tracker", "nope"], capsys)
+    assert status == 2
