@@ -5,7 +5,8 @@
   (``size ~ a / z + b``) extrapolation outside it;
 * normalised colour histograms (rg chromaticity, so a global dimming of the
   light leaves them unchanged) and 50-bin normalised depth histograms
-  (Fig. 18c), compared by the Bhattacharyya distance ``sqrt(1 - rho)``;
+  (Fig. 18c), compared by the Bhattacharyya distance ``sqrt(1 - rho)``
+  (:func:`algorithms.filters.likelihoods.bhattacharyya_distance`);
 * :class:`PartModel` -- the part-based template (a grid of parts over the
   target's box, one colour histogram per part) used to associate partly
   visible targets with the model learnt before occlusion (§3.3.3).
@@ -120,20 +121,16 @@ class SizeByDepth:
 
 # --- histograms -------------------------------------------------------------------
 
-def bhattacharyya_distance(p, q) -> np.ndarray:
-    """``sqrt(1 - rho)`` between normalised histograms along the last axis (broadcasts)."""
-    rho = np.sum(np.sqrt(np.asarray(p) * np.asarray(q)), axis=-1)
-    return np.sqrt(np.clip(1.0 - rho, 0.0, 1.0))
-
-
 def chroma_bins(color: np.ndarray, bins: int = 8, min_intensity: float = 40.0) -> np.ndarray:
     """Per-pixel rg-chromaticity bin index (``-1`` for pixels too dark to have a colour).
 
     ``color`` ``(..., 3)`` uint8 RGB; the index is ``r_bin * bins + g_bin`` with
     ``r = R / (R + G + B)``, ``g = G / (R + G + B)``.
     """
-    c = color.astype(np.float32)
-    s = c.sum(axis=-1)
+    c = np.asarray(color, dtype=np.float32)
+    # the channel sum written out: numpy's reduction over a length-3 axis is several times slower (same sum,
+    # same order of additions)
+    s = c[..., 0] + c[..., 1] + c[..., 2]
     safe = np.maximum(s, 1.0)
     r = np.minimum((c[..., 0] / safe * bins).astype(np.int32), bins - 1)
     g = np.minimum((c[..., 1] / safe * bins).astype(np.int32), bins - 1)
