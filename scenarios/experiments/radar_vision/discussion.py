@@ -185,13 +185,13 @@ def extension_comment(r: dict) -> list[str]:
         best = variant_bests(ext)
         out.append(f"Selected variant: {cue_name(ext)}, rank order {rank_name(ext)}"
                    + (f" (best calibration accuracy per variant over its costs and gates: {best}; a tie keeps the "
-                      "first version)." if best else "."))
+                      "a-priori variant)." if best else "."))
     if far.get("vehicles"):
         def err(b, c, key="median_abs_error_m"):
             return metres(b.get(c, {}).get(key))
 
         out.append("Predicted radar range (nearest point of the box-bottom road segment, horizontal) against the "
-                "first version's bottom-centre road point, median |cue - true radar range| below 20 m / 20-40 m / "
+                "a-priori cue, the bottom-centre road point, median |cue - true radar range| below 20 m / 20-40 m / "
                 f">= 40 m: {err(near, 'range')} / {err(mid, 'range')} / {err(far, 'range')} against "
                 f"{err(near, 'depth')} / {err(mid, 'depth')} / {err(far, 'depth')} (the two cues differ by a median "
                 f"{metres(near.get('median_abs_cue_difference_m'))} below 20 m, "
