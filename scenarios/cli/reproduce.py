@@ -83,7 +83,7 @@ def _run(args) -> int:
     timings: dict[str, float] = {}
     if not args.no_datasets:
         t0 = time.perf_counter()
-        sections.append(summarise_shipped_scenarios(out, seed=args.seed))
+        sections.append(summarise_shipped_scenarios(out, seed=args.seed, progress=not args.quiet))
         timings["shipped scenarios"] = time.perf_counter() - t0
     for name, mod in mods.items():
         print(f"== {name}", flush=True)

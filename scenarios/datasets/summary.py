@@ -63,12 +63,12 @@ def _plot(datasets: list[Dataset], path: Path) -> None:
     plt.close(fig)
 
 
-def summarise_shipped_scenarios(out: Path, seed: int = 0) -> str:
+def summarise_shipped_scenarios(out: Path, seed: int = 0, progress: bool = True) -> str:
     """Generate every shipped IR scenario into ``out/datasets/`` and return a Markdown section."""
     out = Path(out)
     paths = [p for g in GROUPS for p in shipped_scenarios(g)]
     datasets = []
-    for p in tqdm(paths, desc="shipped scenarios", unit="scenario"):
+    for p in tqdm(paths, desc="shipped scenarios", unit="scenario", disable=not progress, leave=False):
         target = out / "datasets" / p.parent.name / p.stem
         generate(p, target, seed, overwrite=True, progress=False)
         datasets.append(Dataset(target))
