@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import scenarios.parallel  # noqa: F401  (switches off tqdm's monitor thread before any bar opens)
+
 DATA_DIR = Path(__file__).resolve().parent
 """The folder of the shipped scenario, rig, sweep and model files."""
 RIGS_DIR = DATA_DIR / "rigs"

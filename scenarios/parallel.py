@@ -3,15 +3,19 @@
 Dataset generation, experiments and sweeps all fan work out through this
 function, so there is one policy for worker processes:
 
-* **Start method: ``forkserver``** (``spawn`` where the platform has no
-  ``forkserver``). ``fork`` would copy whatever threads the parent runs --
-  tqdm's monitor thread, BLAS pools, a Dask client -- mid-operation, which can
-  deadlock a child; ``forkserver`` forks workers from a clean single-threaded
-  server process instead, and unlike ``spawn`` that server imports the heavy
-  modules (:data:`PRELOAD`: numpy, the simulators) once rather than once per
-  worker. The price is the same as ``spawn``'s: the function and its
-  arguments must be picklable (module-level functions), and a script that
-  calls this needs an ``if __name__ == "__main__":`` guard.
+* **Start method: ``fork``** (``spawn`` where the platform has no ``fork``).
+  Workers inherit the modules this process has already imported -- numpy,
+  PyBullet, the simulators -- so a pool starts in milliseconds; ``forkserver``
+  and ``spawn`` import them again for every pool, which costs ~0.7 s per
+  pool on the 2-core reference machine (a quarter of ``kinect_generate``'s
+  48-frame run). What makes ``fork`` unsafe is another thread holding a lock
+  at the moment of the fork. depthfusion starts no thread before a pool
+  (tqdm's monitor thread is switched off below; numpy's BLAS threads are
+  fork-aware); when the calling process does run other threads -- a Dask
+  client, an application that embeds depthfusion -- the pool starts with
+  ``forkserver`` instead, whose workers fork from a clean single-threaded
+  server. Either way the function and its arguments must be picklable
+  (module-level functions).
 * **Determinism**: every task must draw its randomness from its own
   arguments (a seed per task), so results never depend on ``workers`` or on
   completion order; results come back in the order of ``items``.
@@ -26,15 +30,25 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing as mp
 import os
+import threading
 from typing import Callable, Iterable, Sequence, TypeVar
 
 T = TypeVar("T")
 R = TypeVar("R")
 
 PRELOAD = ("numpy", "scipy.signal", "sensors", "sim.indoor.rgbd", "sim.indoor.simulation")
-"""Modules the forkserver imports once, before it forks any worker."""
+"""Modules the forkserver (the multi-threaded case) imports once, before it forks any worker."""
 
-_CONTEXT = None
+
+def quiet_threads() -> None:
+    """Switch off tqdm's monitor thread (it only nudges stalled bars), so that progress bars open around a
+    pool do not make the process multi-threaded when the pool forks."""
+    import tqdm
+
+    tqdm.tqdm.monitor_interval = 0
+
+
+quiet_threads()
 
 
 def default_workers() -> int:
@@ -43,15 +57,15 @@ def default_workers() -> int:
 
 
 def mp_context():
-    """The multiprocessing context of every pool (see the module docstring)."""
-    global _CONTEXT
-    if _CONTEXT is None:
-        if "forkserver" in mp.get_all_start_methods():
-            _CONTEXT = mp.get_context("forkserver")
-            _CONTEXT.set_forkserver_preload(list(PRELOAD))
-        else:  # pragma: no cover - Windows
-            _CONTEXT = mp.get_context("spawn")
-    return _CONTEXT
+    """The multiprocessing context of the next pool (see the module docstring)."""
+    methods = mp.get_all_start_methods()
+    if "fork" not in methods:  # pragma: no cover - Windows
+        return mp.get_context("spawn")
+    if threading.active_count() > 1 and "forkserver" in methods:
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload(list(PRELOAD))
+        return ctx
+    return mp.get_context("fork")
 
 
 def _call(fn, item):

@@ -52,6 +52,22 @@ def test_weights_must_match_the_items():
         parallel_map(_fail_on, [(1, 0), (2, 0)], weights=[1, 1, 1])
 
 
-def test_one_start_method():
-    assert mp_context().get_start_method() in ("forkserver", "spawn")
-    assert mp_context() is mp_context()
+def test_one_policy_fork_unless_other_threads_run(monkeypatch):
+    import scenarios.parallel as par
+
+    monkeypatch.setattr(par.threading, "active_count", lambda: 1)
+    assert mp_context().get_start_method() == "fork"
+    monkeypatch.setattr(par.threading, "active_count", lambda: 3)
+    assert mp_context().get_start_method() == "forkserver"
+    assert [r[0] for r in parallel_map(_square_and_pid, [(2,), (3,)], workers=2)] == [4, 9]
+
+
+def test_progress_bars_start_no_thread():
+    import threading
+
+    from tqdm import tqdm
+
+    before = threading.active_count()
+    with tqdm(total=3) as bar:
+        bar.update()
+        assert threading.active_count() == before
