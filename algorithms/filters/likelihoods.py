@@ -4,7 +4,8 @@
 * :class:`RobustPointLikelihood` -- Gaussian (x, y) with a uniform outlier floor (section 2.4);
 * :class:`XZPositionLikelihood` -- the particle-dependent factor of Eq. 26 in the x-z plane (section 3);
 * :class:`HistogramBoxLikelihood` -- the colour-histogram likelihood of a box per particle (Pérez et al.),
-  with :func:`box_histograms` and :func:`bhattacharyya_distance`.
+  with :func:`box_histograms` and :func:`bhattacharyya_distance`;
+* :class:`ColourHOGLikelihood` -- section 2.5's camera likelihood, Eqs. 18-19: colour x HOG [x IR proximity].
 """
 
 from __future__ import annotations
@@ -124,3 +125,31 @@ class HistogramBoxLikelihood:
     def log_likelihood(self, particles, observation):
         d = self.distances(particles, observation)
         return -d * d / (2 * self.sigma ** 2)
+
+
+class ColourHOGLikelihood:
+    """Section 2.5's camera likelihood, Eq. 18 (colour x HOG x IR proximity) or Eq. 19 (colour x HOG)::
+
+        p(z | X) ~ exp(-d_color^2 / 2 s1^2) exp(-d_hog^2 / 2 s2^2) [exp(-d_euc^2 / 2 s3^2)]
+
+    The observation is ``(d_color, d_hog, point_px)``: the ``(N,)`` Bhattacharyya distances (in [0, 1]) of
+    every particle's patch to the reference colour histogram and HOG feature, already computed for the
+    current particles (the patch features are the tracker's, all particles at once), and the IR tracker's
+    projected point ``(x, y)`` in px, or ``None`` for Eq. 19. ``d_euc`` (px) is the distance from the
+    particle's centre, state columns ``columns`` (default ``(0, 3)``: x and y of ``[x, x_dot, x_ddot, y, ...]``),
+    to that point. ``sigma_color``, ``sigma_hog`` (distance units) and ``sigma_px`` (px) are s1, s2, s3.
+    """
+
+    def __init__(self, sigma_color: float, sigma_hog: float, sigma_px: float, columns=(0, 3)):
+        self.sigma_color, self.sigma_hog, self.sigma_px = float(sigma_color), float(sigma_hog), float(sigma_px)
+        self.columns = tuple(columns)
+
+    def log_likelihood(self, particles, observation):
+        d_color, d_hog, point = observation
+        d_color, d_hog = np.asarray(d_color, dtype=float), np.asarray(d_hog, dtype=float)
+        out = -(d_color * d_color) / (2 * self.sigma_color ** 2) - (d_hog * d_hog) / (2 * self.sigma_hog ** 2)
+        if point is not None:
+            dx = particles[:, self.columns[0]] - float(point[0])
+            dy = particles[:, self.columns[1]] - float(point[1])
+            out -= (dx * dx + dy * dy) / (2 * self.sigma_px ** 2)
+        return out

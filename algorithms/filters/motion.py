@@ -5,7 +5,9 @@
 * :class:`FixedLinearModel` -- section 2.4's baseline, a fixed velocity plus random velocity noise;
 * :class:`XZMotion` -- section 3's x-z walker (Eqs. 22-25): speed noise with the sign kept, a speed limit;
 * :class:`ScaleConstantVelocity` -- constant velocity in the image plus a random walk of the box's log-scale
-  (the colour-histogram baseline of section 3).
+  (the colour-histogram baseline of section 3);
+* :class:`OmnidirectionalMotion` -- section 2.5's IR model (Eqs. 11-12): a random speed up to a limit, any heading;
+* :class:`ConstantAcceleration` -- section 2.5's camera model (Eqs. 14-15): position, velocity, acceleration per axis.
 
 Units: seconds, metres, metres per second (pixels and px/s for the image-plane model).
 """
@@ -167,3 +169,56 @@ class ScaleConstantVelocity(ConstantVelocity):
         particles[:, :4] = super().propagate(particles[:, :4], dt, rng)
         particles[:, 4] += self.scale_std * rng.standard_normal(len(particles))
         return particles
+
+
+class OmnidirectionalMotion:
+    """Section 2.5's omnidirectional model (Eqs. 11-12) on ``[forward, lateral]`` (m).
+
+    Every particle moves ``v dt`` along a heading ``theta``, both drawn afresh each step for each particle:
+    ``v`` uniform in [``min_speed_mps``, ``max_speed_mps``] (m/s; the text's 0-45 cm/s, a speed, hence the
+    ``dt``) and ``theta`` uniform in [0, 2 pi). ``x += v dt cos(theta)`` on column 0, ``y += v dt sin(theta)`` on
+    column 1: motion in any direction at any speed up to the limit, rest included -- no velocity is kept, so a
+    sudden turn costs nothing.
+    """
+
+    def __init__(self, min_speed_mps: float = 0.0, max_speed_mps: float = 0.45):
+        if not 0.0 <= min_speed_mps <= max_speed_mps:
+            raise ValueError("need 0 <= min_speed_mps <= max_speed_mps")
+        self.min_speed_mps, self.max_speed_mps = float(min_speed_mps), float(max_speed_mps)
+
+    def propagate(self, particles: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
+        if dt <= 0:
+            return particles
+        n = particles.shape[0]
+        step = rng.uniform(self.min_speed_mps, self.max_speed_mps, n) * dt
+        heading = rng.uniform(0.0, 2.0 * math.pi, n)
+        particles[:, 0] += step * np.cos(heading)
+        particles[:, 1] += step * np.sin(heading)
+        return particles
+
+
+class ConstantAcceleration:
+    """Section 2.5's constant-acceleration model (Eqs. 14-15) on ``[x, x_dot, x_ddot, y, y_dot, y_ddot]``.
+
+    Per axis ``X_k = F X_{k-1} + v_{k-1}`` with ``F = [[1, dt, dt^2/2], [0, 1, dt], [0, 0, 1]]`` and white,
+    zero-mean Gaussian process noise ``v``, independent per component, of standard deviation
+    ``noise_std * sqrt(dt)``: ``noise_std = (position, velocity, acceleration)`` in units of the state per
+    sqrt(s) (px/sqrt(s), px/s/sqrt(s), px/s^2/sqrt(s) for the image-plane tracker), so the spread after one
+    second does not depend on the frame rate.
+    """
+
+    def __init__(self, noise_std=(10.0, 50.0, 100.0)):
+        self.noise_std = np.broadcast_to(np.asarray(noise_std, dtype=float), (3,)).copy()
+
+    def propagate(self, particles: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
+        if dt <= 0:
+            return particles
+        p = particles
+        for a in range(p.shape[1] // 3):
+            x, v, acc = 3 * a, 3 * a + 1, 3 * a + 2
+            p[:, x] += p[:, v] * dt + 0.5 * dt * dt * p[:, acc]
+            p[:, v] += p[:, acc] * dt
+        noise = rng.standard_normal(p.shape[:1] + (p.shape[1] // 3, 3))
+        noise *= self.noise_std * math.sqrt(dt)
+        p += noise.reshape(p.shape)
+        return p

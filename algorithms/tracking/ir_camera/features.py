@@ -1,0 +1,192 @@
+"""The camera tracker's patch features -- colour histograms and HOG -- for many patches of one size at once.
+
+Every patch is the user's initial box size (``width_px`` x ``height_px``, fixed), placed with its top-left
+pixel at ``round(centre - size / 2)``; the part outside the image is ignored. For a frame:
+
+1. the region of interest (ROI) is the bounding box of all patches, clipped to the image;
+2. over the ROI, two stacks of per-bin images: the one-hot Pérez HSV colour bin of every pixel
+   (:func:`~algorithms.tracking.rgb.hsv_bins`) and the gradient magnitude shared between the two nearest
+   unsigned orientation bins (:func:`orientation_channels`, [-1, 0, 1] derivatives of the grey image with
+   replicated image borders);
+3. one integral image per bin (``cv2.integral`` on the whole stack);
+4. every patch's cells (the ``color_cells`` and ``hog_cells`` grids, cell edges ``origin + k size // n``) by
+   four look-ups per cell corner grid: ``(M, rows+1, cols+1)`` indices into the flattened integral stack;
+5. normalisation (:func:`color_feature`, :func:`hog_feature`): the colour cells concatenated and divided by
+   their sum; the HOG cells grouped into blocks, L2-Hys normalised (Dalal & Triggs), concatenated and
+   divided by their sum -- both are then distributions, as the Bhattacharyya coefficient needs.
+
+No Python loop runs over patches or pixels. Units: pixels; features are dimensionless.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from algorithms.filters.likelihoods import bhattacharyya_distance
+from algorithms.tracking.ir_camera.params import IRCameraParams
+from algorithms.tracking.rgb import hsv_bins
+
+_EPS = 1e-6
+
+
+@dataclass(frozen=True)
+class PatchLayout:
+    """The patch size (px) and the feature layout (:class:`IRCameraParams` fields of the same names)."""
+
+    width_px: int
+    height_px: int
+    params: IRCameraParams
+
+    @classmethod
+    def of_box(cls, box_xyxy, params: IRCameraParams) -> "PatchLayout":
+        x0, y0, x1, y1 = box_xyxy
+        return cls(max(1, int(round(x1 - x0))), max(1, int(round(y1 - y0))), params)
+
+    def origins(self, centres_px) -> np.ndarray:
+        """``(M, 2)`` integer top-left ``(col, row)`` of patches centred on ``centres_px`` ``(M, 2)`` (x, y)."""
+        c = np.asarray(centres_px, dtype=float).reshape(-1, 2)
+        size = np.array([self.width_px, self.height_px], dtype=float)
+        return np.floor(c - 0.5 * size + 0.5).astype(np.int64)
+
+    def centres(self, origins) -> np.ndarray:
+        """``(M, 2)`` centres (px) of patches with top-left ``origins``: the inverse of :meth:`origins`."""
+        return np.asarray(origins, dtype=float) + 0.5 * np.array([self.width_px, self.height_px]) - 0.5
+
+    def contains(self, centres_px, point_px) -> np.ndarray:
+        """``(M,)`` whether each patch centred on ``centres_px`` contains ``point_px`` (x, y)."""
+        o = self.origins(centres_px)
+        p = np.asarray(point_px, dtype=float)
+        inside_x = (p[0] >= o[:, 0] - 0.5) & (p[0] < o[:, 0] + self.width_px - 0.5)
+        inside_y = (p[1] >= o[:, 1] - 0.5) & (p[1] < o[:, 1] + self.height_px - 0.5)
+        return inside_x & inside_y
+
+    def box(self, centre_px) -> tuple[float, float, float, float]:
+        """The box ``(x0, y0, x1, y1)`` (px) of the patch centred on ``centre_px``."""
+        x, y = (float(v) for v in centre_px)
+        return (x - self.width_px / 2, y - self.height_px / 2, x + self.width_px / 2, y + self.height_px / 2)
+
+
+def orientation_channels(gray_ext: np.ndarray, crop: tuple[int, int, int, int], n_bins: int) -> np.ndarray:
+    """``(h, w, n_bins)`` float32: each pixel's gradient magnitude split linearly between its two nearest
+    unsigned orientation bins (bin centres ``(k + 0.5) 180 / n_bins`` deg).
+
+    ``gray_ext`` is the grey image of the ROI with up to one pixel of context on each side (none at the image
+    border, where the border is replicated); ``crop`` = (x0, y0, x1, y1) the ROI inside ``gray_ext``.
+    """
+    g = gray_ext.astype(np.float32)
+    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=1, borderType=cv2.BORDER_REPLICATE)
+    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=1, borderType=cv2.BORDER_REPLICATE)
+    x0, y0, x1, y1 = crop
+    mag, ang = cv2.cartToPolar(gx[y0:y1, x0:x1], gy[y0:y1, x0:x1], angleInDegrees=True)
+    pos = np.mod(ang, 180.0) * (n_bins / 180.0) - 0.5
+    lo = np.floor(pos)
+    frac = (pos - lo).astype(np.float32)
+    b0 = lo.astype(np.int64) % n_bins
+    b1 = (b0 + 1) % n_bins
+    base = np.arange(mag.size, dtype=np.int64).reshape(mag.shape) * n_bins
+    idx = np.concatenate([(base + b0).ravel(), (base + b1).ravel()])
+    wts = np.concatenate([(mag * (1 - frac)).ravel(), (mag * frac).ravel()])
+    out = np.bincount(idx, weights=wts, minlength=mag.size * n_bins)
+    return out.astype(np.float32).reshape(*mag.shape, n_bins)
+
+
+def color_bins(image_rgb: np.ndarray, params: IRCameraParams) -> np.ndarray:
+    """``(H, W)`` uint8 Pérez HSV bin of every pixel (``params.n_color_bins`` bins)."""
+    return hsv_bins(image_rgb, params.hue_bins, params.sat_bins, params.val_bins, params.sat_min,
+                    params.val_min).astype(np.uint8)
+
+
+def color_feature(cells: np.ndarray) -> np.ndarray:
+    """``(M, D)`` colour features from ``(M, rows, cols, bins)`` cell counts: concatenated, summing to 1."""
+    flat = cells.reshape(len(cells), -1).astype(float)
+    total = flat.sum(axis=1, keepdims=True)
+    return np.divide(flat, total, out=np.zeros_like(flat), where=total > 0)
+
+
+def hog_feature(cells: np.ndarray, block: int, clip: float) -> np.ndarray:
+    """``(M, D)`` HOG features from ``(M, rows, cols, bins)`` cell histograms: ``block`` x ``block`` blocks
+    with stride one cell, each L2-Hys normalised (clipped at ``clip``), concatenated and summing to 1."""
+    m, ny, nx, _ = cells.shape
+    by, bx = ny - block + 1, nx - block + 1
+    parts = [cells[:, i:i + by, j:j + bx] for i in range(block) for j in range(block)]
+    v = np.concatenate(parts, axis=-1).astype(float)                      # (M, by, bx, block^2 bins)
+    v /= np.sqrt(np.sum(v * v, axis=-1, keepdims=True) + _EPS)
+    np.minimum(v, clip, out=v)
+    v /= np.sqrt(np.sum(v * v, axis=-1, keepdims=True) + _EPS)
+    flat = v.reshape(m, -1)
+    total = flat.sum(axis=1, keepdims=True)
+    return np.divide(flat, total, out=np.zeros_like(flat), where=total > 0)
+
+
+def _cell_sums(integral: np.ndarray, origins: np.ndarray, size: tuple[int, int], cells: tuple[int, int]):
+    """``(M, rows, cols, C)`` sums of an ``(h+1, w+1, C)`` integral stack over every patch's cell grid.
+
+    ``origins`` ``(M, 2)`` patch top-left in ROI coordinates; ``size`` (w, h) px; ``cells`` (cols, rows).
+    """
+    hi, wi, c = integral.shape
+    (w, h), (nx, ny) = size, cells
+    xs = np.clip(origins[:, :1] + (np.arange(nx + 1) * w) // nx, 0, wi - 1)     # (M, nx+1)
+    ys = np.clip(origins[:, 1:] + (np.arange(ny + 1) * h) // ny, 0, hi - 1)     # (M, ny+1)
+    s = np.take(integral.reshape(-1, c), ys[:, :, None] * wi + xs[:, None, :], axis=0)
+    return s[:, 1:, 1:] - s[:, :-1, 1:] - s[:, 1:, :-1] + s[:, :-1, :-1]
+
+
+def _roi(origins: np.ndarray, layout: PatchLayout, width: int, height: int) -> tuple[int, int, int, int]:
+    x0 = int(np.clip(origins[:, 0].min(), 0, width - 1))
+    y0 = int(np.clip(origins[:, 1].min(), 0, height - 1))
+    x1 = int(np.clip(origins[:, 0].max() + layout.width_px, x0 + 1, width))
+    y1 = int(np.clip(origins[:, 1].max() + layout.height_px, y0 + 1, height))
+    return x0, y0, x1, y1
+
+
+def _integral(stack: np.ndarray, sdepth: int) -> np.ndarray:
+    ii = cv2.integral(np.ascontiguousarray(stack), sdepth=sdepth)
+    return ii.reshape(ii.shape[0], ii.shape[1], -1)
+
+
+def patch_features(image_rgb: np.ndarray, centres_px, layout: PatchLayout) -> tuple[np.ndarray, np.ndarray]:
+    """``(colour (M, Dc), hog (M, Dh))`` features of the patches centred on ``centres_px`` ``(M, 2)`` (x, y px)."""
+    p = layout.params
+    height, width = image_rgb.shape[:2]
+    origins = layout.origins(centres_px)
+    x0, y0, x1, y1 = _roi(origins, layout, width, height)
+    ex0, ey0, ex1, ey1 = max(x0 - 1, 0), max(y0 - 1, 0), min(x1 + 1, width), min(y1 + 1, height)
+    ext = np.ascontiguousarray(image_rgb[ey0:ey1, ex0:ex1])
+    crop = (x0 - ex0, y0 - ey0, x1 - ex0, y1 - ey0)
+    bins = color_bins(ext[crop[1]:crop[3], crop[0]:crop[2]], p)
+    onehot = (bins[..., None] == np.arange(p.n_color_bins, dtype=np.uint8)).view(np.uint8)
+    grey = cv2.cvtColor(ext, cv2.COLOR_RGB2GRAY)
+    hog_ch = orientation_channels(grey, crop, p.hog_bins)
+    local = origins - np.array([x0, y0])
+    size = (layout.width_px, layout.height_px)
+    color_cells = _cell_sums(_integral(onehot, cv2.CV_32S), local, size, p.color_cells)
+    hog_cells = _cell_sums(_integral(hog_ch, cv2.CV_64F), local, size, p.hog_cells)
+    return color_feature(color_cells), hog_feature(hog_cells, p.hog_block_cells, p.hog_clip)
+
+
+@dataclass(frozen=True)
+class Reference:
+    """The reference model: the colour and HOG features of the user's initial box (``(Dc,)``, ``(Dh,)``)."""
+
+    color: np.ndarray
+    hog: np.ndarray
+
+    @classmethod
+    def of_box(cls, image_rgb: np.ndarray, box_xyxy, layout: PatchLayout) -> "Reference":
+        x0, y0, x1, y1 = box_xyxy
+        c, h = patch_features(image_rgb, [[0.5 * (x0 + x1), 0.5 * (y0 + y1)]], layout)
+        return cls(c[0], h[0])
+
+    def distances(self, image_rgb: np.ndarray, centres_px, layout: PatchLayout) -> tuple[np.ndarray, np.ndarray]:
+        """``(d_color (M,), d_hog (M,))`` Bhattacharyya distances of the patches to the reference."""
+        c, h = patch_features(image_rgb, centres_px, layout)
+        return bhattacharyya_distance(c, self.color[None, :]), bhattacharyya_distance(h, self.hog[None, :])
+
+
+def match_distance(d_color, d_hog) -> np.ndarray:
+    """``d_ref = sqrt((d_color^2 + d_hog^2) / 2)``: one patch-to-reference distance in [0, 1] (Eq. 17's match)."""
+    d_color, d_hog = np.asarray(d_color, dtype=float), np.asarray(d_hog, dtype=float)
+    return np.sqrt(0.5 * (d_color * d_color + d_hog * d_hog))

@@ -1,0 +1,115 @@
+"""The vectorised patch features equal a straightforward per-patch computation."""
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from algorithms.tracking.ir_camera.features import (
+    PatchLayout,
+    Reference,
+    color_bins,
+    color_feature,
+    hog_feature,
+    match_distance,
+    orientation_channels,
+    patch_features,
+)
+from algorithms.tracking.ir_camera.params import IRCameraParams
+from tests.algorithms.tracking.ir_camera.scene import Walker, make_rig, render
+
+
+@pytest.fixture(scope="module")
+def frame():
+    rig = make_rig()
+    frames, boxes, _ = render(rig, [Walker("target", ((0, 0.1, 2.5),))], [0.0], np.random.default_rng(0))
+    return frames[0].image, boxes[0]
+
+
+def _slow_features(image, centre, layout):
+    """One patch, loops over cells, from full-frame bins and gradients."""
+    p = layout.params
+    h_img, w_img = image.shape[:2]
+    bins = color_bins(image, p).astype(int)
+    grey = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
+    chans = orientation_channels(grey, (0, 0, w_img, h_img), p.hog_bins).astype(float)
+    x0 = int(math.floor(centre[0] - layout.width_px / 2 + 0.5))
+    y0 = int(math.floor(centre[1] - layout.height_px / 2 + 0.5))
+
+    def cells(n, make):
+        nx, ny = n
+        out = []
+        for j in range(ny):
+            row = []
+            for i in range(nx):
+                a, b = x0 + i * layout.width_px // nx, x0 + (i + 1) * layout.width_px // nx
+                c, d = y0 + j * layout.height_px // ny, y0 + (j + 1) * layout.height_px // ny
+                a, b, c, d = max(a, 0), min(b, w_img), max(c, 0), min(d, h_img)
+                row.append(make(c, d, a, b) if b > a and d > c else make(0, 0, 0, 0))
+            out.append(row)
+        return np.array(out)[None]
+
+    colour = cells(p.color_cells, lambda c, d, a, b: np.bincount(bins[c:d, a:b].ravel(), minlength=p.n_color_bins))
+    hog = cells(p.hog_cells, lambda c, d, a, b: chans[c:d, a:b].reshape(-1, p.hog_bins).sum(axis=0))
+    return color_feature(colour)[0], hog_feature(hog, p.hog_block_cells, p.hog_clip)[0]
+
+
+@pytest.mark.parametrize("params", [IRCameraParams(), IRCameraParams(color_cells=(1, 1), hog_cells=(4, 8)),
+                                    IRCameraParams(color_cells=(2, 3), hog_cells=(2, 2), hog_bins=6)])
+def test_vectorised_features_equal_per_patch_loops(frame, params):
+    image, box = frame
+    layout = PatchLayout.of_box(box, params)
+    centres = np.array([[0.5 * (box[0] + box[2]), 0.5 * (box[1] + box[3])],
+                        [200.3, 250.7], [20.0, 300.0], [630.0, 470.0], [321.5, 10.2]])   # some cut by the border
+    colour, hog = patch_features(image, centres, layout)
+    for k, c in enumerate(centres):
+        slow_c, slow_h = _slow_features(image, c, layout)
+        np.testing.assert_allclose(colour[k], slow_c, atol=1e-12)
+        np.testing.assert_allclose(hog[k], slow_h, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(colour.sum(axis=1), 1.0)
+    np.testing.assert_allclose(hog.sum(axis=1), 1.0)
+
+
+def test_features_do_not_depend_on_the_other_patches(frame):
+    image, box = frame
+    layout = PatchLayout.of_box(box, IRCameraParams())
+    centre = [[300.0, 260.0]]
+    alone = patch_features(image, centre, layout)
+    crowd = patch_features(image, np.vstack([centre, [[60.0, 100.0], [600.0, 400.0]]]), layout)
+    np.testing.assert_allclose(crowd[0][0], alone[0][0])
+    np.testing.assert_allclose(crowd[1][0], alone[1][0], rtol=1e-9)
+
+
+def test_hog_blocks_are_l2_hys_normalised():
+    cells = np.random.default_rng(0).random((1, 3, 2, 4))
+    cells[0, 0, 0, 0] = 50.0                                             # one dominant bin gets clipped
+    f = hog_feature(cells, 2, 0.2).reshape(2, 16)                        # two 2x2 blocks of 4 bins
+    blocks = [np.concatenate([cells[0, i + a, b] for a in range(2) for b in range(2)]) for i in range(2)]
+    expected = []
+    for v in blocks:
+        v = v / np.sqrt(np.sum(v * v) + 1e-6)
+        v = np.minimum(v, 0.2)
+        expected.append(v / np.sqrt(np.sum(v * v) + 1e-6))
+    expected = np.array(expected)
+    np.testing.assert_allclose(f, expected / expected.sum(), rtol=1e-12)
+
+
+def test_reference_distance_is_zero_on_the_box_and_grows_off_it(frame):
+    image, box = frame
+    layout = PatchLayout.of_box(box, IRCameraParams())
+    ref = Reference.of_box(image, box, layout)
+    cx, cy = 0.5 * (box[0] + box[2]), 0.5 * (box[1] + box[3])
+    dc, dh = ref.distances(image, [[cx, cy], [cx + 10, cy], [cx + 40, cy], [cx + 120, cy]], layout)
+    d = match_distance(dc, dh)
+    assert d[0] == pytest.approx(0.0, abs=1e-6)
+    assert d[0] < d[1] < d[2] and d[3] > 0.3
+
+
+def test_patch_layout_origins_contains_and_box():
+    layout = PatchLayout(10, 20, IRCameraParams())
+    o = layout.origins([[15.0, 30.0], [14.4, 29.6]])
+    np.testing.assert_array_equal(o, [[10, 20], [9, 20]])
+    np.testing.assert_allclose(layout.centres(o[:1]), [[14.5, 29.5]])
+    assert layout.contains([[15.0, 30.0]], (10.0, 20.0))[0] and not layout.contains([[15.0, 30.0]], (20.0, 20.0))[0]
+    assert layout.box((15.0, 30.0)) == (10.0, 20.0, 20.0, 40.0)
