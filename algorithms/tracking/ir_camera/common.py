@@ -33,12 +33,19 @@ from sensors.rig import Rig
 @dataclass(frozen=True)
 class IRView:
     """The IR estimate of one frame: ``point_rig_m`` (x_right, y_forward) m; ``point_px`` and ``centre_px``
-    (x, y) px or ``None`` (behind the camera); ``xz_m`` (x, z) m in the optical frame."""
+    (x, y) px or ``None`` (behind the camera); ``xz_m`` (x, z) m in the optical frame; ``fresh`` whether a
+    point passed the IR gate within ``ir_stale_s`` (``None`` for a tracker without IR)."""
 
     point_rig_m: tuple[float, float] | None = None
     point_px: tuple[float, float] | None = None
     centre_px: tuple[float, float] | None = None
     xz_m: tuple[float, float] | None = None
+    fresh: bool | None = None
+
+    @property
+    def guide_px(self) -> tuple[float, float] | None:
+        """``centre_px`` when the estimate is fresh, else ``None``: the point the fusion may use."""
+        return self.centre_px if self.fresh else None
 
 
 def _pixel(p: np.ndarray) -> tuple[float, float] | None:
@@ -113,19 +120,20 @@ class IRCameraTrackerBase:
         if not self.uses_ir:
             self.sensors.points(ir)                      # checks the sensor names only
             return dt, IRView()
-        return dt, self._view(self.ir.update(ir))
+        return dt, self._view(self.ir.update(ir), self.ir.fresh(self.t))
 
-    def _view(self, estimate) -> IRView:
+    def _view(self, estimate, fresh: bool) -> IRView:
         p = np.array([estimate[0], estimate[1], self.sensors.plane_z_m])
         pts = rig_to_optical(np.stack([p, p + self.offset_rig_m]), self.extrinsics)
         px = project_rectilinear(pts, self.intrinsics)
         xz = (float(pts[0, 0]), float(pts[0, 2])) if pts[0, 2] > 0 else None
-        return IRView(tuple(estimate), _pixel(px[0]), _pixel(px[1]), xz)
+        return IRView(tuple(estimate), _pixel(px[0]), _pixel(px[1]), xz, fresh)
 
     def _state(self, box, status: str, mode: str, view: IRView, **fields) -> IRCameraState:
         box = None if box is None else tuple(float(v) for v in box)
         return IRCameraState(box, view.xz_m, status, t=self.t, mode=mode, ir_point_rig_m=view.point_rig_m,
-                             ir_point_px=view.point_px, ir_centre_px=view.centre_px, **fields)
+                             ir_point_px=view.point_px, ir_centre_px=view.centre_px, ir_fresh=view.fresh,
+                             **fields)
 
     def _in_image(self, point_px) -> np.ndarray:
         """``point_px`` (x, y) clipped into the image (px)."""

@@ -81,16 +81,15 @@ def orientation_channels(gray_ext: np.ndarray, crop: tuple[int, int, int, int], 
     gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=1, borderType=cv2.BORDER_REPLICATE)
     x0, y0, x1, y1 = crop
     mag, ang = cv2.cartToPolar(gx[y0:y1, x0:x1], gy[y0:y1, x0:x1], angleInDegrees=True)
-    pos = np.mod(ang, 180.0) * (n_bins / 180.0) - 0.5
+    pos = np.mod(ang, 180.0).ravel() * (n_bins / 180.0) - 0.5
     lo = np.floor(pos)
-    frac = (pos - lo).astype(np.float32)
+    upper = mag.ravel() * (pos - lo)                                       # the share of the upper bin
     b0 = lo.astype(np.int64) % n_bins
-    b1 = (b0 + 1) % n_bins
-    base = np.arange(mag.size, dtype=np.int64).reshape(mag.shape) * n_bins
-    idx = np.concatenate([(base + b0).ravel(), (base + b1).ravel()])
-    wts = np.concatenate([(mag * (1 - frac)).ravel(), (mag * frac).ravel()])
-    out = np.bincount(idx, weights=wts, minlength=mag.size * n_bins)
-    return out.astype(np.float32).reshape(*mag.shape, n_bins)
+    base = np.arange(0, mag.size * n_bins, n_bins, dtype=np.int64)
+    out = np.zeros(mag.size * n_bins, dtype=np.float32)
+    out[base + b0] = mag.ravel() - upper
+    out[base + (b0 + 1) % n_bins] += upper                                 # one index per pixel: no clash
+    return out.reshape(*mag.shape, n_bins)
 
 
 def color_bins(image_rgb: np.ndarray, params: IRCameraParams) -> np.ndarray:

@@ -5,7 +5,8 @@ Every frame: the IR tracker (step 2) runs on the readings since the previous fra
 projected into the image. Then, while the camera tracker is on (step 3):
 
 * predict the particles (Eqs. 14-15) and compute every patch's distances to the reference;
-* ``ir_camera_overlap`` (Eq. 16) = the fraction of particles whose patch contains the projected IR point,
+* ``ir_camera_overlap`` (Eq. 16) = the fraction of particles whose patch contains the projected IR point
+  (0 when the IR estimate is stale: no point passed its gate for ``ir_stale_s``),
   ``patch_matches`` (Eq. 17) = the fraction whose patch matches the reference (``d_ref < thresh_match_ref``).
   Eqs. 16-17 are images missing from the text; this is our reading of the prose around them;
 * ``patch_matches > thresh_patch_matches`` and ``ir_camera_overlap > thresh_ir_camera_overlap``: weights by
@@ -14,7 +15,8 @@ projected into the image. Then, while the camera tracker is on (step 3):
 * otherwise the object is lost (a failure is counted) and the search begins in the same frame.
 
 The search (the algorithm box's do-while): each frame, the IR estimate is the object's location (the box is
-placed there, status ``"occluded"``), ``n_search_patches`` patches are drawn around it, and if the best one's
+placed there, status ``"occluded"``; a stale IR estimate does not "belong to an object", and the camera
+tracker's last estimate takes its place), ``n_search_patches`` patches are drawn around it, and if the best one's
 ``d_ref <= thresh_restart`` the camera tracker restarts on it (mode ``"restarted"``). After
 ``max_iterations`` frames without such a match the object is reported lost (status ``"lost"``, no box).
 "Quit" is read as a report, not an end: the tracker goes on searching (and can still restart) unless
@@ -66,14 +68,14 @@ class IRCameraTracker(IRCameraTrackerBase):
         d_ref = self.cam.measure(image)
         matches = float(np.mean(d_ref < p.thresh_match_ref))
         overlap = 0.0
-        if view.centre_px is not None:
-            overlap = float(np.mean(self.layout.contains(self.cam.centres, view.centre_px)))
+        if view.guide_px is not None:
+            overlap = float(np.mean(self.layout.contains(self.cam.centres, view.guide_px)))
         if not matches > p.thresh_patch_matches:
             self.failures += 1
             self.searching, self.search_frames = True, 0
             return self._search(image, view, overlap, matches)
         eq18 = overlap > p.thresh_ir_camera_overlap
-        self.cam.weigh(view.centre_px if eq18 else None)
+        self.cam.weigh(view.guide_px if eq18 else None)
         self.last_centre = self.cam.resample_estimate()
         return self._state(self.layout.box(self.last_centre), "tracking", "eq18" if eq18 else "eq19", view,
                            ir_camera_overlap=overlap, patch_matches=matches, **self._counts())
@@ -81,7 +83,7 @@ class IRCameraTracker(IRCameraTrackerBase):
     def _search(self, image: np.ndarray, view: IRView, overlap: float, matches: float) -> IRCameraState:
         """One frame of the lost state: place the box at the IR estimate, search patches around it."""
         p = self.params
-        centre = self._in_image(view.centre_px if view.centre_px is not None else self.last_centre)
+        centre = self._in_image(view.guide_px if view.guide_px is not None else self.last_centre)
         if self.quit:
             return self._state(None, "lost", "lost", view, ir_camera_overlap=overlap, patch_matches=matches,
                                search_frames=self.search_frames, **self._counts())

@@ -42,12 +42,12 @@ class IRSensors:
         yaw = np.array([s.yaw_rad for s in rig.ir_sensor], dtype=float)
         return cls(rig.ir_names, pos, yaw, float(rig.ir_model.min_range_m), float(rig.ir_model.max_range_m))
 
-    def points(self, readings: Sequence[IRReading]) -> tuple[np.ndarray, np.ndarray]:
-        """``(times (K,), points (K, 2))`` of the valid readings, sorted by time: ``(x_right, y_forward)`` in the
-        rig frame (m). Readings outside [min, max] range are the sensor's "no return" and are dropped; a
-        reading of a sensor the rig does not have raises :class:`InputError`."""
+    def parse(self, readings: Sequence[IRReading]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(times (K,), sensor indices (K,), points (K, 2))`` of all readings, sorted by time; a reading outside
+        [min, max] range (the sensor's "no return") has a NaN point. Points are ``(x_right, y_forward)`` in the
+        rig frame (m). A reading of a sensor the rig does not have raises :class:`InputError`."""
         if not readings:
-            return np.zeros(0), np.zeros((0, 2))
+            return np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros((0, 2))
         index = {n: i for i, n in enumerate(self.names)}
         try:
             idx = np.array([index[r.sensor] for r in readings], dtype=np.int64)
@@ -56,14 +56,17 @@ class IRSensors:
                                           f"(it has {', '.join(self.names)})") from None
         t = np.array([r.t for r in readings], dtype=float)
         rng = np.array([r.range_m for r in readings], dtype=float)
-        ok = np.isfinite(t) & np.isfinite(rng) & (rng >= self.min_range_m) & (rng <= self.max_range_m)
-        pts = ir_points_rig(self.positions_m[idx[ok]], self.yaws_rad[idx[ok]], rng[ok])[:, :2]
-        order = np.argsort(t[ok], kind="stable")
-        return t[ok][order], pts[order]
+        ok = np.isfinite(rng) & (rng >= self.min_range_m) & (rng <= self.max_range_m)
+        pts = ir_points_rig(self.positions_m[idx], self.yaws_rad[idx], np.where(ok, rng, 0.0))[:, :2]
+        pts[~ok] = np.nan
+        order = np.argsort(t, kind="stable")
+        return t[order], idx[order], pts[order]
 
-    def batch_times(self, readings: Sequence[IRReading]) -> np.ndarray:
-        """The distinct sample times (s) of ``readings`` (valid or not), sorted."""
-        return np.unique(np.array([r.t for r in readings], dtype=float)) if readings else np.zeros(0)
+    def points(self, readings: Sequence[IRReading]) -> tuple[np.ndarray, np.ndarray]:
+        """``(times (K,), points (K, 2))`` of the valid readings only (see :meth:`parse`)."""
+        t, _, pts = self.parse(readings)
+        ok = np.isfinite(t) & np.isfinite(pts[:, 0])
+        return t[ok], pts[ok]
 
 
 def camera_spec(rig: Rig, name: str) -> CameraSpec:

@@ -20,8 +20,12 @@ class IRCameraParams:
     omnidirectional model's speed range (Eqs. 11-12; the text's 0-45 cm/s, m/s); ``ir_sigma_m`` the Gaussian
     likelihood's sigma (Eq. 13, m); ``ir_gate_m`` the gate radius around the last estimate (m), widened by
     ``ir_gate_growth_mps`` (m/s) times the time since a point last passed the gate (a target the IR missed
-    for a while can be that much further away); ``ir_init_std_m`` the spread of the initial particles around
-    the user's point (m); ``ir_resampler`` (residual in the text) and ``ir_ess_threshold`` (fraction of the
+    for a while can be that much further away) up to ``ir_gate_max_m`` (m; beyond it the beams mostly meet
+    walls and furniture); ``ir_stale_s`` (s): an estimate with no point through the gate for longer is stale
+    -- the text uses the IR "if these estimates would belong to an object", so a stale estimate neither
+    weights the camera's particles (Eq. 19 is used) nor places the lost-state search (which then goes round
+    the camera tracker's last estimate); ``ir_init_std_m`` the spread of the initial particles around the
+    user's point (m); ``ir_resampler`` (residual in the text) and ``ir_ess_threshold`` (fraction of the
     particles; 1 = resample at every IR update, as the algorithm box).
 
     **Primary camera tracker** (image, px): ``n_particles``; ``init_std_px`` the spread of the initial
@@ -63,6 +67,8 @@ class IRCameraParams:
     ir_sigma_m: float = 0.05
     ir_gate_m: float = 0.5
     ir_gate_growth_mps: float = 0.45
+    ir_gate_max_m: float = 1.5
+    ir_stale_s: float = 1.0
     ir_init_std_m: float = 0.05
     ir_resampler: str = "residual"
     ir_ess_threshold: float = 1.0
@@ -90,10 +96,10 @@ class IRCameraParams:
     sigma_hog: float = 0.1
     sigma_ir_px: float = 25.0
 
-    thresh_match_ref: float = 0.35
+    thresh_match_ref: float = 0.4
     thresh_patch_matches: float = 0.1
     thresh_ir_camera_overlap: float = 0.5
-    thresh_restart: float = 0.3
+    thresh_restart: float = 0.33
     max_iterations: int = 30
     n_search_patches: int = 100
     search_std_px: float = 20.0
@@ -104,6 +110,9 @@ class IRCameraParams:
     def __post_init__(self):
         for f in fields(self):
             value = getattr(self, f.name)
+            if isinstance(value, list):                        # e.g. read from TOML or JSON
+                value = tuple(value)
+                object.__setattr__(self, f.name, value)
             if f.name in ("ir_resampler", "camera_resampler"):
                 _check(value in RESAMPLERS, f.name, f"expected one of {sorted(RESAMPLERS)}, got {value!r}")
             elif isinstance(value, bool):
@@ -119,6 +128,7 @@ class IRCameraParams:
         for name in ("ir_sigma_m", "sigma_color", "sigma_hog", "sigma_ir_px", "default_dt_s"):
             _check(getattr(self, name) > 0, name, f"expected a number > 0, got {getattr(self, name)!r}")
         _check(self.ir_min_speed_mps <= self.ir_max_speed_mps, "ir_max_speed_mps", "must be >= ir_min_speed_mps")
+        _check(self.ir_gate_m <= self.ir_gate_max_m, "ir_gate_max_m", "must be >= ir_gate_m")
         _check(min(self.hog_cells) >= self.hog_block_cells, "hog_block_cells", "must not exceed hog_cells")
         _check(self.hue_bins * self.sat_bins + self.val_bins <= 255, "hue_bins", "at most 255 colour bins")
         for name in ("ir_ess_threshold", "camera_ess_threshold", "sat_min", "val_min", "thresh_match_ref",

@@ -33,7 +33,9 @@ class IRCameraState(TrackState):
     frames without a match). Added: ``t`` (s) the frame time; ``mode`` (:data:`Mode`); ``ir_point_rig_m`` the
     IR tracker's estimate ``(x_right, y_forward)`` (m, rig frame) or ``None``; ``ir_point_px`` its Eqs. 8-11
     projection at the IR-plane height (px); ``ir_centre_px`` the point the fusion uses, the estimate carried to
-    the box centre by the initial offset (px; equal to ``ir_point_px`` without the offset);
+    the box centre by the initial offset (px; equal to ``ir_point_px`` without the offset); ``ir_fresh``
+    whether a point passed the IR gate within ``ir_stale_s`` (a stale estimate is not used by the fusion;
+    ``None`` for trackers without IR);
     ``ir_camera_overlap`` (Eq. 16) and ``patch_matches`` (Eq. 17), fractions in [0, 1] (NaN where not
     computed; in the lost state ``patch_matches`` is over the searched patches); ``search_distance`` the best
     searched patch's ``d_ref`` (NaN outside the search); ``search_frames`` the algorithm box's ``t`` (frames
@@ -45,6 +47,7 @@ class IRCameraState(TrackState):
     ir_point_rig_m: tuple[float, float] | None = None
     ir_point_px: tuple[float, float] | None = None
     ir_centre_px: tuple[float, float] | None = None
+    ir_fresh: bool | None = None
     ir_camera_overlap: float = math.nan
     patch_matches: float = math.nan
     search_distance: float = math.nan
