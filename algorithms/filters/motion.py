@@ -181,7 +181,7 @@ class OmnidirectionalMotion:
     sudden turn costs nothing.
     """
 
-    def __init__(self, min_speed_mps: float = 0.0, max_speed_mps: float = 0.45):
+    def __init__(self, min_speed_mps: float, max_speed_mps: float):
         if not 0.0 <= min_speed_mps <= max_speed_mps:
             raise ValueError("need 0 <= min_speed_mps <= max_speed_mps")
         self.min_speed_mps, self.max_speed_mps = float(min_speed_mps), float(max_speed_mps)
@@ -207,7 +207,7 @@ class ConstantAcceleration:
     second does not depend on the frame rate.
     """
 
-    def __init__(self, noise_std=(10.0, 50.0, 100.0)):
+    def __init__(self, noise_std):
         self.noise_std = np.broadcast_to(np.asarray(noise_std, dtype=float), (3,)).copy()
 
     def propagate(self, particles: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:

@@ -63,16 +63,17 @@ class CameraOnlyTracker(IRCameraTrackerBase):
 
 
 class OpenCVCameraTracker(IRCameraTrackerBase):
-    """An OpenCV tracker (``tracker``, default ``"MIL"``) on the colour frames, through
-    :class:`algorithms.tracking.rgb.OpenCVTracker` (its RGB-D frame gets an all-invalid depth image).
+    """An OpenCV tracker (``tracker``; ``None`` = :class:`algorithms.tracking.rgb.OpenCVTracker`'s default,
+    MIL) on the colour frames, through that class (its RGB-D frame gets an all-invalid depth image).
     OpenCV's own generator is seeded from ``rng`` (or ``seed``)."""
 
     uses_ir = False
 
     def __init__(self, rig: Rig, camera: str = "c920", params: IRCameraParams | None = None, *,
-                 rng: np.random.Generator | None = None, seed: int = 0, tracker: str = "MIL"):
+                 rng: np.random.Generator | None = None, seed: int = 0, tracker: str | None = None):
         super().__init__(rig, camera, params, rng=rng, seed=seed)
-        self.opencv = OpenCVTracker(tracker, seed=int(self.rng.integers(2 ** 31)))
+        name = {} if tracker is None else {"name": tracker}
+        self.opencv = OpenCVTracker(**name, seed=int(self.rng.integers(2 ** 31)))
         self._depth: np.ndarray | None = None
 
     def _rgbd(self, frame: CameraFrame) -> RGBDFrame:

@@ -113,3 +113,12 @@ def test_lost_after_max_iterations_then_search_on_or_quit(hidden_for_long, quit_
     else:
         assert out[-1].restarts == 1 and out[-1].status == "tracking"
         assert centre_errors(out[-10:], boxes[-10:]).max() < 10.0
+
+
+def test_a_blind_ir_array_leaves_the_camera_to_eq19(occlusion):
+    rig, frames, boxes, _, _ = occlusion
+    blind = [r for r in ir_readings(rig, [], 4.0, np.random.default_rng(0))]   # nothing in any beam
+    out = run(IRCameraTracker(rig, seed=1).init(frames[0], boxes[0], TARGET.position(0)), frames[:60], blind)
+    late = [s for s in out if s.t > 1.0 + 1e-9]
+    assert all(s.ir_fresh is False and s.mode == "eq19" and s.ir_camera_overlap == 0.0 for s in late)
+    assert any(s.mode == "eq18" for s in out if s.t <= 1.0)

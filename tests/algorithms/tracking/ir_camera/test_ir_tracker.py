@@ -98,3 +98,28 @@ def test_readings_of_sensors_not_in_the_rig_raise_one_line():
     with pytest.raises(InputError, match="ir_back") as err:
         sensors.points([IRReading(0.1, "ir_back", 2.0)])
     assert "\n" not in str(err.value)
+
+
+def test_multiplexed_readings_are_averaged_per_round_even_across_calls():
+    rig, params = make_rig(), IRCameraParams()
+    target = Walker("target", ((0.0, 0.0, 2.5),))
+    sync = ir_readings(rig, [target], 0.1, np.random.default_rng(5), dropout=0.0)
+    staggered = [IRReading(r.t + 0.001 * k, r.sensor, r.range_m) for k, r in enumerate(sync)]
+    tr = IRTracker(IRSensors.of(rig), params, np.random.default_rng(6)).init(target.position(0), 0.0)
+    tr.update(staggered[:2])                                     # the round is still open
+    assert tr.gated_points == 0 and tr.pf.estimate()[0] == pytest.approx(2.5, abs=0.02)
+    tr.update(staggered[2:])                                     # the fifth sensor closes it
+    assert tr.gated_points == 3                                  # the three forward beams, averaged
+    tr.update([IRReading(0.2, "ir_center", 2.3), IRReading(0.201, "ir_center", 2.3)])   # a repeat closes too
+    assert tr.gated_points == 1
+
+
+def test_an_estimate_without_gated_points_goes_stale():
+    rig, params = make_rig(), IRCameraParams(ir_stale_s=1.0)
+    tr = IRTracker(IRSensors.of(rig), params, np.random.default_rng(7)).init((0.0, 2.5), 0.0)
+    for k in range(1, 16):
+        tr.update([IRReading(0.1 * k, n, 6.5) for n in rig.ir_names])
+    assert tr.fresh(1.0) and not tr.fresh(1.5)
+    assert tr.gate_radius_m(1.5) == pytest.approx(0.5 + 0.45 * 1.5) and tr.gate_radius_m(9.0) == params.ir_gate_max_m
+    tr.update([IRReading(1.6, n, 2.3 if n == "ir_center" else 6.5) for n in rig.ir_names])
+    assert tr.fresh(1.6)
