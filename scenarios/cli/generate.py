@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from scenarios.cli.common import add_overwrite, add_quiet, add_seed
+from scenarios.cli.common import add_overwrite, add_quiet, add_seed, add_workers
 
 ORDER = 10
 
@@ -17,9 +17,11 @@ def register(sub) -> None:
         help="simulate a scenario file into a ground-truthed dataset directory",
         description=(
             "Simulate SCENARIO.toml and write a dataset directory. An indoor scenario (scenarios/ir/, "
-            "scenarios/ir_array/, scenarios/xz/: a PyBullet scene with walking people) gives manifest.json "
+            "scenarios/ir_array/, scenarios/xz/, scenarios/ir_camera/: a PyBullet scene with walking people, "
+            "optionally a robot platform driving the rig) gives manifest.json "
             "(scenario, seed, package version, rig), ir.csv (t, sensor, voltage_v, range_m) and/or the RGB-D "
-            "stream (rgbd/<camera>/), and groundtruth.csv. A highway scenario (scenarios/highway/: highway-env "
+            "stream (rgbd/<camera>/) or the colour camera's frames (camera/<camera>/), and groundtruth.csv "
+            "(with every person's image box and visible fraction per frame, and the platform's pose). A highway scenario (scenarios/highway/: highway-env "
             "traffic, section 4) gives one episode: groundtruth.csv (every vehicle, with its image box, visible "
             "fraction and true radar range in 'extra'), the forward camera's rendered frames with the "
             "ground-truth boxes as detections (camera/<camera>/) and the radar's range profiles and OS-CFAR "
@@ -33,6 +35,7 @@ def register(sub) -> None:
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="dataset directory to create")
     add_seed(p, default=None, what="random seed ([scenario] seed in the file)")
     add_overwrite(p)
+    add_workers(p, default=1, what="worker processes rendering camera frames (the files are the same for any N)")
     add_quiet(p)
     p.set_defaults(func=_run)
 
@@ -44,7 +47,8 @@ def _run(args) -> int:
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DatasetWarning)
-        out = generate(args.scenario, args.out, args.seed, overwrite=args.overwrite, progress=not args.quiet)
+        out = generate(args.scenario, args.out, args.seed, overwrite=args.overwrite, progress=not args.quiet,
+                       workers=args.workers)
     for w in caught:
         if issubclass(w.category, DatasetWarning):
             print(f"depthfusion: warning: {w.message}", file=sys.stderr)

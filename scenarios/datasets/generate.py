@@ -34,12 +34,14 @@ def simulate(loaded: LoadedScenario, seed: int, progress: bool = False) -> Datas
 
 
 def generate(scenario_path: str | Path, out: str | Path, seed: int | None = None, *,
-             overwrite: bool = False, progress: bool = False, timestamp: bool = True) -> Path:
+             overwrite: bool = False, progress: bool = False, timestamp: bool = True, workers: int = 1) -> Path:
     """Simulate ``scenario_path`` with ``seed`` (default: the scenario's own) into ``out``.
 
-    The dataset is written into a temporary directory beside ``out`` and
-    renamed into place only when complete; on any failure ``out`` is left as
-    it was. Returns ``out``.
+    A rig with an RGB-D camera renders it (:mod:`scenarios.datasets.rgbd`), else a rig with a colour
+    camera renders that (:mod:`scenarios.datasets.ir_camera`), in ``workers`` processes; both add the
+    IR readings when the rig has IR sensors. The dataset is written into a temporary directory beside
+    ``out`` and renamed into place only when complete; on any failure ``out`` is left as it was.
+    Returns ``out``.
     """
     if is_highway_scenario(scenario_path):
         return generate_highway_dataset(scenario_path, out, seed, overwrite=overwrite, progress=progress,
@@ -49,17 +51,24 @@ def generate(scenario_path: str | Path, out: str | Path, seed: int | None = None
     out = Path(out)
     if out.exists() and not overwrite:
         raise FileExistsError(str(out))
-    skipped = [c.name for c in loaded.rig.camera if c.kind != "rgbd"]
-    if skipped:
-        # say so rather than drop it silently: indoor colour-only cameras (the section 2.5 rig's) are not simulated
-        warnings.warn(f"{scenario_path}: camera {', '.join(map(repr, skipped))} (kind 'rgb') is not simulated in "
-                      "indoor scenes; the dataset has no stream for it", DatasetWarning, stacklevel=2)
-    if any(c.kind == "rgbd" for c in loaded.rig.camera):
+    kinds = [c.kind for c in loaded.rig.camera]
+    if "rgbd" in kinds:
+        skipped = [c.name for c in loaded.rig.camera if c.kind != "rgbd"]
+        if skipped:
+            # say so rather than drop it silently: one scene renders one kind of camera
+            warnings.warn(f"{scenario_path}: camera {', '.join(map(repr, skipped))} (kind 'rgb') is not rendered "
+                          "beside an RGB-D camera; the dataset has no stream for it", DatasetWarning, stacklevel=2)
         # RGB-D scenes (section 3) render frames; their generator also writes atomically, and adds the
         # IR readings when the rig has IR sensors too.
         from scenarios.datasets.rgbd import generate_xz_dataset
 
-        return generate_xz_dataset(loaded, out, seed, progress=progress, overwrite=overwrite)
+        return generate_xz_dataset(loaded, out, seed, progress=progress, overwrite=overwrite, workers=workers)
+    if "rgb" in kinds:
+        # colour-camera scenes (section 2.5), likewise
+        from scenarios.datasets.ir_camera import generate_ir_camera_dataset
+
+        return generate_ir_camera_dataset(loaded, out, seed, progress=progress, overwrite=overwrite,
+                                          workers=workers)
     contents = simulate(loaded, seed, progress=progress)
     if timestamp:
         contents.created_utc = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")

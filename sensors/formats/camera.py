@@ -37,6 +37,48 @@ INDEX_COLUMNS = ("frame", "t", "color")
 DETECTION_COLUMNS = ("frame", "t", "x0", "y0", "x1", "y1", "score", "label")
 
 
+class CameraStreamWriter:
+    """Write the frames of one colour camera into ``<dataset>/camera/<sensor>/`` in any order (e.g. from
+    worker processes): :meth:`write_at` writes a frame's PNG, :meth:`add` records a frame whose PNG is
+    already at :meth:`path`, :meth:`finish` writes ``index.csv`` (frames in number order, no detections)
+    and returns the manifest entry."""
+
+    def __init__(self, dataset_dir: str | Path, sensor: str):
+        self.root = Path(dataset_dir)
+        self.sensor = sensor
+        self.rel = Path("camera") / sensor
+        self.rows: dict[int, float] = {}
+        self.intrinsics = None
+        self.extrinsics = None
+
+    def path(self, index: int) -> str:
+        """The colour PNG of frame ``index``, relative to the dataset."""
+        return str(self.rel / "color" / f"{index:06d}.png")
+
+    def write_at(self, index: int, frame: CameraFrame) -> None:
+        write_color_png(self.root / self.path(index), frame.image)
+        self.add(index, frame.t, frame.intrinsics, frame.extrinsics)
+
+    def add(self, index: int, t: float, intrinsics, extrinsics) -> None:
+        if self.intrinsics is None:
+            self.intrinsics, self.extrinsics = intrinsics, extrinsics
+        elif intrinsics != self.intrinsics:
+            raise ValueError(f"frame {index} of camera {self.sensor!r} has other intrinsics than the stream")
+        self.rows[int(index)] = float(t)
+
+    def finish(self) -> dict:
+        index, iw = csv_table(INDEX_COLUMNS)
+        for i in sorted(self.rows):
+            iw.writerow([i, repr(self.rows[i]), self.path(i)])
+        (self.root / self.rel).mkdir(parents=True, exist_ok=True)
+        (self.root / self.rel / "index.csv").write_text(index.getvalue(), encoding="utf-8")
+        intr, extr = self.intrinsics, self.extrinsics
+        return {"index": str(self.rel / "index.csv"), "count": len(self.rows),
+                "width": intr.width if intr else 0, "height": intr.height if intr else 0,
+                "intrinsics": intrinsics_to_dict(intr) if intr else None,
+                "extrinsics": pose_to_dict(extr) if extr else None}
+
+
 def write_camera_stream(dataset_dir: str | Path, sensor: str, frames) -> dict:
     """Write ``frames`` (:class:`CameraFrame`, one camera, in time order); returns the manifest entry."""
     root = Path(dataset_dir)

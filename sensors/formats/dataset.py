@@ -61,6 +61,9 @@ class DatasetContents:
     from :class:`sensors.formats.rgbd.RGBDStreamWriter`)."""
     camera: list[CameraFrame] = field(default_factory=list)
     """Colour frames (with their detections) to write, any number of cameras."""
+    camera_streams: dict[str, dict] = field(default_factory=dict)
+    """Colour-camera streams already written into the directory (sensor -> manifest entry,
+    from :class:`sensors.formats.camera.CameraStreamWriter`)."""
     radar: list[RadarScan] = field(default_factory=list)
     """Radar scans to write, any number of radars."""
     generator: dict = field(default_factory=dict)
@@ -84,12 +87,15 @@ def write_dataset_files(directory: Path, contents: DatasetContents) -> None:
     if rgbd:
         streams["rgbd"] = rgbd
         counts["rgbd"] = {k: v.get("count", 0) for k, v in rgbd.items()}
+    camera = dict(contents.camera_streams)
     if contents.camera:
         from sensors.formats.camera import write_camera_stream
 
-        streams["camera"] = {s: write_camera_stream(directory, s, [f for f in contents.camera if f.sensor == s])
-                             for s in dict.fromkeys(f.sensor for f in contents.camera)}
-        counts["camera"] = {k: v["count"] for k, v in streams["camera"].items()}
+        camera.update({s: write_camera_stream(directory, s, [f for f in contents.camera if f.sensor == s])
+                       for s in dict.fromkeys(f.sensor for f in contents.camera)})
+    if camera:
+        streams["camera"] = camera
+        counts["camera"] = {k: v["count"] for k, v in camera.items()}
     if contents.radar:
         from sensors.formats.radar import write_radar_stream
 

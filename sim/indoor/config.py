@@ -17,6 +17,10 @@ Example::
     x_max_m = 3.0
     y_max_m = 3.81                  # the wall in front of the rig (12.5 ft)
 
+    [platform]                      # optional: the rig drives (sim.indoor.platform)
+    points_m = [[0.0, 0.0], [0.0, 2.0]]
+    speeds_mps = [0.5]
+
     [[occluder]]
     kind = "box"
     position_m = [1.0, 2.5]
@@ -40,6 +44,7 @@ import pydantic
 
 from sensors.rig import Rig
 from sensors.validation import StrictModel
+from sim.physics.platform_jitter import PlatformJitter
 
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
@@ -165,6 +170,38 @@ class StopAndGo(_TrajBase):
     stop_s: float = pydantic.Field(1.0, gt=0)
 
 
+class RandomWalk(_TrajBase):
+    """Erratic walking: straight legs of random duration (uniform in ``leg_s``, s), each at a random speed
+    (uniform in ``speed_mps``, m/s), turning by a random angle (uniform in +-``max_turn_deg``) between
+    legs, from ``start_m`` along ``heading_deg``; the legs stay inside ``bounds_m`` (``[[x_min, x_max],
+    [y_min, y_max]]``, m) when given. ``seed`` makes the walk; it stands still after ``duration_s``."""
+
+    kind: Literal["random_walk"]
+    start_m: Vec2
+    heading_deg: float = 90.0
+    speed_mps: tuple[Speed, Speed] = (0.4, 1.2)
+    leg_s: tuple[float, float] = (0.6, 2.0)
+    max_turn_deg: float = pydantic.Field(135.0, gt=0, le=180)
+    bounds_m: tuple[Vec2, Vec2] | None = None
+    duration_s: float = pydantic.Field(60.0, gt=0, le=3600)
+    seed: int = 0
+
+    @pydantic.model_validator(mode="after")
+    def _ranges(self):
+        if self.speed_mps[0] > self.speed_mps[1]:
+            raise ValueError(f"speed_mps must be [low, high] with low <= high, got {list(self.speed_mps)}")
+        if not 0 < self.leg_s[0] <= self.leg_s[1]:
+            raise ValueError(f"leg_s must be [low, high] with 0 < low <= high (s), got {list(self.leg_s)}")
+        if self.bounds_m is not None:
+            (x0, x1), (y0, y1) = self.bounds_m
+            if not (x0 < x1 and y0 < y1):
+                raise ValueError(f"bounds_m must be [[x_min, x_max], [y_min, y_max]] with min < max, got "
+                                 f"{[list(b) for b in self.bounds_m]}")
+            if not (x0 <= self.start_m[0] <= x1 and y0 <= self.start_m[1] <= y1):
+                raise ValueError(f"start_m {list(self.start_m)} lies outside bounds_m")
+        return self
+
+
 class SuddenTurn(_TrajBase):
     """Walk along ``heading_deg``, turn by ``turn_deg`` after ``turn_after_s`` of walking."""
 
@@ -177,7 +214,7 @@ class SuddenTurn(_TrajBase):
 
 
 Trajectory = Annotated[
-    Union[Stationary, Straight, Waypoints, ZigZag, StopAndGo, SuddenTurn],
+    Union[Stationary, Straight, Waypoints, ZigZag, StopAndGo, SuddenTurn, RandomWalk],
     pydantic.Field(discriminator="kind"),
 ]
 
@@ -195,12 +232,55 @@ class Person(StrictModel):
     trajectory: Trajectory
 
 
+Drive = Annotated[float, pydantic.Field(gt=0, le=3, description="m/s")]
+Dwell = Annotated[float, pydantic.Field(ge=0, le=3600, description="s")]
+
+
+class Platform(StrictModel):
+    """A robot carrying the rig through the room (see :mod:`sim.indoor.platform`).
+
+    It drives straight legs between ``points_m`` (world frame, m) at
+    ``speeds_mps`` (one per leg, or one for all; 0 < v <= 3 m/s), dwells
+    ``pauses_s[i]`` (s) at point ``i``, turns on the spot at ``turn_rate_deg_s``
+    to face each new leg (the rig's +y axis is the direction of travel),
+    and starts at ``start_time_s``. ``radius_m`` is its footprint, kept
+    clear of the walls and occluders; ``jitter`` the vibration model
+    (:class:`sim.physics.platform_jitter.PlatformJitter`).
+    """
+
+    model_config = pydantic.ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    points_m: list[Vec2] = pydantic.Field(min_length=2)
+    speeds_mps: list[Drive] = pydantic.Field(min_length=1)
+    pauses_s: list[Dwell] | None = None
+    start_time_s: float = pydantic.Field(0.0, ge=0, le=3600)
+    turn_rate_deg_s: float = pydantic.Field(90.0, gt=0, le=720)
+    radius_m: float = pydantic.Field(0.3, gt=0, le=2)
+    jitter: PlatformJitter = PlatformJitter()
+
+    @pydantic.model_validator(mode="after")
+    def _lengths(self):
+        n = len(self.points_m)
+        if len(self.speeds_mps) not in (1, n - 1):
+            raise ValueError(f"speeds_mps needs 1 or {n - 1} values (one per leg), got {len(self.speeds_mps)}")
+        if self.pauses_s is not None and len(self.pauses_s) != n:
+            raise ValueError(f"pauses_s needs {n} values (one per point), got {len(self.pauses_s)}")
+        if all(tuple(q) == tuple(self.points_m[0]) for q in self.points_m):
+            raise ValueError("points_m are all the same point: the platform would never move")
+        return self
+
+
+PLATFORM_ID = "platform"
+"""The ground-truth object id of the robot platform (class ``"robot"``); no person or occluder may use it."""
+
+
 class IndoorScenario(StrictModel):
     """A whole indoor scenario file."""
 
     scenario: ScenarioMeta
     rig: Rig | None = None             # inline rig (else scenario.rig names a file)
     room: Room = Room()
+    platform: Platform | None = None   # the rig drives through the room (else it stands at rig.pose_m)
     occluder: list[Occluder] = []
     person: list[Person] = []
 
@@ -210,4 +290,6 @@ class IndoorScenario(StrictModel):
         dup = {i for i in ids if ids.count(i) > 1}
         if dup:
             raise ValueError(f"object id {sorted(dup)[0]!r} is used twice")
+        if PLATFORM_ID in ids:
+            raise ValueError(f"object id {PLATFORM_ID!r} is reserved for the robot platform")
         return self

@@ -3,7 +3,9 @@
 Every parameter comes from the rig: sensor poses from ``rig.ir_sensor`` (rig
 frame) and ``rig.pose`` (rig -> world), the physics from ``rig.ir_model``
 (:class:`sensors.rig.IRSensorModel`). One reading per sensor per sample
-period ``1 / sample_rate_hz``.
+period ``1 / sample_rate_hz``. The world-frame rays are computed once for a
+static rig; on a moving platform :meth:`SharpIRArray.set_rig_pose` places
+them at the rig's pose of each sample time (:mod:`sim.indoor.platform`).
 
 The rays of :func:`sim.physics.sharp_ir.beam_pattern` for the whole array are
 cast with ONE ``rayTestBatch`` per sample (split only beyond PyBullet's
@@ -21,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sensors.records import IRReading
+from sensors.records import IRReading, Pose
 from sensors.rig import Rig
 from sim._pybullet import p
 from sim.physics.sharp_ir import MUX_INTERVAL_S, beam_pattern, mux_offsets_s, sensor_readout, spot
@@ -48,15 +50,29 @@ class SharpIRArray:
         self.period_s = 1.0 / self.model.sample_rate_hz
         self.names = rig.ir_names
         n = len(self.names)
-        pattern = beam_pattern(self.model)                                   # (R, 3) sensor frame
-        rig_rot = np.asarray(rig.pose.rotation)
+        self._pattern = beam_pattern(self.model)                             # (R, 3) sensor frame
+        self.rays_per_beam = self._pattern.shape[0]
+        self.set_rig_pose(rig.pose)
+        self.offsets_s = mux_offsets_s(n, self.model.sample_rate_hz, mux_interval_s)
+        self._offsets_list = self.offsets_s.tolist()
+        self.last_distance_m = np.full(n, np.nan)
+        self.last_hit_bodies = np.full((n, self.rays_per_beam), -1, dtype=int)
+        self._w = np.zeros((n, self.rays_per_beam))
+        self._sw = np.zeros(n)
+        self._hit_set: set | None = None
+
+    def set_rig_pose(self, rig_pose: Pose) -> None:
+        """Place the array's rays for rig pose ``rig_pose`` (rig -> world): the static rig's at
+        construction, a moving platform's before every sample."""
+        n = len(self.names)
+        pattern = self._pattern
+        rig_rot = np.asarray(rig_pose.rotation)
         origins, dirs, axes = [], [], []
-        for spec in rig.ir_sensor:
+        for spec in self.rig.ir_sensor:
             rot = rig_rot @ np.asarray(spec.pose.rotation)                  # sensor -> world
-            origins.append(rig.pose.apply(spec.position_m))
+            origins.append(rig_pose.apply(spec.position_m))
             dirs.append(pattern @ rot.T)
             axes.append(rot[:, 1])
-        self.rays_per_beam = pattern.shape[0]
         self.origins = np.asarray(origins, dtype=float).reshape(n, 3)        # world (m)
         self.axes = np.asarray(axes, dtype=float).reshape(n, 3)              # beam axis, world
         self.directions = np.asarray(dirs, dtype=float).reshape(n, self.rays_per_beam, 3)
@@ -65,17 +81,10 @@ class SharpIRArray:
         self.ray_to = self.ray_from + L * self.directions.reshape(-1, 3)
         # distance along the beam axis per unit of ray length
         self.axial = np.einsum("srk,sk->sr", self.directions, self.axes)
-        self.offsets_s = mux_offsets_s(n, self.model.sample_rate_hz, mux_interval_s)
-        self._offsets_list = self.offsets_s.tolist()
         # PyBullet reads contiguous float64 arrays faster than lists of lists
         self._from_arr = np.ascontiguousarray(self.ray_from)
         self._to_arr = np.ascontiguousarray(self.ray_to)
         self._axial_length = self.axial * L
-        self.last_distance_m = np.full(n, np.nan)
-        self.last_hit_bodies = np.full((n, self.rays_per_beam), -1, dtype=int)
-        self._w = np.zeros((n, self.rays_per_beam))
-        self._sw = np.zeros(n)
-        self._hit_set: set | None = None
 
     def cast(self, client: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Cast every ray; returns ``(body ids (S, R), hit distance along the axis (S, R) m)``."""

@@ -4,24 +4,11 @@ Geometry
 --------
 512 x 424 pixels, about 70.6 x 60 deg field of view, depth registered to
 colour (one pinhole for both), valid range 0.5-4.5 m, 30 Hz -- all taken from
-the :class:`sensors.CameraSpec` (``kind = "rgbd"``) and its ``params``. The
-camera's optical frame is OpenCV's (x right, y down, z forward); its pose in
-the world is ``rig_pose @ spec.extrinsics``.
-
-PyBullet renders with an OpenGL-style view matrix (camera x right, y up, looking
-down -z) and projection matrix; :func:`projection_matrix` builds the latter
-from the pinhole intrinsics so that a point at optical-frame ``(X, Y, Z)`` lands
-on pixel ``(fx X/Z + cx, fy Y/Z + cy)`` with pixel centres on integer
-coordinates (``cx = (W-1)/2``), exactly the convention of
-:class:`sensors.CameraIntrinsics`. The renderer is PyBullet's TinyRenderer
-(CPU, portable; the EGL plugin is not used -- it crashed on Mesa llvmpipe here).
-
-Depth
------
-PyBullet's depth buffer ``d`` in [0, 1] is the non-linear OpenGL one; the
-metric distance along the optical axis is ``z = far*near / (far - (far -
-near) * d)`` (for this projection matrix this is exactly the optical-frame
-Z, not the ray length; ``tests/sim/indoor/test_kinect.py`` checks it on a plane).
+the :class:`sensors.CameraSpec` (``kind = "rgbd"``) and its ``params``.
+Rendering (TinyRenderer, the pinhole projection, depth from the depth
+buffer), lighting and the image ground truth are
+:class:`sim.indoor.camera_base.RenderedCamera`'s; this module adds the depth
+image. ``tests/sim/indoor/test_kinect.py`` checks the recovered depth on a plane.
 
 Noise
 -----
@@ -34,43 +21,24 @@ TinyRenderer's RGB, multiplied by the lighting schedule of ``params.lighting``
 (:class:`sim.physics.lighting.LightingSchedule`), plus pixel noise ``round(N(0,
 color_noise))`` (8-bit units, default 2), clipped to uint8. Depth is not
 touched by lighting.
-
-Ground truth (:meth:`KinectCamera.annotate`)
--------------------------------------------
-For every annotated body the frame's segmentation mask gives its *visible*
-pixels. Its *full* silhouette needs its unoccluded extent: the 8 corners of
-every link AABB are projected to get a window that surely contains the body;
-if no other body is seen in that window nearer than the body's far side,
-the full silhouette is the visible one; otherwise those nearer bodies are
-moved out of the way, the window alone is re-rendered (a sub-window
-projection matrix, so the cost is proportional to the window's area), and
-they are put back. ``visible_fraction`` = visible pixels / full-silhouette
-pixels; ``occlusion`` = ``"none"`` / ``"partial"`` / ``"full"`` (visible fraction
-below :data:`PARTIAL_OCCLUSION_BELOW` / :data:`FULL_OCCLUSION_BELOW`) or
-``"out_of_view"``. Boxes are ``[x0, y0, x1, y1]`` in pixel coordinates of the
-intrinsics (pixel ``i`` spans ``[i - 0.5, i + 0.5]``), ``None`` when empty.
-``xz_m`` is the body's vertical axis (base position at the height of its AABB
-centre) in the camera's optical frame: ``[x (right), z (forward)]`` (m).
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-from typing import Mapping
-
 import numpy as np
 
-from sensors.errors import InputError
-from sensors.records import CameraIntrinsics, GroundTruth, ImageTruth, Pose, RGBDFrame
-from sensors.rig import CameraSpec
-from sim._pybullet import p
-from sim.physics.kinect_noise import lit_color, noisy_depth
-from sim.physics.lighting import LightingSchedule
-
-# OpenCV optical frame -> OpenGL camera frame (x right, y up, z backward)
-_CV_TO_GL = np.diag([1.0, -1.0, -1.0, 1.0])
-_FAR_AWAY = (0.0, 0.0, -1000.0)
+from sensors.records import RGBDFrame
+from sim.indoor.camera_base import (  # noqa: F401  (the camera geometry and truth helpers, importable from here)
+    FULL_OCCLUSION_BELOW,
+    PARTIAL_OCCLUSION_BELOW,
+    Render,
+    RenderedCamera,
+    depth_from_buffer,
+    occlusion_level,
+    projection_matrix,
+    view_matrix,
+)
+from sim.physics.kinect_noise import noisy_depth
 
 DEFAULT_PARAMS = {
     "fps": 30.0,
@@ -90,120 +58,21 @@ DEFAULT_PARAMS = {
 }
 
 
-FULL_OCCLUSION_BELOW = 0.10
-"""Visible fraction under which a body counts as fully occluded (``occlusion = "full"``):
-a sliver seen through a gap between an occluder's legs is not a trackable target, and
-a human annotator (e.g. of the Princeton benchmark) would mark the frame occluded."""
-PARTIAL_OCCLUSION_BELOW = 0.95
-"""Visible fraction under which a body counts as partially occluded."""
-
-
-def occlusion_level(visible_fraction: float) -> str:
-    """``"none"``, ``"partial"`` or ``"full"`` from a visible fraction (see the thresholds)."""
-    if visible_fraction < FULL_OCCLUSION_BELOW:
-        return "full"
-    if visible_fraction < PARTIAL_OCCLUSION_BELOW:
-        return "partial"
-    return "none"
-
-
-def projection_matrix(intr: CameraIntrinsics, near: float, far: float) -> np.ndarray:
-    """4x4 OpenGL projection for pinhole ``intr`` (pixel centres on integers)."""
-    w, h = intr.width, intr.height
-    m = np.zeros((4, 4))
-    m[0, 0] = 2.0 * intr.fx / w
-    m[0, 2] = 1.0 - (2.0 * intr.cx + 1.0) / w
-    m[1, 1] = 2.0 * intr.fy / h
-    m[1, 2] = (2.0 * intr.cy + 1.0) / h - 1.0
-    m[2, 2] = -(far + near) / (far - near)
-    m[2, 3] = -2.0 * far * near / (far - near)
-    m[3, 2] = -1.0
-    return m
-
-
-def view_matrix(camera_to_world: Pose) -> np.ndarray:
-    """4x4 OpenGL view matrix (world -> GL camera) for an optical frame pose."""
-    return np.linalg.inv(camera_to_world.matrix @ _CV_TO_GL)
-
-
-def _gl(m: np.ndarray) -> list[float]:
-    return [float(v) for v in m.T.reshape(-1)]  # column-major
-
-
-def depth_from_buffer(d: np.ndarray, near: float, far: float) -> np.ndarray:
-    """Metric depth (m) along the optical axis from PyBullet's depth buffer."""
-    d = np.asarray(d, dtype=np.float64)
-    return (far * near / (far - (far - near) * d)).astype(np.float32)
-
-
-@dataclass
-class Render:
-    """One raw render: ``rgb`` (H,W,3) uint8, ``z`` (H,W) float32 m, ``seg`` (H,W) int32 body ids (-1 none)."""
-
-    rgb: np.ndarray
-    z: np.ndarray
-    seg: np.ndarray
-
-
-class KinectCamera:
+class KinectCamera(RenderedCamera):
     """A simulated RGB-D camera; a ``SimSensor`` (``period_s``, ``sample``).
 
-    ``spec`` the camera (``kind == "rgbd"``); ``rig_pose`` rig -> world (the
-    rig is static). ``params`` override ``spec.params`` (see the module
-    docstring for their meaning and defaults).
+    ``spec`` the camera (``kind == "rgbd"``); ``rig_pose`` rig -> world.
+    ``params`` override ``spec.params`` (see the module docstring and
+    :data:`DEFAULT_PARAMS` for their meaning and defaults).
     """
 
-    def __init__(self, spec: CameraSpec, rig_pose: Pose | None = None, **params):
-        if spec.kind != "rgbd":
-            raise InputError(f"camera {spec.name!r}", "kind", f"expected 'rgbd', got {spec.kind!r}")
-        unknown = set(spec.params) | set(params)
-        unknown -= set(DEFAULT_PARAMS)
-        if unknown:
-            raise InputError(f"camera {spec.name!r}", f"params.{sorted(unknown)[0]}", f"unknown parameter; known: {', '.join(DEFAULT_PARAMS)}")
-        self.spec = spec
-        self.params = {**DEFAULT_PARAMS, **spec.params, **params}
-        self.name = spec.name
-        self.intrinsics = spec.intrinsics
-        self.extrinsics = spec.extrinsics  # optical -> rig
-        self.rig_pose = rig_pose or Pose()
-        self.pose = self.rig_pose.compose(self.extrinsics)  # optical -> world
-        self.near = float(self.params["near_m"])
-        self.far = float(self.params["far_m"])
-        fps = float(self.params["fps"])
-        if not fps > 0:
-            raise InputError(f"camera {spec.name!r}", "params.fps", f"expected a number > 0, got {fps}")
-        self.period_s = 1.0 / fps
-        self.lighting = LightingSchedule.from_params(self.params["lighting"], where=f"camera {spec.name!r}")
-        self._view = _gl(view_matrix(self.pose))
-        self._proj = _gl(projection_matrix(self.intrinsics, self.near, self.far))
-        self._world_to_cam = self.pose.inverse()
-        self._objects: dict[str, tuple[int, str]] = {}
-        self._last: dict[str, tuple[float, np.ndarray]] = {}
-        self._background: set[int] = set()
+    KIND = "rgbd"
+    DEFAULT_PARAMS = DEFAULT_PARAMS
 
-    # --- rendering ---------------------------------------------------------------
-    def render(self, client: int, intr: CameraIntrinsics | None = None, *, color: bool = True) -> Render:
-        """Render the scene of ``client`` (whole image, or the window of ``intr``)."""
-        intr = intr or self.intrinsics
-        proj = self._proj if intr is self.intrinsics else _gl(projection_matrix(intr, self.near, self.far))
-        w, h, rgba, depth, seg = p.getCameraImage(
-            intr.width, intr.height, self._view, proj,
-            renderer=p.ER_TINY_RENDERER, shadow=0, physicsClientId=client,
-        )
-        rgba = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)
-        z = depth_from_buffer(np.asarray(depth, dtype=np.float32).reshape(h, w), self.near, self.far)
-        seg = np.asarray(seg, dtype=np.int32).reshape(h, w)
-        return Render(rgba[:, :, :3] if color else rgba[:0, :0, :3], z, seg)
-
-    # --- noise ---------------------------------------------------------------------
     def noisy_depth(self, z: np.ndarray, seg: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """The sensor's depth image (m, 0 = invalid) from the clean depth ``z`` (see :mod:`sim.physics.kinect_noise`)."""
         return noisy_depth(np.where(seg < 0, np.float32(np.inf), z).astype(np.float32), self.params,
                            self.spec.min_range_m, self.spec.max_range_m, rng)
-
-    def lit_color(self, rgb: np.ndarray, t: float, rng: np.random.Generator) -> np.ndarray:
-        """Colour image under the lighting of time ``t`` (s), with pixel noise; uint8 RGB."""
-        return lit_color(rgb, self.lighting.factors(t), self.params, rng)
 
     def frame(self, t: float, render: Render, rng: np.random.Generator) -> RGBDFrame:
         """An :class:`RGBDFrame` at ``t`` from a raw render."""
@@ -212,29 +81,6 @@ class KinectCamera:
         return RGBDFrame(t=float(t), sensor=self.name, color=color, depth_m=depth,
                          intrinsics=self.intrinsics, extrinsics=self.extrinsics)
 
-    # --- SimSensor -------------------------------------------------------------------
-    def annotate(self, objects: Mapping[str, int], cls: str | Mapping[str, str] = "person", background=()) -> None:
-        """Emit image ground truth for these bodies: ``{object_id: pybullet body id}``.
-
-        ``background``: body ids that can never hide an annotated body (the
-        floor seen from above, the walls behind); they are never moved for
-        the full-silhouette pass.
-        """
-        self._background |= {int(b) for b in background}
-        for oid, body in objects.items():
-            c = cls if isinstance(cls, str) else cls.get(oid, "object")
-            self._objects[oid] = (int(body), c)
-
-    def annotate_scene(self, scene) -> None:
-        """Annotate every person and static occluder of a :class:`sim.indoor.scene.Scene`
-        (the floor, walls and ceiling are background)."""
-        self.annotate({h.id: h.body for h in scene.humans}, "person")
-        self.annotate({scene.body_names[b]: b for _, b in scene.occluders}, "occluder")
-        bg = [scene.floor, *getattr(scene, "walls", [])]
-        if getattr(scene, "ceiling", None) is not None:
-            bg.append(scene.ceiling)
-        self._background |= {int(b) for b in bg}
-
     def sample(self, client: int, t: float, rng: np.random.Generator) -> list:
         """Render at time ``t`` (s): ``[RGBDFrame, GroundTruth per annotated body ...]``."""
         r = self.render(client)
@@ -242,119 +88,3 @@ class KinectCamera:
         for oid, (body, c) in self._objects.items():
             out.append(self.ground_truth(client, t, oid, body, r, c))
         return out
-
-    # --- ground truth ----------------------------------------------------------------
-    def project(self, points_world) -> tuple[np.ndarray, np.ndarray]:
-        """Pixels ``(N, 2)`` and optical depths ``(N,)`` (m) of world points ``(N, 3)``."""
-        pc = self._world_to_cam.apply(np.asarray(points_world, dtype=float).reshape(-1, 3))
-        z = pc[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = self.intrinsics.fx * pc[:, 0] / z + self.intrinsics.cx
-            v = self.intrinsics.fy * pc[:, 1] / z + self.intrinsics.cy
-        return np.stack([u, v], axis=1), z
-
-    def to_camera(self, points_world) -> np.ndarray:
-        """World points ``(N, 3)`` in the optical frame (m)."""
-        return self._world_to_cam.apply(np.asarray(points_world, dtype=float).reshape(-1, 3))
-
-    @staticmethod
-    def _box(mask: np.ndarray, u0: int = 0, v0: int = 0):
-        ys, xs = np.nonzero(mask)
-        if xs.size == 0:
-            return None
-        return (float(xs.min() + u0 - 0.5), float(ys.min() + v0 - 0.5), float(xs.max() + u0 + 0.5), float(ys.max() + v0 + 0.5))
-
-    def image_truth(self, client: int, body: int, render: Render) -> dict:
-        """Visible/full boxes, pixel counts and visible fraction of ``body`` in a raw render
-        (keyword arguments of :class:`sensors.ImageTruth`)."""
-        seg = render.seg
-        W, H = self.intrinsics.width, self.intrinsics.height
-        visible = seg == body
-        n_vis = int(visible.sum())
-        corners = _link_aabb_corners(client, body)
-        uv, zc = self.project(corners)
-        info = {"visible_box_xyxy": self._box(visible), "visible_pixels": n_vis}
-        if np.all(zc <= self.near):
-            info.update(box_xyxy=None, full_pixels=0, visible_fraction=0.0, in_view=False, occlusion="out_of_view")
-            return info
-        if np.any(zc <= self.near):  # straddles the camera plane: use the whole image
-            u0, v0, u1, v1 = 0, 0, W, H
-        else:
-            u0 = int(max(0, math.floor(uv[:, 0].min() - 1)))
-            v0 = int(max(0, math.floor(uv[:, 1].min() - 1)))
-            u1 = int(min(W, math.ceil(uv[:, 0].max() + 2)))
-            v1 = int(min(H, math.ceil(uv[:, 1].max() + 2)))
-        if u1 <= u0 or v1 <= v0:
-            info.update(box_xyxy=None, full_pixels=0, visible_fraction=0.0, in_view=False, occlusion="out_of_view")
-            return info
-        win = seg[v0:v1, u0:u1]
-        z_far = np.float32(zc.max())
-        # bodies seen in the window, nearer there than the body's far side, may hide part of it
-        near = win[(render.z[v0:v1, u0:u1] < z_far) & (win >= 0) & (win != body)]
-        hiders = [int(i) for i in np.unique(near) if int(i) not in self._background]
-        if not hiders:
-            full_mask, fu0, fv0 = visible, 0, 0
-        else:
-            saved = [(i, p.getBasePositionAndOrientation(i, physicsClientId=client)) for i in hiders]
-            try:
-                for i, _ in saved:
-                    p.resetBasePositionAndOrientation(i, _FAR_AWAY, (0, 0, 0, 1), physicsClientId=client)
-                sub = CameraIntrinsics(u1 - u0, v1 - v0, self.intrinsics.fx, self.intrinsics.fy,
-                                       self.intrinsics.cx - u0, self.intrinsics.cy - v0)
-                r = self.render(client, sub, color=False)
-            finally:
-                for i, (pos, orn) in saved:
-                    p.resetBasePositionAndOrientation(i, pos, orn, physicsClientId=client)
-            full_mask, fu0, fv0 = (r.seg == body), u0, v0
-        n_full = int(full_mask.sum())
-        n_full = max(n_full, n_vis)
-        frac = (n_vis / n_full) if n_full else 0.0
-        info.update(
-            box_xyxy=self._box(full_mask, fu0, fv0) if n_full else None,
-            full_pixels=n_full,
-            visible_fraction=frac,
-            in_view=bool(n_full),
-            occlusion=occlusion_level(frac) if n_full else "out_of_view",
-        )
-        return info
-
-    def ground_truth(self, client: int, t: float, object_id: str, body: int, render: Render, cls: str = "person",
-                     velocity_mps=None, heading_rad: float | None = None) -> GroundTruth:
-        """A :class:`GroundTruth` for ``body`` with the image truth of this camera in ``image``."""
-        pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=client)
-        lo, hi = _body_aabb(client, body)
-        centre = np.array([pos[0], pos[1], 0.5 * (lo[2] + hi[2])])
-        xyz_c = self.to_camera(centre)[0]
-        # ground-contact centre: the base's x, y and the lowest point (a person's base is on
-        # the floor already; a box occluder's base is its centre)
-        pos_np = np.array([pos[0], pos[1], min(float(pos[2]), float(lo[2]))])
-        if velocity_mps is None:
-            prev = self._last.get(object_id)
-            velocity_mps = (pos_np - prev[1]) / (t - prev[0]) if prev is not None and t > prev[0] else np.zeros(3)
-        self._last[object_id] = (float(t), pos_np)
-        if heading_rad is None:
-            heading_rad = float(p.getEulerFromQuaternion(orn)[2])
-        image = ImageTruth(camera=self.name, **self.image_truth(client, body, render),
-                           xz_m=(float(xyz_c[0]), float(xyz_c[2])), camera_xyz_m=tuple(float(v) for v in xyz_c))
-        rig_xyz = self.rig_pose.inverse().apply(pos_np)
-        return GroundTruth(
-            t=float(t), object_id=object_id, cls=cls, position_m=tuple(float(v) for v in pos_np),
-            heading_rad=float(heading_rad), velocity_mps=tuple(float(v) for v in np.asarray(velocity_mps, dtype=float)),
-            size_m=tuple(float(v) for v in (hi - lo)), position_rig_m=tuple(float(v) for v in rig_xyz),
-            bbox_min_m=tuple(float(v) for v in lo), bbox_max_m=tuple(float(v) for v in hi), image=image,
-        )
-
-
-def _link_aabb_corners(client: int, body: int) -> np.ndarray:
-    boxes = [p.getAABB(body, -1, physicsClientId=client)]
-    boxes += [p.getAABB(body, i, physicsClientId=client) for i in range(p.getNumJoints(body, physicsClientId=client))]
-    arr = np.asarray(boxes, dtype=float)  # (L, 2, 3)
-    sel = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])  # (8, 3)
-    corners = arr[:, sel, [0, 1, 2]]  # (L, 8, 3)
-    return corners.reshape(-1, 3)
-
-
-def _body_aabb(client: int, body: int) -> tuple[np.ndarray, np.ndarray]:
-    c = _link_aabb_corners(client, body)
-    return c.min(axis=0), c.max(axis=0)
-

@@ -19,15 +19,14 @@ frame's ``t``, with the camera's :class:`sensors.ImageTruth` in ``image`` (see
 :mod:`sim.indoor.kinect`), ``target = True`` on the target and ``frame`` = k.
 
 Determinism: frame ``k``'s noise comes from
-``numpy.random.default_rng(SeedSequence([seed, k]))``, so the output is the
-same bit for bit whatever the number of worker processes.
+``numpy.random.default_rng(SeedSequence([seed, k]))`` (:mod:`sim.indoor.frames`),
+so the output is the same bit for bit whatever the number of worker processes.
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
-import json
 from typing import Iterator
 
 import numpy as np
@@ -36,6 +35,7 @@ from sensors.errors import InputError
 from sensors.records import GroundTruth, RGBDFrame
 from sensors.rig import CameraSpec, Rig
 from sim.indoor.config import IndoorScenario
+from sim.indoor.frames import cached_renderer, frame_rng, frame_times, job_key, select_frames  # noqa: F401
 
 TARGET_ID = "target"
 
@@ -61,16 +61,6 @@ def rgbd_camera(rig: Rig, name: str | None = None) -> CameraSpec:
         if c.kind == "rgbd" and (name is None or c.name == name):
             return c
     raise InputError(rig.name, "camera", f"no rgbd camera{' ' + repr(name) if name else ''} in the rig")
-
-
-def frame_times(duration_s: float, fps: float) -> np.ndarray:
-    """Frame times (s): ``k / fps`` for every ``k`` with ``k / fps < duration_s``."""
-    n = int(np.ceil(duration_s * fps - 1e-9))
-    return np.arange(n) / fps
-
-
-def frame_rng(seed: int, index: int) -> np.random.Generator:
-    return np.random.default_rng(np.random.SeedSequence([int(seed), int(index)]))
 
 
 class RGBDRenderer:
@@ -122,32 +112,15 @@ class RGBDRenderer:
 
 
 # --- worker-process entry points (module level, so they can be pickled) -----------------------------
-_WORKER_RENDERER: dict = {}
-"""In a worker process: the one renderer it keeps between chunks of the same job."""
-
-
 @contextlib.contextmanager
 def renderer_for(scenario, rig, camera, camera_params, items, cache: bool) -> Iterator[RGBDRenderer]:
     """A renderer planned for the ``(index, t)`` frames ``items``: a fresh one, closed on exit
     (``cache=False``), or the worker process's cached one, rebuilt only when the job changes
     (building the PyBullet scene costs more than rendering a chunk of frames)."""
     args = (scenario, rig, camera, camera_params)
-    if not cache:
-        r = RGBDRenderer(*args)
-    else:
-        key = (scenario.model_dump_json(), rig.model_dump_json(), camera,
-               json.dumps(camera_params, sort_keys=True, default=str))
-        if _WORKER_RENDERER.get("key") != key:
-            if "r" in _WORKER_RENDERER:
-                _WORKER_RENDERER["r"].close()
-            _WORKER_RENDERER.update(key=key, r=RGBDRenderer(*args))
-        r = _WORKER_RENDERER["r"]
-    try:
-        r.plan([t for _, t in items])
+    with cached_renderer(RGBDRenderer, args, job_key(RGBDRenderer, scenario, rig, camera, camera_params),
+                         items, cache) as r:
         yield r
-    finally:
-        if not cache:
-            r.close()
 
 
 def render_chunk(scenario, rig, camera, camera_params, seed, items, cache=False):
@@ -176,11 +149,4 @@ def plan_frames(scenario: IndoorScenario, rig: Rig, camera, camera_params, frame
     (an int) or the listed indices, at the camera's ``fps``."""
     spec = rgbd_camera(rig, camera)
     fps = float({**spec.params, **camera_params}.get("fps", 30.0))
-    times = frame_times(scenario.scenario.duration_s, fps)
-    if frames is None:
-        idx = range(len(times))
-    elif isinstance(frames, int):
-        idx = range(min(frames, len(times)))
-    else:
-        idx = [int(i) for i in frames if 0 <= int(i) < len(times)]
-    return [(i, float(times[i])) for i in idx]
+    return select_frames(frame_times(scenario.scenario.duration_s, fps), frames)

@@ -18,7 +18,13 @@ order:
   none to some ticks.
 
 Before every sample the scene is posed (people moved kinematically) at that
-sample's time. Times are computed as ``k / rate`` and ``j * P`` (never
+sample's time. A scenario with a ``[platform]`` moves the rig too
+(:class:`sim.indoor.platform.RigMotion`): before every sample the IR rays and
+every extra sensor that has ``set_rig_pose`` are placed at the rig's pose of
+that time, each tick's ground truth gives ``position_rig_m`` in that pose's
+rig frame, and one more record per tick is the platform's own
+(``object_id = "platform"``, after the people's). Without a platform nothing of
+this runs: the rays are the static rig's, computed once. Times are computed as ``k / rate`` and ``j * P`` (never
 accumulated), so they do not drift.
 
 Randomness: ``reset(seed=...)`` makes one ``numpy.random.Generator``
@@ -39,8 +45,9 @@ from sensors.rig import Rig
 from sensors.source import SourceBase
 from sim._pybullet import p
 from sim.indoor.config import IndoorScenario
-from sim.indoor.scene import Scene
 from sim.indoor.ir import SharpIRArray
+from sim.indoor.platform import RigMotion, check_platform
+from sim.indoor.scene import Scene
 
 
 @runtime_checkable
@@ -68,6 +75,8 @@ class IndoorSimulation(SourceBase):
     def __init__(self, scenario: IndoorScenario, rig: Rig, extra_sensors: Sequence[SimSensor] = ()):
         self.scenario = scenario
         self.rig = rig
+        check_platform(scenario, rig, scenario.scenario.name)
+        self.motion: RigMotion | None = None
         self.client = p.connect(p.DIRECT)
         try:
             self.scene = Scene(scenario, self.client)
@@ -97,7 +106,10 @@ class IndoorSimulation(SourceBase):
     def reset(self, *, seed: int | None = None) -> Rig:
         """Start again at t = 0 with a fresh generator; returns the rig."""
         self._check_open()
-        self._rng = np.random.default_rng(self.scenario.scenario.seed if seed is None else seed)
+        seed = self.scenario.scenario.seed if seed is None else seed
+        self._rng = np.random.default_rng(seed)
+        if self.scenario.platform is not None:
+            self.motion = RigMotion(self.rig, self.scenario.platform, int(seed))
         self._tick = 0
         self._next_sample = [0] * len(self.extra_sensors)
         self.time_s = 0.0
@@ -114,8 +126,9 @@ class IndoorSimulation(SourceBase):
         t = k / self.rate_hz
         t_end = (k + 1) / self.rate_hz
         states = self.scene.pose_at(t)
+        rig_pose = self._place_rig(t, self.ir)
         records: list[Record] = list(self.ir.sample(self.client, t, self._rng))
-        records += self._truth(t, states)
+        records += self._truth(t, states, rig_pose)
         # extra sensors due in [t, t_end), in time order (ties: the order they were given)
         due: list[tuple[float, int]] = []
         for i, s in enumerate(self.extra_sensors):
@@ -133,14 +146,24 @@ class IndoorSimulation(SourceBase):
             if ts != posed_at:
                 self.scene.pose_at(ts)
                 posed_at = ts
+            if hasattr(self.extra_sensors[i], "set_rig_pose"):
+                self._place_rig(ts, self.extra_sensors[i])
             records += self.extra_sensors[i].sample(self.client, ts, self._rng)
         self._tick += 1
         self.time_s = t
         return records
 
-    def _truth(self, t: float, states) -> list[GroundTruth]:
+    def _place_rig(self, t: float, sensor):
+        """On a moving platform: put ``sensor`` at the rig's pose of time ``t`` and return that pose."""
+        if self.motion is None:
+            return None
+        pose = self.motion.rig_pose(t)
+        sensor.set_rig_pose(pose)
+        return pose
+
+    def _truth(self, t: float, states, rig_pose=None) -> list[GroundTruth]:
         out = []
-        m = self._rig_inv_m
+        m = self._rig_inv_m if rig_pose is None else rig_pose.inverse().matrix.tolist()
         for h, (pos, vel, heading, dist) in zip(self.scene.humans, states):
             lo, hi = h.aabb_tuple()
             x, y = float(pos[0]), float(pos[1])
@@ -162,6 +185,8 @@ class IndoorSimulation(SourceBase):
                 ir_share=ir_share,
                 distance_walked_m=round(float(dist), 6),
             ))
+        if rig_pose is not None:
+            out.append(self.motion.truth(t, rig_pose))
         return out
 
     # --- lifetime ---------------------------------------------------------

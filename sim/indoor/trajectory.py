@@ -34,6 +34,14 @@ Conventions of the individual kinds:
 * ``sudden_turn`` -- walks along ``heading_deg``; after ``turn_after_s`` of
   walking turns instantly by ``turn_deg`` (counter-clockwise positive) and
   walks on at the same speed.
+* ``random_walk`` -- erratic motion (:func:`random_walk_knots`): legs of
+  random duration (uniform in ``leg_s``) at random speeds (uniform in
+  ``speed_mps``), the heading changing by a uniform random angle in
+  +-``max_turn_deg`` at the start of every leg but the first; a leg that
+  would leave ``bounds_m`` is drawn again (up to
+  :data:`RANDOM_WALK_TRIES` times), then aimed at the bounds' centre and
+  cut at the boundary. The walk draws from ``default_rng(seed)`` only, so a
+  file always gives the same walk; it stands still after ``duration_s``.
 
 Velocities are those of the right-hand piece at a breakpoint (the velocity
 "from now on").
@@ -217,6 +225,60 @@ def _straight(start, heading, speed, t0, duration=None) -> PiecewiseLinearPath:
     return PiecewiseLinearPath([t0, t0 + duration], [start, start + speed * duration * u], (0.0, 0.0), heading)
 
 
+RANDOM_WALK_TRIES = 20
+"""How many random turns a random walk tries for a leg that stays inside its bounds before it aims home."""
+
+
+def random_walk_knots(traj: "config.RandomWalk") -> tuple[np.ndarray, np.ndarray]:
+    """``(times (K,) s, points (K, 2) m)`` of a random walk's knots (see the module docstring)."""
+    rng = np.random.default_rng(int(traj.seed) & 0xFFFFFFFFFFFFFFFF)
+    t = float(traj.start_time_s)
+    t_end = t + float(traj.duration_s)
+    pos = np.asarray(traj.start_m, dtype=float)
+    heading = math.radians(traj.heading_deg)
+    times, points = [t], [pos]
+    max_turn = math.radians(traj.max_turn_deg)
+    first = True
+    while t < t_end - 1e-9:
+        leg = min(float(rng.uniform(*traj.leg_s)), t_end - t)
+        speed = float(rng.uniform(*traj.speed_mps))
+        for _ in range(RANDOM_WALK_TRIES):
+            h = heading if first else heading + float(rng.uniform(-max_turn, max_turn))
+            end = pos + speed * leg * _unit(h)
+            if traj.bounds_m is None or _inside(end, traj.bounds_m):
+                break
+            first = False
+        else:
+            (x0, x1), (y0, y1) = traj.bounds_m
+            h = math.atan2((y0 + y1) / 2 - pos[1], (x0 + x1) / 2 - pos[0])
+            end = _clip_to_box(pos, _unit(h), speed * leg, traj.bounds_m)
+            leg = float(np.linalg.norm(end - pos)) / speed if speed > 0 else leg
+        first = False
+        heading = h
+        t += max(leg, 1e-6)
+        pos = end
+        times.append(t)
+        points.append(end)
+    return np.asarray(times), np.asarray(points)
+
+
+def _inside(point, bounds) -> bool:
+    (x0, x1), (y0, y1) = bounds
+    return bool(x0 <= point[0] <= x1 and y0 <= point[1] <= y1)
+
+
+def _clip_to_box(start, direction, length, bounds) -> np.ndarray:
+    """The point ``length`` m from ``start`` along unit ``direction``, or where it first meets the box edge."""
+    (x0, x1), (y0, y1) = bounds
+    s = length
+    for k, (lo, hi) in enumerate(((x0, x1), (y0, y1))):
+        if direction[k] > 1e-12:
+            s = min(s, (hi - start[k]) / direction[k])
+        elif direction[k] < -1e-12:
+            s = min(s, (lo - start[k]) / direction[k])
+    return start + max(s, 0.0) * direction
+
+
 def compile_trajectory(traj: "config.Trajectory") -> PathFunction:
     """The :class:`PathFunction` of a scenario trajectory (any kind of :mod:`sim.indoor.config`)."""
     t0 = float(traj.start_time_s)
@@ -238,6 +300,9 @@ def compile_trajectory(traj: "config.Trajectory") -> PathFunction:
         return StopAndGoPath(traj.start_m, math.radians(traj.heading_deg), traj.speed_mps, traj.walk_s, traj.stop_s, t0)
     if isinstance(traj, config.ZigZag):
         return ZigZagPath(traj.start_m, math.radians(traj.heading_deg), traj.speed_mps, traj.amplitude_m, traj.wavelength_m, t0)
+    if isinstance(traj, config.RandomWalk):
+        times, points = random_walk_knots(traj)
+        return PiecewiseLinearPath(times, points, (0.0, 0.0), math.radians(traj.heading_deg))
     if isinstance(traj, config.Waypoints):
         pts = [np.asarray(p, dtype=float) for p in traj.points_m]
         n = len(pts)

@@ -85,10 +85,12 @@ def test_manifest_records_the_simulator_source_and_caches_check_it(tmp_path, rep
     assert not _manifest_matches(fake, "x", 1)
 
 
-def test_an_indoor_rgb_camera_is_reported_not_silently_dropped(tmp_path, repo, capsys):
+def test_an_indoor_rgb_camera_is_rendered_with_the_ir(tmp_path, repo, capsys):
     scn = tmp_path / "s25.toml"
-    scn.write_text('[scenario]\nname = "s25"\nduration_s = 0.5\nrig = "%s"\n[room]\nx_min_m = -3.0\n'
+    scn.write_text('[scenario]\nname = "s25"\nduration_s = 0.2\nrig = "%s"\n[room]\nx_min_m = -3.0\n'
                    'x_max_m = 3.0\ny_max_m = 5.0\n' % (repo / "scenarios/rigs/sec2_5.toml").as_posix())
     status, out, err = run_cli(["generate", scn, "--out", tmp_path / "ds", "--quiet"], capsys)
-    assert status == 0 and "warning" in err and "'c920'" in err and "not simulated" in err
-    assert Dataset(tmp_path / "ds").ir_readings()
+    assert status == 0 and "warning" not in err
+    ds = Dataset(tmp_path / "ds")
+    assert ds.ir_readings() and ds.camera_sensors() == ["c920"]
+    assert [f.image.shape for f in ds.camera_frames("c920")] == [(480, 640, 3)] * 6

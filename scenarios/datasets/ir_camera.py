@@ -1,0 +1,161 @@
+"""Colour-camera scenario files (``scenarios/ir_camera/``, section 2.5) -> dataset directories.
+
+:func:`generate_ir_camera_dataset` writes, atomically, a dataset that
+``sensors.Dataset`` reads:
+
+* ``camera/<camera>/`` -- ``index.csv`` + 8-bit PNG colour frames at the
+  camera's ``fps`` (:class:`sensors.formats.camera.CameraStreamWriter`), no
+  ``detections.csv``; the manifest's ``streams.camera.<camera>`` holds the
+  intrinsics and the extrinsics (optical -> rig), ``fps`` and ``target``;
+* ``ir.csv`` -- the rig's IR readings (10 Hz, rig frame -- the moving rig's on
+  a platform), simulated in a separate pass with the same seed up to the
+  last frame written (empty when the rig has no IR sensor);
+* ``groundtruth.csv`` -- at every frame time one record per person and
+  occluder with the camera's image truth, and the platform's
+  (:mod:`sim.indoor.rgb`).
+
+Frames are rendered in chunks by :func:`scenarios.parallel.parallel_map`; every
+frame draws from its own seed, so the files are byte-identical for any number
+of workers. :func:`target_coverage` checks a scenario without rendering: at
+how many frame times the target stands in front of the camera, inside the
+image, and within the IR sensors' range.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from scenarios import DATA_DIR
+from scenarios.datasets.loader import LoadedScenario, load_scenario
+from scenarios.datasets.rgbd import _chunks
+from scenarios.parallel import parallel_map
+from sensors.errors import InputError
+from sensors.records import GroundTruth
+from sensors.rig import Rig
+from sim.indoor.color_camera import DEFAULT_PARAMS
+from sim.indoor.config import IndoorScenario
+from sim.indoor.rgb import TARGET_ID, check_rgb_scenario, plan_frames, rgb_camera, write_chunk
+
+IR_CAMERA_DIR = DATA_DIR / "ir_camera"
+
+
+def load_ir_camera_scenario(scenario) -> tuple[IndoorScenario, Rig, str, str]:
+    """``(scenario, rig, source text, where)`` from a path, a name in ``scenarios/ir_camera``,
+    a :class:`LoadedScenario` or an :class:`IndoorScenario` with an inline rig."""
+    if isinstance(scenario, (str, Path)):
+        path = Path(scenario)
+        if not path.exists() and path.suffix != ".toml" and (IR_CAMERA_DIR / f"{path.name}.toml").exists():
+            path = IR_CAMERA_DIR / f"{path.name}.toml"
+        scenario = load_scenario(path)
+    if isinstance(scenario, LoadedScenario):
+        sc, rig, text, where = scenario.scenario, scenario.rig, scenario.text, str(scenario.path)
+    elif isinstance(scenario, IndoorScenario):
+        if scenario.rig is None:
+            raise InputError(scenario.scenario.name, "rig", "an in-memory scenario needs an inline [rig]")
+        sc, rig, text, where = scenario, scenario.rig, "", scenario.scenario.name
+    else:
+        raise TypeError(f"not a scenario: {type(scenario).__name__}")
+    check_rgb_scenario(sc, rig, where)
+    return sc, rig, text, where
+
+
+def generate_ir_camera_dataset(scenario, out_dir: str | Path, seed: int | None = None, progress: bool = True, *,
+                               workers: int = 1, frames: int | Sequence[int] | None = None,
+                               camera: str | None = None, overwrite: bool = False, **camera_params) -> Path:
+    """Write a colour-camera scenario as a dataset in ``out_dir`` (atomic; see the module docstring).
+
+    ``seed`` defaults to the scenario's; ``frames`` all (default), the first N or listed indices;
+    ``camera_params`` override the camera's ``params`` (e.g. ``noise=False``)."""
+    from datetime import datetime, timezone
+
+    from sensors.atomic import atomic_dir
+    from sensors.formats.camera import CameraStreamWriter
+    from sensors.formats.dataset import DatasetContents, write_dataset_files
+    from sim import source_fingerprint
+
+    sc, rig, text, _ = load_ir_camera_scenario(scenario)
+    seed = sc.scenario.seed if seed is None else int(seed)
+    spec = rgb_camera(rig, camera)
+    items = plan_frames(sc, rig, camera, camera_params, frames)
+    out_dir = Path(out_dir)
+    with atomic_dir(out_dir, overwrite=overwrite) as tmp:
+        chunks = [(sc, rig, camera, camera_params, seed, ch, tmp, spec.name, workers > 1)
+                  for ch in _chunks(items, workers)]
+        results = parallel_map(write_chunk, chunks, workers=workers, progress=progress, unit="frame",
+                               weights=[len(c[5]) for c in chunks], desc=f"generate {sc.scenario.name}")
+        w = CameraStreamWriter(tmp, spec.name)
+        truth: list[GroundTruth] = []
+        for rows, intr, extr in results:
+            for i, t, tr in rows:
+                w.add(i, t, intr, extr)
+                truth.extend(tr)
+        truth.sort(key=lambda g: (g.t, g.object_id))
+        entry = {**w.finish(), "target": TARGET_ID, "fps": float({**DEFAULT_PARAMS, **spec.params, **camera_params}["fps"])}
+        ir = []
+        if rig.ir_sensor:
+            from sim.indoor.simulation import run_scenario
+
+            t_last = max((t for _, t in items), default=0.0)
+            ir = [r for r in run_scenario(sc, rig, seed)[0] if r.t <= t_last + 1e-9]
+        contents = DatasetContents(
+            rig=rig, seed=seed, scenario_text=text, scenario=sc.model_dump(mode="json"), truth=truth, ir=ir,
+            created_utc=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+            camera_streams={spec.name: {**entry, "camera_params": dict(camera_params)}},
+            generator={"sim_source_sha256": source_fingerprint()},
+        )
+        write_dataset_files(tmp, contents)
+    return out_dir
+
+
+@dataclass(frozen=True)
+class Coverage:
+    """How much of a scenario the target spends where the trackers can see it (counts of frames)."""
+
+    frames: int
+    in_view: int
+    """The target's torso centre is in front of the camera and projects inside the image."""
+    in_ir_range: int
+    """The target is ahead of the rig at a horizontal distance within the IR sensors' range."""
+    both: int
+
+    @property
+    def fraction(self) -> float:
+        """Share of frames with the target both in view and in IR range."""
+        return self.both / self.frames if self.frames else 0.0
+
+
+def target_coverage(scenario, target: str = TARGET_ID) -> Coverage:
+    """Count the frames at which ``target`` is in the camera's view and in the IR range (no rendering:
+    the torso centre at 0.65 of the person's height, projected with the camera's pinhole at the rig's pose
+    of that frame; occlusion is not considered)."""
+    from sim.indoor.platform import RigMotion
+    from sim.indoor.trajectory import compile_trajectory
+
+    sc, rig, _, where = load_ir_camera_scenario(scenario)
+    person = next((q for q in sc.person if q.id == target), None)
+    if person is None:
+        raise InputError(where, "person", f"no person with id {target!r}")
+    spec = rgb_camera(rig)
+    times = [t for _, t in plan_frames(sc, rig, None, {}, None)]
+    xy = compile_trajectory(person.trajectory).position(np.asarray(times))
+    motion = RigMotion(rig, sc.platform, sc.scenario.seed)
+    k, cam = spec.intrinsics, spec.extrinsics
+    lo, hi = rig.ir_model.min_range_m, rig.ir_model.max_range_m
+    n_view = n_range = n_both = 0
+    for t, (x, y) in zip(times, xy):
+        pose = motion.rig_pose(t)
+        rig_pt = pose.inverse().apply([x, y, 0.65 * person.height_m])
+        c = cam.inverse().apply(rig_pt)
+        view = c[2] > 0.1 and -0.5 <= k.fx * c[0] / c[2] + k.cx <= k.width - 0.5 \
+            and -0.5 <= k.fy * c[1] / c[2] + k.cy <= k.height - 0.5
+        dist = math.hypot(rig_pt[0], rig_pt[1])
+        in_range = rig_pt[1] > 0 and lo <= dist <= hi
+        n_view += bool(view)
+        n_range += bool(in_range)
+        n_both += bool(view and in_range)
+    return Coverage(len(times), n_view, n_range, n_both)
