@@ -8,8 +8,9 @@ the platform moves. The model perturbs the platform's pose by four channels
 ``offset_c(t) = a_c * s(t) * u_c(t)``
 
 * ``u_c(t)`` is a band-limited random signal of unit RMS: the sum of
-  ``components`` sinusoids with frequencies drawn uniformly from ``band_hz``
-  (Hz) and phases uniformly from [0, 2 pi), each of amplitude
+  ``components`` sinusoids with frequencies drawn uniformly, one in each of
+  ``components`` equal sub-bands of ``band_hz`` (Hz), and phases uniformly
+  from [0, 2 pi), each of amplitude
   ``sqrt(2 / components)``; so ``|u_c(t)| <= sqrt(2 * components)`` always.
   It is a closed-form function of time: any sensor sampling at time ``t``
   (the IR array at 10 Hz, the camera at 30 Hz, a worker process rendering
@@ -80,7 +81,8 @@ class JitterModel:
         rng = np.random.default_rng(np.random.SeedSequence([int(seed) & 0xFFFFFFFF, JITTER_STREAM]))
         k = params.components
         lo, hi = params.band_hz
-        self.freq_hz = rng.uniform(lo, hi, size=(4, k))
+        # one frequency in each of k equal sub-bands: an even spectrum whatever the draw
+        self.freq_hz = lo + (np.arange(k) + rng.uniform(0.0, 1.0, size=(4, k))) * ((hi - lo) / k)
         self.phase = rng.uniform(0.0, 2.0 * np.pi, size=(4, k))
         self.weight = math.sqrt(2.0 / k)
         self.amplitudes = params.amplitudes

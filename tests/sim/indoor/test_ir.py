@@ -114,3 +114,25 @@ def test_readings_are_stamped_by_the_multiplexed_adc():
     rig = Rig(ir_sensor=[dict(name=f"s{i}", position_m=(0.2 * i, 0.0, 0.5)) for i in range(4)])
     irs, _ = run_scenario(scenario(duration=0.2), rig, seed=0)
     np.testing.assert_allclose([r.t for r in irs], [0.0, 0.001, 0.002, 0.003, 0.1, 0.101, 0.102, 0.103])
+
+
+def test_set_rig_pose_moves_and_turns_every_ray():
+    from sensors.records import Pose
+    from sim._pybullet import p
+    from sim.indoor.ir import SharpIRArray
+
+    rig = sec23_rig()
+    client = p.connect(p.DIRECT)
+    try:
+        arr = SharpIRArray(rig, client)
+        static = (arr.origins.copy(), arr.directions.copy(), arr.axial.copy(), arr._to_arr.copy())
+        arr.set_rig_pose(rig.pose)                       # the static pose again: the very same rays
+        for a, b in zip(static, (arr.origins, arr.directions, arr.axial, arr._to_arr)):
+            assert np.array_equal(a, b)
+        moved = Pose.from_yaw((1.0, 2.0, 0.0), math.radians(90))
+        arr.set_rig_pose(moved)
+        np.testing.assert_allclose(arr.origins, moved.apply(static[0]), atol=1e-12)
+        np.testing.assert_allclose(arr.axes, [[-1.0, 0.0, 0.0]] * 3, atol=1e-12)   # beams now along world -x
+        np.testing.assert_allclose(arr.axial, static[2], atol=1e-12)                # a rotation keeps the axial share
+    finally:
+        p.disconnect(physicsClientId=client)

@@ -148,3 +148,25 @@ def test_velocity_distance_and_shapes_are_consistent(spec):
     assert f.position(grid).shape == (3, 4, 2)
     assert f.heading(grid).shape == (3, 4)
     np.testing.assert_allclose(f.position(grid)[1, 2], f.position(grid[1, 2]))
+
+
+def test_random_walk_is_seeded_erratic_and_stays_in_its_bounds():
+    def walk(seed, **kw):
+        return config.RandomWalk(kind="random_walk", start_m=(0.0, 3.0), bounds_m=((-1.0, 1.0), (2.0, 4.5)),
+                                 speed_mps=(0.3, 1.0), leg_s=(0.5, 1.5), duration_s=20.0, seed=seed, **kw)
+
+    t = np.arange(0.0, 25.0, 0.05)
+    a, b, c = (compile_trajectory(walk(s)) for s in (1, 1, 2))
+    pa = a.position(t)
+    assert np.array_equal(pa, b.position(t)) and not np.array_equal(pa, c.position(t))
+    assert (pa[:, 0] >= -1.0 - 1e-9).all() and (pa[:, 0] <= 1.0 + 1e-9).all()
+    assert (pa[:, 1] >= 2.0 - 1e-9).all() and (pa[:, 1] <= 4.5 + 1e-9).all()
+    speed = a.speed(t[t < 20.0])
+    assert speed.max() <= 1.0 + 1e-9 and (speed[speed > 0] >= 0.3 - 1e-9).mean() > 0.9
+    turns = np.abs(np.diff(np.unwrap(a.heading(t[t < 20.0]))))
+    assert (turns > np.radians(20)).sum() >= 8                # many sudden changes of heading
+    assert (a.speed(np.array([20.5, 24.0])) == 0).all()       # stands after duration_s
+    with pytest.raises(Exception):
+        config.RandomWalk(kind="random_walk", start_m=(5.0, 3.0), bounds_m=((-1.0, 1.0), (2.0, 4.5)))
+    with pytest.raises(Exception):
+        config.RandomWalk(kind="random_walk", start_m=(0.0, 3.0), speed_mps=(1.0, 0.5))
