@@ -36,7 +36,7 @@ from typing import Callable, Iterable, Sequence, TypeVar
 T = TypeVar("T")
 R = TypeVar("R")
 
-PRELOAD = ("numpy", "scipy.signal", "sensors", "sim.indoor.rgbd", "sim.indoor.simulation")
+PRELOAD = ("numpy", "scipy.signal", "sensors", "sim.indoor.rgbd", "sim.indoor.rgb", "sim.indoor.simulation")
 """Modules the forkserver (the multi-threaded case) imports once, before it forks any worker."""
 
 

@@ -10,8 +10,8 @@
 * ``ir.csv`` -- the rig's IR readings (10 Hz, rig frame -- the moving rig's on
   a platform), simulated in a separate pass with the same seed up to the
   last frame written (empty when the rig has no IR sensor);
-* ``groundtruth.csv`` -- at every frame time one record per person and
-  occluder with the camera's image truth, and the platform's
+* ``groundtruth.csv`` -- at every frame time one record per person with the
+  camera's image truth, and the platform's
   (:mod:`sim.indoor.rgb`).
 
 Frames are rendered in chunks by :func:`scenarios.parallel.parallel_map`; every
@@ -32,7 +32,7 @@ import numpy as np
 
 from scenarios import DATA_DIR
 from scenarios.datasets.loader import LoadedScenario, load_scenario
-from scenarios.datasets.rgbd import _chunks
+from scenarios.datasets.rgbd import frame_chunks
 from scenarios.parallel import parallel_map
 from sensors.errors import InputError
 from sensors.records import GroundTruth
@@ -85,7 +85,7 @@ def generate_ir_camera_dataset(scenario, out_dir: str | Path, seed: int | None =
     out_dir = Path(out_dir)
     with atomic_dir(out_dir, overwrite=overwrite) as tmp:
         chunks = [(sc, rig, camera, camera_params, seed, ch, tmp, spec.name, workers > 1)
-                  for ch in _chunks(items, workers)]
+                  for ch in frame_chunks(items, workers)]
         results = parallel_map(write_chunk, chunks, workers=workers, progress=progress, unit="frame",
                                weights=[len(c[5]) for c in chunks], desc=f"generate {sc.scenario.name}")
         w = CameraStreamWriter(tmp, spec.name)

@@ -65,7 +65,7 @@ def load_xz_scenario(scenario) -> tuple[IndoorScenario, Rig, str, str]:
     return sc, rig, text, where
 
 
-def _chunks(items, workers: int, size: int = 8):
+def frame_chunks(items, workers: int, size: int = 8):
     """Contiguous chunks of about ``size`` frames (a worker builds its scene once per chunk;
     in one process, chunks of 30 frames keep the progress bar moving for little cost)."""
     if workers <= 1:
@@ -94,7 +94,7 @@ def run_xz_scenario(
     sc, rig, _, _ = load_xz_scenario(scenario)
     seed = sc.scenario.seed if seed is None else int(seed)
     items = plan_frames(sc, rig, camera, camera_params, frames)
-    chunks = [(sc, rig, camera, camera_params, seed, ch, workers > 1) for ch in _chunks(items, workers)]
+    chunks = [(sc, rig, camera, camera_params, seed, ch, workers > 1) for ch in frame_chunks(items, workers)]
     results = parallel_map(render_chunk, chunks, workers=workers, progress=progress, unit="frame",
                            weights=[len(c[5]) for c in chunks], desc=f"render {sc.scenario.name}")
     rows = sorted((row for res in results for row in res), key=lambda r: r[0])
@@ -149,7 +149,7 @@ def generate_xz_dataset(
     items = plan_frames(sc, rig, camera, camera_params, frames)
     out_dir = Path(out_dir)
     with atomic_dir(out_dir, overwrite=overwrite) as tmp:
-        chunks = [(sc, rig, camera, camera_params, seed, ch, tmp, spec.name, workers > 1) for ch in _chunks(items, workers)]
+        chunks = [(sc, rig, camera, camera_params, seed, ch, tmp, spec.name, workers > 1) for ch in frame_chunks(items, workers)]
         results = parallel_map(write_chunk, chunks, workers=workers, progress=progress, unit="frame",
                                weights=[len(c[5]) for c in chunks], desc=f"generate {sc.scenario.name}")
         w = RGBDStreamWriter(tmp, spec.name)

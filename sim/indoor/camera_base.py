@@ -233,10 +233,13 @@ class RenderedCamera:
 
     @staticmethod
     def _box(mask: np.ndarray, u0: int = 0, v0: int = 0):
-        ys, xs = np.nonzero(mask)
-        if xs.size == 0:
+        # first and last occupied row and column (two boolean reductions; cheaper than np.nonzero)
+        rows, cols = mask.any(axis=1), mask.any(axis=0)
+        if not rows.any():
             return None
-        return (float(xs.min() + u0 - 0.5), float(ys.min() + v0 - 0.5), float(xs.max() + u0 + 0.5), float(ys.max() + v0 + 0.5))
+        y0, y1 = int(rows.argmax()), len(rows) - 1 - int(rows[::-1].argmax())
+        x0, x1 = int(cols.argmax()), len(cols) - 1 - int(cols[::-1].argmax())
+        return (float(x0 + u0 - 0.5), float(y0 + v0 - 0.5), float(x1 + u0 + 0.5), float(y1 + v0 + 0.5))
 
     def _window(self, uv: np.ndarray, zc: np.ndarray) -> tuple[int, int, int, int] | None:
         """The pixel window ``(u0, v0, u1, v1)`` that surely holds projected corners ``uv``

@@ -16,7 +16,8 @@ Frames are at ``t_k = k / fps`` (s) for ``t_k < duration_s``. Before frame ``k``
 the people are posed and the camera is placed at the rig's pose of ``t_k``
 (platform motion and its jitter, the same function of time the IR array
 uses). Ground truth per frame, at the frame's ``t``: one
-:class:`sensors.GroundTruth` per person and static occluder with the camera's
+:class:`sensors.GroundTruth` per person (static occluders hide people but get
+no record of their own) with the camera's
 :class:`sensors.ImageTruth` in ``image`` (full and visible box, visible
 fraction, occlusion; see :mod:`sim.indoor.camera_base`), ``position_m`` in the
 world, ``position_rig_m`` in the rig frame of that moment, ``target = True`` on
@@ -88,9 +89,8 @@ class ColorRenderer:
             p.disconnect(physicsClientId=self.client)
             raise
         self.motion = RigMotion(rig, scenario.platform, seed)
-        self.objects = [(h.id, h.body, "person", h) for h in self.scene.humans]
-        names = self.scene.body_names
-        self.objects += [(names[b], b, "occluder", None) for _, b in self.scene.occluders]
+        # ground truth for the people only: the furniture stands still (and may still hide them)
+        self.objects = [(h.id, h.body, h) for h in self.scene.humans]
 
     def plan(self, times) -> None:
         self.scene.plan(np.asarray(times, dtype=float))
@@ -110,13 +110,10 @@ class ColorRenderer:
         r = self.cam.render(self.client)
         frame = self.cam.frame(t, r, frame_rng(seed, index))
         truth = []
-        for oid, body, cls, human in self.objects:
-            if human is not None:
-                _, vel, hdg, _ = human.state
-                kw = {"velocity_mps": (float(vel[0]), float(vel[1]), 0.0), "heading_rad": hdg}
-            else:
-                kw = {"velocity_mps": (0.0, 0.0, 0.0)}
-            g = self.cam.ground_truth(self.client, t, oid, body, r, cls, **kw)
+        for oid, body, human in self.objects:
+            _, vel, hdg, _ = human.state
+            g = self.cam.ground_truth(self.client, t, oid, body, r, "person",
+                                      velocity_mps=(float(vel[0]), float(vel[1]), 0.0), heading_rad=hdg)
             truth.append(dataclasses.replace(g, target=oid == TARGET_ID, frame=int(index)))
         truth.append(self.motion.truth(t, rig_pose, frame=int(index)))
         return frame, truth

@@ -104,7 +104,7 @@ def test_generate_writes_the_contract_identically_for_any_worker_count(tmp_path,
     motion = RigMotion(rig, load_scenario(scn).scenario.platform, 5)
     for k, f in enumerate(frames):
         at = {g.object_id: g for g in truth if abs(g.t - f.t) < 1e-9}
-        assert set(at) == {"target", "other", "crate", "platform"}
+        assert set(at) == {"target", "other", "platform"}
         assert all(g.frame == k for g in at.values())
         tgt = at["target"]
         assert tgt.target is True and at["other"].target is False and tgt.cls == "person"
@@ -117,6 +117,22 @@ def test_generate_writes_the_contract_identically_for_any_worker_count(tmp_path,
         pose = motion.rig_pose(f.t)
         assert tgt.position_rig_m == pytest.approx(tuple(pose.inverse().apply(tgt.position_m)), abs=1e-9)
         assert tgt.position_rig_m[1] == pytest.approx(3.0 + 0.5 * f.t - 0.8 * f.t, abs=0.02)
+
+
+def test_the_ir_and_the_camera_share_the_platform_pose_and_its_jitter(tmp_path, repo):
+    from sim.indoor.simulation import run_scenario
+
+    scn = write(tmp_path, repo)
+    generate_ir_camera_dataset(scn, tmp_path / "ds", progress=False, frames=[0, 3, 6])
+    cam = {round(g.t, 6): g for g in Dataset(tmp_path / "ds").ground_truth() if g.object_id == "platform"}
+    ls = load_scenario(scn)
+    _, truth = run_scenario(ls.scenario, ls.rig, 5)
+    ir = {round(g.t, 6): g for g in truth if g.object_id == "platform"}
+    assert set(cam) == set(ir) == {0.0, 0.1, 0.2}
+    for t in cam:
+        a, b = cam[t], ir[t]
+        assert a.position_m == b.position_m and a.heading_rad == b.heading_rad and a.extra == b.extra
+    assert cam[0.2].extra["pitch_rad"] != 0.0                 # driving: it shakes
 
 
 def test_a_camera_only_rig_generates_without_ir(tmp_path, repo, capsys):
@@ -135,7 +151,7 @@ height = 120
     assert status == 0, err
     ds = Dataset(tmp_path / "ds")
     assert ds.ir_readings() == [] and len(list(ds.camera_frames())) == 9
-    assert {g.object_id for g in ds.ground_truth()} == {"target", "other", "crate", "platform"}
+    assert {g.object_id for g in ds.ground_truth()} == {"target", "other", "platform"}
 
 
 @pytest.mark.parametrize("change, field, expected", [
