@@ -1,7 +1,7 @@
 """Scenario data and the application that runs it.
 
-Data (files, not code): ``highway/``, ``ir/``, ``ir_array/``, ``xz/`` (TOML
-scenarios), ``rigs/`` (rig files), ``sweeps/`` (ablation files) and ``models/``
+Data (files, not code): ``highway/``, ``ir/``, ``ir_array/``, ``xz/``,
+``ir_camera/`` (TOML scenarios), ``rigs/`` (rig files), ``sweeps/`` (ablation files) and ``models/``
 (trained models the experiments and commands read; JSON/npz, never pickle).
 
 Application (code): ``datasets/`` (scenario files -> dataset directories),
