@@ -1,6 +1,6 @@
 """A Logitech C920-like colour camera rendered with PyBullet (section 2.5).
 
-640 x 480 pixels, about 70.4 x 43.3 deg field of view, 30 frames/s by default
+640 x 480 pixels, about 55.9 x 43.3 deg field of view (square pixels), 30 frames/s by default
 -- all taken from the :class:`sensors.CameraSpec` (``kind = "rgb"``) and its
 ``params``; no depth output. Rendering, the lighting schedule
 (``params.lighting``, :mod:`sim.physics.lighting`) and the per-frame image

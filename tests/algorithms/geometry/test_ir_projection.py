@@ -72,7 +72,7 @@ def test_rig_to_optical_inverts_the_extrinsics(yaw, pitch):
 
 
 def test_rig_point_straight_ahead_at_camera_height_projects_to_the_principal_point():
-    cam = CameraSpec(name="c920", position_m=(0.0, -0.5, 1.1515), hfov_deg=70.4, vfov_deg=43.3)
+    cam = CameraSpec(name="c920", position_m=(0.0, -0.5, 1.1515), hfov_deg=55.9, vfov_deg=43.3)
     intr = cam.intrinsics
     np.testing.assert_allclose(project_rig_points([0.0, 3.0, 1.1515], intr, cam.extrinsics), (intr.cx, intr.cy))
     u, v = project_rig_points([0.5, 3.0, 0.7315], intr, cam.extrinsics)   # right of and below the camera

@@ -21,7 +21,7 @@ W, H = 160, 120
 
 def spec(**params) -> CameraSpec:
     return CameraSpec(name="c920", kind="rgb", position_m=(0.0, -0.5, 1.1515), width=W, height=H,
-                      hfov_deg=70.4, vfov_deg=43.3, params=params)
+                      hfov_deg=55.9, vfov_deg=43.3, params=params)
 
 
 @pytest.fixture()

@@ -30,7 +30,7 @@ def make_rig(camera_behind_m: float = 0.5) -> Rig:
         "name": "test-sec2.5",
         "ir_sensor": [{"name": n, "position_m": [x, 0.0, z], "yaw_deg": yaw} for n, x, yaw in ir],
         "camera": [{"name": "c920", "kind": "rgb", "position_m": [0.0, -camera_behind_m, z + 0.42],
-                    "width": 640, "height": 480, "hfov_deg": 70.4, "vfov_deg": 43.3}],
+                    "width": 640, "height": 480, "hfov_deg": 55.9, "vfov_deg": 43.3}],
     })
 
 

@@ -1,0 +1,136 @@
+"""The ir-camera-fusion report section (the dissertation's claims beside the measured figures) and console text."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from scenarios.experiments.ir_camera_fusion.config import (
+    OCCLUSION_RECOVERY_S,
+    PAPER,
+    TARGET_RATIO_CAMERA,
+    TARGET_SHARE_BETTER,
+)
+from scenarios.experiments.ir_camera_fusion.plots import error_curves, strip
+
+
+def _f(v, nd: int = 1, unit: str = "") -> str:
+    return "-" if v is None else f"{v:.{nd}f}{unit}"
+
+
+def _pct(v) -> str:
+    return "-" if v is None else f"{100 * v:.1f} %"
+
+
+def summary(result: dict) -> str:
+    s = result["summary"]
+    lines = [f"ir-camera-fusion: {s['sequences']} sequences, seed {result['seed']}",
+             "mean track error (Eq. 20, px, 3 Hz) / success:"]
+    for t in result["trackers"]:
+        lines.append(f"  {t:12s} {_f(s['mean_track_error_px'].get(t)):>8s} px   {_pct(s['success'].get(t))}")
+    if "fused_better_than_both_share" in s:
+        lines.append(f"fused better than both single-sensor trackers on {_pct(s['fused_better_than_both_share'])} of "
+                     f"the sequences; fused / camera-only error {_f(s['fused_over_camera_only_ratio'], 2)}")
+    for k, v in s.get("targets", {}).items():
+        lines.append(f"  target {k}: {'met' if v else 'MISSED'}")
+    return "\n".join(lines)
+
+
+def _table(result: dict) -> list[str]:
+    trackers = result["trackers"]
+    head = "| sequence | " + " | ".join(f"{t} error (px) / success" for t in trackers) + \
+        " | fused failures / restarts | fused lost while visible | fused recovery (s) |"
+    lines = [head, "| --- |" + " --- |" * (len(trackers) + 3)]
+    for name, r in result["sequences"].items():
+        cells = [f"{_f(r[t]['mean_track_error_px'])} / {_pct(r[t]['success'])}" for t in trackers]
+        fu = r.get("fused")
+        extra = ["-", "-", "-"] if fu is None else [
+            f"{len(fu['failures'])} / {len(fu['restarts'])}", str(fu["lost_while_visible"]),
+            ", ".join("never" if s is None else f"{s:g}" for s in fu["recovery_s"]) or "no occlusion"]
+        lines.append(f"| {name} | " + " | ".join(cells + extra) + " |")
+    return lines
+
+
+def _verdicts(result: dict) -> list[str]:
+    s = result["summary"]
+    t = s.get("targets", {})
+    seqs = result["sequences"]
+    out = []
+    if "fused_better_than_both_share" in s:
+        out.append(f"- Fused (the dissertation's IR-guided camera tracker, Eqs. 8-19 with failure detection and "
+                   f"restart) better than both IR-only and camera-only on >= {100 * TARGET_SHARE_BETTER:.0f} % of "
+                   f"the sequences: **{'met' if t['fused_better_than_both_on_90pct'] else 'missed'}** "
+                   f"({_pct(s['fused_better_than_both_share'])}).")
+        out.append(f"- Fused error on average <= {TARGET_RATIO_CAMERA} x camera-only's: "
+                   f"**{'met' if t['fused_at_most_0.6_of_camera_only'] else 'missed'}** (mean ratio "
+                   f"{_f(s['fused_over_camera_only_ratio'], 2)}).")
+    if "fused_back_within_1s_after_every_occlusion" in t:
+        rec = s.get("fused_recoveries", [])
+        worst = [r["seconds"] for r in rec]
+        out.append(f"- Fused back on the target within {OCCLUSION_RECOVERY_S:g} s of every reappearance "
+                   f"({len(rec)} occlusions): **{'met' if t['fused_back_within_1s_after_every_occlusion'] else 'missed'}**"
+                   + (f" (slowest: {max((w for w in worst if w is not None), default=float('nan')):.2f} s; "
+                      f"{sum(w is None for w in worst)} never)" if rec else "") + ".")
+    if "camera_only_failures_detected" in t:
+        failed, found = s["camera_only_failed"], s["camera_only_failures_detected_by_fused"]
+        out.append(f"- Where camera-only (Eq. 19, no restart) does not get back on the target within "
+                   f"{OCCLUSION_RECOVERY_S:g} s of a reappearance ({len(failed)} sequences"
+                   + (f": {', '.join(failed)}" if failed else "") + "), the fused tracker detects a failure: "
+                   f"**{'met' if t['camera_only_failures_detected'] else 'missed'}** ({len(found)} of {len(failed)}).")
+    dim = [n for n in seqs if "dim" in n or "lighting" in n]
+    for n in dim:
+        r = seqs[n]
+        if "fused" in r and "camera_only" in r:
+            out.append(f"- Illumination ({n}, cf. {PAPER['illumination'].split(':')[0]}): fused "
+                       f"{_f(r['fused']['mean_track_error_px'])} px vs camera-only "
+                       f"{_f(r['camera_only']['mean_track_error_px'])} px.")
+    return out
+
+
+def report(result: dict, outdir) -> str:
+    """Write the figures into ``outdir``; the Markdown section ``## ir-camera-fusion``."""
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    curves = error_curves(result, outdir)
+    strips = [(n, strip(result, n, outdir)) for n in result["per_frame"]]
+    tun = result.get("tuning")
+    lines = [
+        "## ir-camera-fusion",
+        "",
+        "Section 2.5: a colour camera (640x480, 30 fps) guided by five Sharp IR sensors on a robot platform "
+        f"(the section 2.5 rig), {len(result['sequences'])} simulated sequences of `scenarios/ir_camera/` like "
+        "the dissertation's 15 and Fig. 16 (a)-(f): hallway and cluttered lab, sudden turns, zig-zag, random "
+        "walk, stop-and-go, occlusions by look-alike and different people, a lighting change, and the platform "
+        "driving. Every tracker starts on the target's box and rig-frame point in its first fully visible frame "
+        "(the dissertation's user input, taken from the ground truth) and sees only the camera frames and the IR "
+        "readings afterwards. Trackers: `fused` (the algorithm box: Eq. 18 when the IR point lies in the "
+        "particles' patches and they match the reference, Eq. 19 when the sensors disagree, the lost state with "
+        "the search around the IR estimate and the restart), `camera_only` (Eq. 19 always, no restart), "
+        "`ir_only` (the IR estimate projected by Eqs. 8-11 as the box centre) and OpenCV's MIL.",
+        "",
+        "Mean track error (Eq. 20) is the mean distance (px) between the target's and the tracker's box centres "
+        "over the frames where the target is visible, at 3 Hz as in the text (a frame without a box keeps the "
+        "tracker's last centre); success is the Princeton/OTB rate (IoU > 0.5; no box is right while the target "
+        "is hidden).",
+        "",
+    ]
+    if tun:
+        sel = ", ".join(f"{k} = {v}" for k, v in tun["selected"].items())
+        lines += [f"Thresholds of the fused tracker (`IRCameraParams`): {sel}, chosen on {tun['selected_on']} "
+                  f"from {len(tun['grid'])} combinations; every other setting is the tracker's default.", ""]
+    lines += _table(result) + ["", "**Targets and the dissertation's claims** (each verdict names the method "
+                                   "it judges).", ""]
+    lines += _verdicts(result)
+    lines += ["", f"Dissertation: {PAPER['fused_beats_both']}; {PAPER['occlusion_recovery']}.", "",
+              f"![track error at 3 Hz per sequence (cf. Fig. 17)]({curves})", ""]
+    for n, f in strips:
+        if f:
+            lines.append(f"![{n} (cf. Fig. 16)]({f})")
+    lines += ["", "Comment: Eqs. 16-19 are images missing from the text; we read Eq. 16 (`ir_camera_overlap`) as "
+              "the share of particles whose patch contains the projected IR point and Eq. 17 (`patch_matches`) as "
+              "the share whose colour + HOG distance to the reference is below `thresh_match_ref`, and Eqs. 18/19 "
+              "as products of Gaussians of the Bhattacharyya distances (and of the IR point's distance for "
+              "Eq. 18). The box keeps the user's size throughout, as the text says, so a person walking away "
+              "fills less of it and matches the reference worse. The IR array sees the target only when it is "
+              "within the five narrow beams; the sequences are simulated, where the dissertation's were recorded.",
+              ""]
+    return "\n".join(lines)

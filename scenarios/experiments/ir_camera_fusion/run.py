@@ -1,0 +1,177 @@
+"""``run(config)``: the tuning, every scenario's dataset, every tracker on it, the metrics and the targets."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from scenarios.experiments.ir_camera_fusion.config import (
+    NAME,
+    OCCLUSION_RECOVERY_S,
+    TARGET_RATIO_CAMERA,
+    TARGET_SHARE_BETTER,
+    TUNING_GRID,
+    TUNING_SCENARIOS,
+    TUNING_SEED_OFFSET,
+    Config,
+    make_tracker,
+)
+from scenarios.experiments.ir_camera_fusion.data import Sequence, dataset_for, load_sequence, scenario_paths
+from scenarios.experiments.ir_camera_fusion.scoring import error_curve, score
+
+PER_FRAME_KEYS = ("boxes", "modes", "status", "ir_point_px", "error_curve")
+"""The per-frame outputs of each tracker in ``result["per_frame"]`` (for the plots); the rest is its score."""
+
+
+def run_tracker(name: str, seq: Sequence, params=None, seed: int = 0, init=None) -> dict:
+    """One tracker on one sequence: its scores (when the sequence has truth) and per-frame outputs, from the
+    start frame on. ``init``: ``(frame index, box_xyxy px, point (x, y) rig frame m)``; default: the target's
+    truth box and point at ``seq.start()`` (the dissertation's user input)."""
+    if init is None:
+        k0 = seq.start()
+        init = (k0, seq.images[k0].box_xyxy, seq.points[k0])
+    k0, box0, point0 = init
+    tracker = make_tracker(name, seq.rig, params, seed, seq.camera)
+    tracker.init(seq.frames[k0], box0, point_rig_m=point0)
+    boxes, modes, status, ir_px, failures, restarts = [], [], [], [], [], []
+    prev_fail = prev_restart = 0
+    t_prev = seq.frames[k0].t
+    for k in range(k0 + 1, len(seq.frames)):
+        f = seq.frames[k]
+        s = tracker.update(f, seq.ir_between(t_prev, f.t))
+        t_prev = f.t
+        boxes.append(None if s.box_xyxy is None else [round(float(v), 2) for v in s.box_xyxy])
+        modes.append(getattr(s, "mode", None))
+        status.append(s.status)
+        p = getattr(s, "ir_point_px", None)
+        ir_px.append(None if p is None else [round(float(v), 1) for v in p])
+        if getattr(s, "failures", 0) > prev_fail:
+            failures.append(k)
+        if getattr(s, "restarts", 0) > prev_restart:
+            restarts.append(k)
+        prev_fail, prev_restart = getattr(s, "failures", 0), getattr(s, "restarts", 0)
+    images = seq.images[k0 + 1:]
+    times = [f.t for f in seq.frames[k0 + 1:]]
+    out = score(boxes, status, images, times, seq.fps, {"failures": failures, "restarts": restarts})
+    out.update(start_frame=k0, boxes=boxes, modes=modes, status=status, ir_point_px=ir_px,
+               error_curve=error_curve(boxes, images, seq.fps))
+    return out
+
+
+def tune(seed: int, root: Path, workers: int, progress: bool = False) -> dict:
+    """The fused tracker's thresholds (:data:`TUNING_GRID`) with the lowest mean track error over the tuning
+    scenarios rendered at ``seed + TUNING_SEED_OFFSET``; ties keep the tracker's defaults' neighbourhood order."""
+    from algorithms.tracking.ir_camera import IRCameraParams
+
+    seqs = [load_sequence(dataset_for(p, seed + TUNING_SEED_OFFSET, root, workers), p.stem)
+            for p in scenario_paths(TUNING_SCENARIOS)]
+    keys = list(TUNING_GRID)
+    table = []
+    for combo in itertools.product(*(TUNING_GRID[k] for k in keys)):
+        params = replace(IRCameraParams(), **dict(zip(keys, combo)))
+        errs = [run_tracker("fused", s, params, seed)["mean_track_error_px"] for s in seqs]
+        err = float(np.mean([e if e is not None else math.inf for e in errs]))
+        table.append({**dict(zip(keys, combo)), "mean_track_error_px": round(err, 3)})
+    best = min(table, key=lambda r: r["mean_track_error_px"])
+    return {"selected": {k: best[k] for k in keys}, "grid": table, "scenarios": list(TUNING_SCENARIOS),
+            "seed": seed + TUNING_SEED_OFFSET, "selected_on": (
+                f"{len(seqs)} tuning scenarios rendered with seed {seed + TUNING_SEED_OFFSET} (not the reported "
+                "seed), lowest mean track error")}
+
+
+def run(config: Config, progress: bool = True) -> dict:
+    """Tune (unless ``config.tune`` is off), render or reuse every selected scenario and run every tracker."""
+    from tqdm import tqdm
+
+    from algorithms.tracking.ir_camera import IRCameraParams
+
+    root = Path(config.datasets)
+    tuning = tune(config.seed, root, config.workers) if config.tune else None
+    params = replace(IRCameraParams(), **(tuning["selected"] if tuning else {}))
+    paths = scenario_paths(config.scenarios)
+    out = {"seed": config.seed, "trackers": list(config.trackers), "params": _params_dict(params),
+           "tuning": tuning, "sequences": {}, "per_frame": {}}
+    bar = tqdm(total=len(paths) * len(config.trackers), desc=NAME, unit="run", disable=not progress)
+    try:
+        for p in paths:
+            bar.set_postfix_str(f"{p.stem}: dataset")
+            seq = load_sequence(dataset_for(p, config.seed, root, config.workers), p.stem)
+            res, per = {}, {}
+            for name in config.trackers:
+                bar.set_postfix_str(f"{p.stem}: {name}")
+                ev = run_tracker(name, seq, params if name in ("fused", "camera_only", "ir_only") else None,
+                                 config.seed)
+                per[name] = {**{k: ev.pop(k) for k in PER_FRAME_KEYS}, "start_frame": ev["start_frame"]}
+                res[name] = ev
+                bar.update(1)
+            per["truth"] = {"box_xyxy": [None if g is None or g.box_xyxy is None else list(g.box_xyxy)
+                                         for g in seq.images],
+                            "visible_fraction": [None if g is None else g.visible_fraction for g in seq.images],
+                            "fps": seq.fps, "dataset": str(dataset_for(p, config.seed, root, config.workers))}
+            out["sequences"][p.stem] = res
+            out["per_frame"][p.stem] = per
+    finally:
+        bar.close()
+    out["summary"] = summarise(out["sequences"])
+    return out
+
+
+def _params_dict(params) -> dict:
+    from dataclasses import asdict
+
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(params).items()}
+
+
+def summarise(sequences: dict) -> dict:
+    """Across sequences: mean errors per tracker, the share where the fused tracker beats both single-sensor
+    trackers, the fused / camera-only ratio, the occlusion recoveries and the targets."""
+    names = sorted({t for r in sequences.values() for t in r})
+    err = {t: [r[t]["mean_track_error_px"] for r in sequences.values() if t in r] for t in names}
+    mean_err = {t: _mean(v) for t, v in err.items()}
+    out = {"sequences": len(sequences), "mean_track_error_px": mean_err,
+           "success": {t: _mean([r[t]["success"] for r in sequences.values() if t in r]) for t in names},
+           "restarts": {t: sum(len(r[t]["restarts"]) for r in sequences.values() if t in r) for t in names},
+           "lost_while_visible": {t: sum(r[t]["lost_while_visible"] for r in sequences.values() if t in r)
+                                  for t in names}}
+    if {"fused", "camera_only", "ir_only"} <= set(names):
+        better = [r["fused"]["mean_track_error_px"] < min(r["camera_only"]["mean_track_error_px"],
+                                                          r["ir_only"]["mean_track_error_px"])
+                  for r in sequences.values() if _finite(r["fused"], r["camera_only"], r["ir_only"])]
+        ratios = [r["fused"]["mean_track_error_px"] / r["camera_only"]["mean_track_error_px"]
+                  for r in sequences.values() if _finite(r["fused"], r["camera_only"])
+                  and r["camera_only"]["mean_track_error_px"] > 0]
+        share = float(np.mean(better)) if better else math.nan
+        ratio = _mean(ratios)
+        out.update(fused_better_than_both_share=_round(share), fused_over_camera_only_ratio=ratio)
+        out["targets"] = {"fused_better_than_both_on_90pct": bool(share >= TARGET_SHARE_BETTER),
+                          "fused_at_most_0.6_of_camera_only": bool(ratio is not None and ratio <= TARGET_RATIO_CAMERA)}
+    if {"fused", "camera_only"} <= set(names):
+        failed = [n for n, r in sequences.items() if any(s is None or s > OCCLUSION_RECOVERY_S
+                                                         for s in r["camera_only"]["recovery_s"])]
+        detected = [n for n in failed if sequences[n]["fused"]["failures"]]
+        out["camera_only_failed"] = failed
+        out["camera_only_failures_detected_by_fused"] = detected
+        out.setdefault("targets", {})["camera_only_failures_detected"] = bool(len(detected) == len(failed))
+    if "fused" in names:
+        rec = [(name, s) for name, r in sequences.items() for s in r["fused"]["recovery_s"]]
+        out["fused_recoveries"] = [{"sequence": n, "seconds": s} for n, s in rec]
+        out.setdefault("targets", {})["fused_back_within_1s_after_every_occlusion"] = bool(
+            rec and all(s is not None and s <= OCCLUSION_RECOVERY_S for _, s in rec))
+    return out
+
+
+def _finite(*rs) -> bool:
+    return all(r["mean_track_error_px"] is not None for r in rs)
+
+
+def _mean(values) -> float | None:
+    v = [x for x in values if x is not None and math.isfinite(x)]
+    return round(float(np.mean(v)), 3) if v else None
+
+
+def _round(v) -> float | None:
+    return None if v is None or not math.isfinite(v) else round(float(v), 4)

@@ -1,0 +1,54 @@
+"""``depthfusion track DATASET --tracker ir_camera``: a section 2.5 tracker on any dataset with IR and colour.
+
+The dataset may be one ``depthfusion generate`` wrote from ``scenarios/ir_camera/`` or a user's recording in
+the same format (``ir.csv`` + ``camera/<name>/`` + the rig in ``manifest.json``). The tracker starts on the
+box and point given (``init``), or, without them, on the target's ground truth in its first fully visible
+frame; with ground truth it is scored exactly as the experiment scores it.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from scenarios.experiments.ir_camera_fusion.data import load_sequence
+from scenarios.experiments.ir_camera_fusion.run import run_tracker
+from sensors.errors import InputError
+
+ALIASES = {"ir_camera": "fused"}
+"""The command's name for the dissertation's fused tracker."""
+
+
+def _check_init(box, point) -> None:
+    if box is not None and (len(box) != 4 or not all(math.isfinite(v) for v in box) or box[2] <= box[0]
+                            or box[3] <= box[1]):
+        raise InputError("--init-box", None, f"expected x0,y0,x1,y1 with x1 > x0 and y1 > y0 (px), got {box}")
+    if point is not None and (len(point) != 2 or not all(math.isfinite(v) for v in point)):
+        raise InputError("--init-point", None, f"expected x,y (m, rig frame: right, forward), got {point}")
+
+
+def track_dataset(path: Path, tracker: str = "ir_camera", seed: int = 0, *, init_box=None, init_point=None,
+                  camera: str | None = None, max_frames: int | None = None, params=None) -> dict:
+    """Run ``tracker`` on the dataset at ``path``: per-frame ``boxes``, ``modes``, ``status`` and, when the dataset
+    has the target's ground truth, the experiment's scores. ``init_box`` (px) and ``init_point`` (rig frame, m)
+    start it on frame 0; either missing is taken from the ground truth's first fully visible frame."""
+    name = ALIASES.get(tracker, tracker)
+    _check_init(init_box, init_point)
+    seq = load_sequence(Path(path), camera=camera, max_frames=max_frames)
+    has_truth = any(g is not None for g in seq.images)
+    if init_box is None or init_point is None:
+        if not has_truth:
+            raise InputError(str(path), "groundtruth.csv", "no ground truth of the target to start from: give "
+                                                           "--init-box and --init-point")
+        k0 = seq.start()
+        init = (k0, tuple(init_box) if init_box else seq.images[k0].box_xyxy,
+                tuple(init_point) if init_point else seq.points[k0])
+    else:
+        init = (0, tuple(init_box), tuple(init_point))
+    out = run_tracker(name, seq, params, seed, init=init)
+    keep = ("start_frame", "boxes", "modes", "status", "ir_point_px")
+    res = {"dataset": str(path), "tracker": tracker, "camera": seq.camera, "frames": len(out["boxes"]),
+           **{k: out[k] for k in keep}}
+    if has_truth:
+        res["score"] = {k: v for k, v in out.items() if k not in keep and k != "error_curve"}
+    return res

@@ -1,0 +1,198 @@
+"""ir-camera-fusion at reduced size: a short, small-image section 2.5 sequence rendered once, every tracker on
+it, the scoring, the summary, the report, and ``depthfusion track`` on the same dataset."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from scenarios.experiments import experiments
+from scenarios.experiments import ir_camera_fusion as icf
+from scenarios.experiments.ir_camera_fusion import scoring
+from scenarios.experiments.ir_camera_fusion.data import load_sequence
+from scenarios.experiments.ir_camera_fusion.run import summarise
+from sensors.records import ImageTruth
+from tests.conftest import run_cli
+
+SCENARIO = """\
+[scenario]
+name = "tiny_occlusion"
+duration_s = 3.0
+seed = 5
+[rig]
+name = "sec2.5-small"
+[rig.ir_model]
+min_range_m = 1.0
+max_range_m = 5.5
+[[rig.ir_sensor]]
+name = "ir_left"
+position_m = [-0.18, 0.0, 0.7315]
+[[rig.ir_sensor]]
+name = "ir_center"
+position_m = [0.0, 0.0, 0.7315]
+[[rig.ir_sensor]]
+name = "ir_right"
+position_m = [0.18, 0.0, 0.7315]
+[[rig.camera]]
+name = "c920"
+kind = "rgb"
+position_m = [0.0, -0.5, 1.1515]
+width = 160
+height = 120
+hfov_deg = 55.9
+vfov_deg = 43.3
+min_range_m = 0.3
+max_range_m = 30.0
+[rig.camera.params]
+fps = 15.0
+[room]
+x_min_m = -1.5
+x_max_m = 1.5
+y_min_m = -1.5
+y_max_m = 8.0
+[[person]]
+id = "target"
+height_m = 1.75
+shirt_color = [0.75, 0.15, 0.15]
+pants_color = [0.15, 0.15, 0.35]
+[person.trajectory]
+kind = "straight"
+start_m = [0.05, 2.6]
+heading_deg = 90.0
+speed_mps = 0.3
+[[person]]
+id = "passer"
+height_m = 1.8
+shirt_color = [0.2, 0.5, 0.25]
+pants_color = [0.4, 0.35, 0.3]
+[person.trajectory]
+kind = "straight"
+start_m = [-1.2, 1.8]
+heading_deg = 0.0
+speed_mps = 1.2
+start_time_s = 0.8
+"""
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    from scenarios.datasets.generate import generate
+
+    root = tmp_path_factory.mktemp("icf")
+    path = root / "tiny.toml"
+    path.write_text(SCENARIO)
+    return generate(path, root / "tiny", progress=False)
+
+
+@pytest.fixture(scope="module")
+def results(dataset):
+    seq = load_sequence(dataset, "tiny")
+    return seq, {t: icf.run_tracker(t, seq, None, 0) for t in icf.TRACKERS}
+
+
+def test_registered_with_a_documented_config():
+    mod = experiments()["ir-camera-fusion"]
+    assert mod is icf and set(icf.TRACKERS) == {"fused", "camera_only", "ir_only", "opencv_mil"}
+    assert icf.Config().tune is True
+
+
+def test_every_tracker_runs_and_is_scored(results):
+    seq, res = results
+    for name, r in res.items():
+        assert {"mean_track_error_px", "success", "restarts", "lost_while_visible", "precision_20px"} <= set(r)
+        assert r["frames"] == len(seq.frames) - 1 - r["start_frame"]
+        assert r["mean_track_error_px"] is None or r["mean_track_error_px"] >= 0
+    json.dumps(res)
+    # the fused tracker follows a person walking straight away with its box near them
+    assert res["fused"]["mean_track_error_px"] < 15 and res["fused"]["precision_20px"] > 0.8
+
+
+def test_deterministic_for_a_seed(results):
+    seq, res = results
+    assert icf.run_tracker("fused", seq, None, 0)["boxes"] == res["fused"]["boxes"]
+
+
+def test_eq20_and_precision_against_hand_computed_values():
+    full = [(0.0, 0.0, 10.0, 20.0)] * 6
+    images = [ImageTruth(box_xyxy=b, visible_box_xyxy=b, visible_fraction=1.0) for b in full]
+    images[3] = ImageTruth(box_xyxy=full[3], visible_box_xyxy=None, visible_fraction=0.0)   # hidden
+    pred = [(3.0, 4.0, 13.0, 24.0), None, (0.0, 0.0, 10.0, 20.0), None, (30.0, 0.0, 40.0, 20.0), None]
+    out = scoring.score(pred, ["tracking"] * 6, images, np.arange(6) / 3.0, fps=3.0)
+    # visible frames 0, 1, 2, 4, 5; frame 1 keeps frame 0's centre (error 5), frame 5 frame 4's (error 30)
+    assert out["mean_track_error_px"] == pytest.approx((5 + 5 + 0 + 30 + 30) / 5)
+    assert out["precision_20px"] == pytest.approx(3 / 5)
+    assert out["lost_while_visible"] == 2 and out["tracked_while_hidden"] == 0
+    assert out["recovery_s"] == [None]          # back at frame 4 with a box 20 px off: no overlap
+
+
+def test_summary_targets_follow_the_figures():
+    seqs = {"a": {"fused": {"mean_track_error_px": 2.0, "success": 1.0, "restarts": [], "lost_while_visible": 0,
+                            "recovery_s": [0.5]},
+                  "camera_only": {"mean_track_error_px": 10.0, "success": 0.5, "restarts": [], "lost_while_visible": 0,
+                                  "recovery_s": []},
+                  "ir_only": {"mean_track_error_px": 8.0, "success": 0.2, "restarts": [], "lost_while_visible": 0,
+                              "recovery_s": []}}}
+    s = summarise(seqs)
+    assert s["fused_better_than_both_share"] == 1.0 and s["fused_over_camera_only_ratio"] == 0.2
+    assert all(s["targets"].values())
+    seqs["a"]["fused"]["recovery_s"] = [1.5]
+    assert not summarise(seqs)["targets"]["fused_back_within_1s_after_every_occlusion"]
+
+
+def test_report_section_and_figures(results, dataset, tmp_path):
+    seq, res = results
+    per = {t: {k: res[t][k] for k in ("boxes", "modes", "status", "ir_point_px", "error_curve", "start_frame")}
+           for t in res}
+    per["truth"] = {"box_xyxy": [None if g is None else list(g.box_xyxy) for g in seq.images],
+                    "visible_fraction": [None if g is None else g.visible_fraction for g in seq.images],
+                    "fps": seq.fps, "dataset": str(dataset)}
+    scores = {t: {k: v for k, v in r.items() if k not in per[t]} for t, r in res.items()}
+    result = {"seed": 0, "trackers": list(res), "tuning": None, "sequences": {"tiny": scores},
+              "per_frame": {"tiny": per}, "summary": summarise({"tiny": scores})}
+    md = icf.report(result, tmp_path)
+    assert md.startswith("## ir-camera-fusion") and "**Targets and the dissertation's claims**" in md
+    assert (tmp_path / "ir_camera_error_curves.png").stat().st_size > 1000
+    assert (tmp_path / "ir_camera_strip_tiny.png").stat().st_size > 1000
+    assert "ir-camera-fusion: 1 sequences" in icf.summary(result)
+
+
+def test_track_command_on_the_dataset(dataset, capsys):
+    status, out, _ = run_cli(["track", dataset, "--tracker", "ir_camera", "--json"], capsys)
+    assert status == 0
+    res = json.loads(out)
+    assert res["tracker"] == "ir_camera" and res["score"]["mean_track_error_px"] is not None
+    status, out, _ = run_cli(["track", dataset, "--tracker", "camera_only", "--init-box", "60,30,90,100",
+                              "--init-point", "0.05,2.6", "--max-frames", "10"], capsys)
+    assert status == 0 and out.strip().splitlines()[0].split()[0] == "1"
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--init-box", "1,2,3"], "--init-box: expected 4 comma-separated numbers"),
+    (["--init-box", "10,10,5,20", "--init-point", "0,2"], "--init-box: expected x0,y0,x1,y1"),
+    (["--init-box", "10,10,50,60", "--init-point", "nan,2"], "--init-point: expected x,y"),
+    (["--init-box", "10,10,900,60", "--init-point", "0,2"], "outside the 160x120 image"),
+    (["--tracker", "xz"], "runs on Princeton RGB-D sequences"),
+])
+def test_track_bad_input_is_one_line(dataset, capsys, argv, message):
+    status, _, err = run_cli(["track", dataset, *argv], capsys)
+    assert status == 2 and message in err and len(err.strip().splitlines()) == 1
+
+
+def test_track_without_truth_needs_an_initial_box(dataset, tmp_path, capsys):
+    import shutil
+
+    copy = tmp_path / "no_truth"
+    shutil.copytree(dataset, copy)
+    (copy / "groundtruth.csv").write_text((dataset / "groundtruth.csv").read_text().splitlines()[0] + "\n")
+    status, _, err = run_cli(["track", copy], capsys)
+    assert status == 2 and "give --init-box and --init-point" in err
+
+
+def test_unknown_scenario_is_an_input_error():
+    from scenarios.experiments.ir_camera_fusion.data import scenario_paths
+    from sensors.errors import InputError
+
+    with pytest.raises(InputError, match="unknown scenario"):
+        scenario_paths(["nope"])
