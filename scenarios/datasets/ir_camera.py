@@ -16,9 +16,9 @@
 
 Frames are rendered in chunks by :func:`scenarios.parallel.parallel_map`; every
 frame draws from its own seed, so the files are byte-identical for any number
-of workers. :func:`target_coverage` checks a scenario without rendering: at
-how many frame times the target stands in front of the camera, inside the
-image, and within the IR sensors' range.
+of workers. :func:`target_frames` / :func:`target_coverage` check a scenario without
+rendering: at which (how many) frame times the target stands in front of the
+camera inside the image, within the IR sensors' range, and in an IR beam.
 """
 
 from __future__ import annotations
@@ -113,6 +113,26 @@ def generate_ir_camera_dataset(scenario, out_dir: str | Path, seed: int | None =
 
 
 @dataclass(frozen=True)
+class TargetFrames:
+    """Per frame time, where a person stands for the trackers (geometry only: nobody and nothing hides it).
+
+    ``times`` (N,) s are the camera's frame times; the boolean (N,) arrays say whether at that time the
+    person is in the camera's view, within the IR range ahead of the rig, and crossed by an IR beam
+    (see :func:`target_frames`); ``beams`` (N, S) says which of the rig's S IR sensors (rig order) cross it.
+    """
+
+    times: np.ndarray
+    in_view: np.ndarray
+    in_ir_range: np.ndarray
+    beams: np.ndarray
+
+    @property
+    def in_beam(self) -> np.ndarray:
+        """(N,) bool: some IR beam axis crosses the person's torso within the sensor's valid range."""
+        return self.beams.any(axis=1)
+
+
+@dataclass(frozen=True)
 class Coverage:
     """How much of a scenario the target spends where the trackers can see it (counts of frames)."""
 
@@ -122,17 +142,37 @@ class Coverage:
     in_ir_range: int
     """The target is ahead of the rig at a horizontal distance within the IR sensors' range."""
     both: int
+    in_beam: int = 0
+    """An IR sensor's beam axis crosses the target's torso at the IR plane within the sensor's valid range."""
 
     @property
     def fraction(self) -> float:
         """Share of frames with the target both in view and in IR range."""
         return self.both / self.frames if self.frames else 0.0
 
+    @property
+    def view_fraction(self) -> float:
+        """Share of frames with the target in the camera's view."""
+        return self.in_view / self.frames if self.frames else 0.0
 
-def target_coverage(scenario, target: str = TARGET_ID) -> Coverage:
-    """Count the frames at which ``target`` is in the camera's view and in the IR range (no rendering:
-    the torso centre at 0.65 of the person's height, projected with the camera's pinhole at the rig's pose
-    of that frame; occlusion is not considered)."""
+    @property
+    def beam_fraction(self) -> float:
+        """Share of frames with the target crossed by an IR beam."""
+        return self.in_beam / self.frames if self.frames else 0.0
+
+
+def target_frames(scenario, target: str = TARGET_ID) -> TargetFrames:
+    """Where ``target`` is at every camera frame time of ``scenario`` (no rendering, no occlusion).
+
+    The rig's pose is the one of that frame time (:class:`sim.indoor.platform.RigMotion`: the moving
+    platform's, jitter included). *In view*: the torso centre (0.65 of the person's height) lies in
+    front of the camera and its pinhole projection inside the image. *In IR range*: ahead of the rig
+    (rig y > 0) at a horizontal distance (m) within ``ir_model`` ``[min_range_m, max_range_m]``.
+    *In a beam*, per sensor: the torso -- a vertical cylinder of half the person's
+    ``shoulder_width_m`` (m) radius -- at the sensor's height is crossed by the beam's axis (the
+    sensor's +y, placed by the rig's sensor pose) and the axis meets the torso's near surface at a
+    range within the valid range (what a reading of that person would say).
+    """
     from sim.indoor.platform import RigMotion
     from sim.indoor.trajectory import compile_trajectory
 
@@ -141,21 +181,35 @@ def target_coverage(scenario, target: str = TARGET_ID) -> Coverage:
     if person is None:
         raise InputError(where, "person", f"no person with id {target!r}")
     spec = rgb_camera(rig)
-    times = [t for _, t in plan_frames(sc, rig, None, {}, None)]
-    xy = compile_trajectory(person.trajectory).position(np.asarray(times))
+    times = np.asarray([t for _, t in plan_frames(sc, rig, None, {}, None)], dtype=float)
+    xy = compile_trajectory(person.trajectory).position(times).reshape(-1, 2)
     motion = RigMotion(rig, sc.platform, sc.scenario.seed)
     k, cam = spec.intrinsics, spec.extrinsics
     lo, hi = rig.ir_model.min_range_m, rig.ir_model.max_range_m
-    n_view = n_range = n_both = 0
-    for t, (x, y) in zip(times, xy):
-        pose = motion.rig_pose(t)
+    radius = 0.5 * person.shoulder_width_m
+    sensors = [s.pose for s in rig.ir_sensor]                      # sensor -> rig; the beam is +y
+    n = len(times)
+    in_view, in_range = np.zeros(n, bool), np.zeros(n, bool)
+    beams = np.zeros((n, len(sensors)), bool)
+    for i, (t, (x, y)) in enumerate(zip(times, xy)):
+        pose = motion.rig_pose(float(t))
         rig_pt = pose.inverse().apply([x, y, 0.65 * person.height_m])
         c = cam.inverse().apply(rig_pt)
-        view = c[2] > 0.1 and -0.5 <= k.fx * c[0] / c[2] + k.cx <= k.width - 0.5 \
+        in_view[i] = c[2] > 0.1 and -0.5 <= k.fx * c[0] / c[2] + k.cx <= k.width - 0.5 \
             and -0.5 <= k.fy * c[1] / c[2] + k.cy <= k.height - 0.5
-        dist = math.hypot(rig_pt[0], rig_pt[1])
-        in_range = rig_pt[1] > 0 and lo <= dist <= hi
-        n_view += bool(view)
-        n_range += bool(in_range)
-        n_both += bool(view and in_range)
-    return Coverage(len(times), n_view, n_range, n_both)
+        in_range[i] = rig_pt[1] > 0 and lo <= math.hypot(rig_pt[0], rig_pt[1]) <= hi
+        for j, s in enumerate(sensors):
+            to_world = pose.compose(s)
+            local = to_world.inverse().apply([x, y, to_world.position_m[2]])   # the torso axis at its height
+            perp = abs(float(local[0]))
+            near = float(local[1]) - math.sqrt(max(radius ** 2 - perp ** 2, 0.0))
+            beams[i, j] = perp <= radius and lo <= near <= hi
+    return TargetFrames(times, in_view, in_range, beams)
+
+
+def target_coverage(scenario, target: str = TARGET_ID) -> Coverage:
+    """Count the frames of :func:`target_frames` at which ``target`` is in the camera's view, in the IR
+    range (and both), and crossed by an IR beam."""
+    f = target_frames(scenario, target)
+    return Coverage(len(f.times), int(f.in_view.sum()), int(f.in_ir_range.sum()),
+                    int((f.in_view & f.in_ir_range).sum()), int(f.in_beam.sum()))

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from scenarios import shipped
-from scenarios.datasets.ir_camera import generate_ir_camera_dataset, target_coverage
+from scenarios.datasets.ir_camera import generate_ir_camera_dataset, target_coverage, target_frames
 from scenarios.datasets.loader import load_scenario
 from sensors import InputError
 from sensors.formats.dataset import Dataset
@@ -214,7 +214,74 @@ def test_the_shipped_set_mirrors_the_dissertation(repo):
     assert "scenarios/ir_camera/" in (repo / "README.md").read_text()
 
 
+STANDING = """
+[scenario]
+name = "standing"
+duration_s = 0.2
+seed = 3
+rig = "RIG"
+
+[room]
+x_min_m = -3.0
+x_max_m = 3.0
+y_min_m = -1.5
+y_max_m = 9.0
+
+[[person]]
+id = "target"
+shoulder_width_m = 0.45
+[person.trajectory]
+kind = "stationary"
+position_m = [X, Y]
+"""
+
+
+FRONT = {"ir_left", "ir_center", "ir_right"}
+
+
+@pytest.mark.parametrize("xy, beams", [
+    ((0.0, 3.0), FRONT),
+    ((0.3, 3.0), {"ir_right"}),                      # 0.12 m off the right beam, 0.3 m off the centre one
+    ((-0.42, 3.0), set()),                           # 0.24 m off the left beam, far from the side beam
+    ((0.0, 1.1), set()),                             # its near surface 0.875 m away: under the 1 m minimum
+    ((0.0, 5.6), FRONT),                             # its near surface 5.375 m away: in range ...
+    ((0.0, 5.8), set()),                             # ... 5.575 m: beyond the 5.5 m maximum
+    ((-1.4, 0.5), {"ir_left70"}),                    # beside the robot, on a side beam: out of the camera's view
+    ((1.4, 0.5), {"ir_right70"}),
+])
+def test_target_frames_cross_the_beams_of_the_rig(tmp_path, repo, xy, beams):
+    scn = write(tmp_path, repo, STANDING.replace("X", str(xy[0])).replace("Y", str(xy[1])))
+    names = [s.name for s in load_scenario(scn).rig.ir_sensor]
+    f = target_frames(scn)
+    assert f.beams.shape == (len(f.times), 5) and len(f.times) == 6
+    assert all({n for n, b in zip(names, row) if b} == beams for row in f.beams)
+    assert f.in_beam.all() == bool(beams) and f.in_view.all() == (abs(xy[0]) < 1.0)
+
+
+def test_target_frames_follow_the_moving_rig(tmp_path, repo):
+    """Driving at 0.8 m/s (with its jitter) towards a person 2.5 m ahead: the centre beam sees it until its
+    near surface (0.225 m before its axis) is 1 m away."""
+    text = SCENARIO.replace("duration_s = 0.3", "duration_s = 2.0").replace(
+        'kind = "straight"\nstart_m = [0.2, 3.0]\nheading_deg = 90.0\nspeed_mps = 0.5',
+        'kind = "stationary"\nposition_m = [0.0, 2.5]')
+    scn = write(tmp_path, repo, text)
+    f = target_frames(scn)
+    near = 2.5 - 0.8 * f.times - 0.225
+    centre = f.beams[:, 2]
+    assert centre[near > 1.02].all() and not centre[near < 0.98].any()
+    assert not f.beams[:, [0, 4]].any() and f.in_view.all()
+    c = target_coverage(scn)
+    assert c.in_beam == int(f.in_beam.sum()) and c.beam_fraction == pytest.approx(f.in_beam.mean())
+
+
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
-def test_the_target_is_in_view_and_in_ir_range_most_of_the_time(path):
+def test_the_target_is_in_view_and_in_an_ir_beam_most_of_the_time(path):
     c = target_coverage(path)
-    assert c.frames >= 240 and c.in_view / c.frames >= 0.9 and c.fraction >= 0.7, c
+    assert c.frames >= 240 and c.view_fraction >= 0.95 and c.beam_fraction >= 0.60, c
+
+
+def test_the_overtaking_robot_sees_the_walker_it_passes_with_a_side_beam():
+    path = next(p for p in SHIPPED if p.stem == "hallway_platform_overtakes")
+    f = target_frames(path, "slow_walker")
+    side = f.beams[:, [0, 4]].any(axis=1)
+    assert 0.5 <= side.sum() / 30.0 <= 2.0 and not (side & f.in_view).any()
