@@ -1,0 +1,162 @@
+"""The PyBullet side of ``PersonFollowing-v0``: one client with the scene, the IR array and the colour camera.
+
+:class:`FollowCamera` samples the IR array and renders the camera at the rig pose of each step, and
+measures how well the camera sees the target without rendering: :data:`VIS_POINTS` points on the
+target's body (5 heights x 3 across its width, perpendicular to the line of sight) are projected into
+the image and joined to the camera by one ``rayTestBatch``; the visible fraction is the share of points
+inside the image whose ray first hits the target. The target's box is the projection of its links'
+axis-aligned boxes (px, clipped to the image).
+
+The image render skips PyBullet's segmentation mask (TinyRenderer is about a third faster without it);
+depth is the same render's optical-axis depth (:func:`sim.indoor.camera_base.depth_from_buffer`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sensors.records import CameraFrame, ImageTruth, Pose
+from sensors.rig import Rig
+from sim._pybullet import p
+from sim.indoor.camera_base import depth_from_buffer, occlusion_level, projection_matrix, view_matrix
+from sim.indoor.color_camera import ColorCamera
+from sim.indoor.ir import SharpIRArray
+from sim.indoor.scene import Scene
+
+VIS_HEIGHTS = (0.35, 0.5, 0.65, 0.78, 0.93)
+"""Heights of the visibility points, as fractions of the person's stature."""
+VIS_ACROSS = (-0.6, 0.0, 0.6)
+"""Their offsets across the body, as fractions of half the shoulder width."""
+VIS_POINTS = len(VIS_HEIGHTS) * len(VIS_ACROSS)
+MAX_IMAGE_SIDE = 4096
+
+
+def _gl(m: np.ndarray) -> list[float]:
+    return [float(v) for v in m.T.reshape(-1)]  # OpenGL's column-major order
+
+
+def _size(value, name: str, spec) -> tuple[int, int]:
+    if value is None:
+        return spec.width, spec.height
+    try:
+        w, h = (int(v) for v in value)
+        ok = tuple(value) == (w, h) and 1 <= w <= MAX_IMAGE_SIDE and 1 <= h <= MAX_IMAGE_SIDE
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ValueError(f"PersonFollowing-v0: {name}: expected (width, height) in px, 1..{MAX_IMAGE_SIDE}, "
+                         f"got {value!r}")
+    return w, h
+
+
+class FollowCamera:
+    """The env's PyBullet client (``client``), ``scene``, IR array and colour camera (``size`` = (W, H) px of
+    the observation image; ``render_size`` of :meth:`view`)."""
+
+    def __init__(self, sc, rig: Rig, image_size=None, render_size=(320, 240)):
+        spec = next(c for c in rig.camera if c.kind == "rgb" and (sc.task.camera in (None, c.name)))
+        self.size = _size(image_size, "image_size", spec)
+        rsize = _size(render_size, "render_size", spec)
+        self.client = p.connect(p.DIRECT)
+        try:
+            self.scene = Scene(sc, self.client)
+            self.ir = SharpIRArray(rig, self.client)
+            self.camera = ColorCamera(spec.model_copy(update={"width": self.size[0], "height": self.size[1]}), rig.pose)
+            self.viewer = ColorCamera(spec.model_copy(update={"width": rsize[0], "height": rsize[1]}), rig.pose,
+                                      noise=False)
+        except BaseException:
+            p.disconnect(physicsClientId=self.client)
+            raise
+        self.spec = spec
+        self._proj = _gl(projection_matrix(self.camera.intrinsics, self.camera.near, self.camera.far))
+        self._vproj = _gl(projection_matrix(self.viewer.intrinsics, self.viewer.near, self.viewer.far))
+        h = np.asarray(VIS_HEIGHTS)[:, None] * np.ones(len(VIS_ACROSS))
+        self._vis_h, self._vis_a = h.reshape(-1), (np.ones(len(VIS_HEIGHTS))[:, None] * VIS_ACROSS).reshape(-1)
+
+    def sample_ir(self, pose: Pose, t: float, rng: np.random.Generator):
+        """The IR array's readings at ``t`` (s) with the rig at ``pose`` (rig -> world)."""
+        self.ir.set_rig_pose(pose)
+        self.camera.set_rig_pose(pose)
+        return self.ir.sample(self.client, t, rng)
+
+    def _render(self, cam: ColorCamera, proj) -> tuple[np.ndarray, np.ndarray]:
+        w, h = cam.intrinsics.width, cam.intrinsics.height
+        _, _, rgba, depth, _ = p.getCameraImage(w, h, _gl(view_matrix(cam.pose)), proj, renderer=p.ER_TINY_RENDERER,
+                                                shadow=0, flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=self.client)
+        return np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3], np.asarray(depth, np.float32).reshape(h, w)
+
+    def capture(self, pose: Pose, t: float, rng: np.random.Generator, want_depth: bool):
+        """``(CameraFrame, depth uint16 mm or None)`` at ``t`` (s), the rig at ``pose``."""
+        cam = self.camera
+        cam.set_rig_pose(pose)
+        rgb, buf = self._render(cam, self._proj)
+        frame = CameraFrame(float(t), cam.name, cam.lit_color(rgb, t, rng), cam.intrinsics, cam.extrinsics)
+        if not want_depth:
+            return frame, None
+        z = depth_from_buffer(buf, cam.near, cam.far)
+        ok = (z >= self.spec.min_range_m) & (z <= self.spec.max_range_m)
+        mm = np.where(ok, np.minimum(np.rint(z * 1000.0), np.iinfo(np.uint16).max), 0).astype(np.uint16)
+        return frame, mm
+
+    def view(self, pose: Pose) -> np.ndarray:
+        """The ``rgb_array`` render: the colour camera's view at ``render_size``, noise-free."""
+        self.viewer.set_rig_pose(pose)
+        return np.ascontiguousarray(self._render(self.viewer, self._vproj)[0])
+
+    def target_visibility(self, human) -> dict:
+        """``fraction`` (0..1), ``px`` (u, v of the torso centre, NaN when behind the camera) and ``image``
+        (an :class:`ImageTruth`) of ``human`` as the camera at its last pose sees it (see the module docstring)."""
+        cam = self.camera
+        pos, _, _, _ = human.state
+        eye = np.asarray(cam.pose.position_m, dtype=float)
+        H, half = human.dims.height, 0.5 * human.dims.shoulder_width
+        los = np.array([pos[0] - eye[0], pos[1] - eye[1]])
+        n = np.hypot(*los)
+        across = np.array([-los[1], los[0]]) / n if n > 1e-9 else np.array([1.0, 0.0])
+        pts = np.column_stack([pos[0] + across[0] * half * self._vis_a, pos[1] + across[1] * half * self._vis_a,
+                               H * self._vis_h])
+        uv, zc = cam.project(pts)
+        W, Hp = cam.intrinsics.width, cam.intrinsics.height
+        inside = (zc > cam.near) & (uv[:, 0] >= -0.5) & (uv[:, 0] <= W - 0.5) & (uv[:, 1] >= -0.5) & (uv[:, 1] <= Hp - 0.5)
+        d = pts - eye
+        ends = pts + 0.3 * d / np.linalg.norm(d, axis=1, keepdims=True)
+        res = p.rayTestBatch(np.repeat(eye[None], len(pts), axis=0), ends, numThreads=1, physicsClientId=self.client)
+        clear = np.array([r[0] == human.body for r in res])
+        frac = float(np.mean(inside & clear))
+        centre = np.array([[pos[0], pos[1], 0.65 * H]])
+        cuv, cz = cam.project(centre)
+        px = (float(cuv[0, 0]), float(cuv[0, 1])) if cz[0] > cam.near else (np.nan, np.nan)
+        box = self._box(human)
+        xyz = cam.to_camera(centre)[0]
+        in_img = float(np.mean(inside))
+        image = ImageTruth(camera=cam.name, box_xyxy=box, visible_fraction=frac, in_image_fraction=in_img,
+                           occlusion=occlusion_level(frac) if box is not None else "out_of_view",
+                           in_view=box is not None, xz_m=(float(xyz[0]), float(xyz[2])),
+                           camera_xyz_m=tuple(float(v) for v in xyz))
+        return {"fraction": frac, "px": px, "image": image}
+
+    def _box(self, human):
+        """The projected box (px, clipped to the image) of the links' AABBs, or ``None`` when not in view."""
+        cam = self.camera
+        boxes = np.asarray([p.getAABB(human.body, i, physicsClientId=self.client)
+                            for i in range(-1, human.num_links)], dtype=float)          # (L, 2, 3)
+        sel = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+        corners = boxes[:, sel, [0, 1, 2]].reshape(-1, 3)
+        uv, zc = cam.project(corners)
+        if np.any(zc <= cam.near):
+            return None
+        W, H = cam.intrinsics.width, cam.intrinsics.height
+        x0, y0 = max(uv[:, 0].min(), -0.5), max(uv[:, 1].min(), -0.5)
+        x1, y1 = min(uv[:, 0].max(), W - 0.5), min(uv[:, 1].max(), H - 0.5)
+        if x1 <= x0 or y1 <= y0:
+            return None
+        return (float(x0), float(y0), float(x1), float(y1))
+
+    def close(self) -> None:
+        """Disconnect the PyBullet client (idempotent)."""
+        if self.client is not None:
+            try:
+                p.disconnect(physicsClientId=self.client)
+            except Exception:  # already gone (interpreter shutdown)
+                pass
+            self.client = None
