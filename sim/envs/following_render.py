@@ -2,7 +2,8 @@
 
 :class:`FollowCamera` samples the IR array and renders the camera at the rig pose of each step, and
 measures how well the camera sees the target without rendering: :data:`VIS_POINTS` points on the
-target's body (5 heights x 3 across its width, perpendicular to the line of sight) are projected into
+target's body (4 heights x 3 across its torso, perpendicular to the line of sight, and the head's centre;
+all on the body of a standing person seen from any side) are projected into
 the image and joined to the camera by one ``rayTestBatch``; the visible fraction is the share of points
 inside the image whose ray first hits the target. The target's box is the projection of its links'
 axis-aligned boxes (px, clipped to the image).
@@ -23,11 +24,14 @@ from sim.indoor.color_camera import ColorCamera
 from sim.indoor.ir import SharpIRArray
 from sim.indoor.scene import Scene
 
-VIS_HEIGHTS = (0.35, 0.5, 0.65, 0.78, 0.93)
-"""Heights of the visibility points, as fractions of the person's stature."""
-VIS_ACROSS = (-0.6, 0.0, 0.6)
-"""Their offsets across the body, as fractions of half the shoulder width."""
-VIS_POINTS = len(VIS_HEIGHTS) * len(VIS_ACROSS)
+VIS_HEIGHTS = (0.55, 0.62, 0.69, 0.76)
+"""Heights of the torso's visibility points, as fractions of the person's stature (the torso spans 0.48-0.82)."""
+VIS_ACROSS = (-0.8, 0.0, 0.8)
+"""Their offsets across the body, as fractions of half the torso's smaller side (so they lie on the torso
+from any side)."""
+VIS_HEAD = 0.935
+"""Height of the one more point, on the head's centre (fraction of the stature)."""
+VIS_POINTS = len(VIS_HEIGHTS) * len(VIS_ACROSS) + 1
 MAX_IMAGE_SIDE = 4096
 
 
@@ -71,7 +75,8 @@ class FollowCamera:
         self._proj = _gl(projection_matrix(self.camera.intrinsics, self.camera.near, self.camera.far))
         self._vproj = _gl(projection_matrix(self.viewer.intrinsics, self.viewer.near, self.viewer.far))
         h = np.asarray(VIS_HEIGHTS)[:, None] * np.ones(len(VIS_ACROSS))
-        self._vis_h, self._vis_a = h.reshape(-1), (np.ones(len(VIS_HEIGHTS))[:, None] * VIS_ACROSS).reshape(-1)
+        a = np.ones(len(VIS_HEIGHTS))[:, None] * np.asarray(VIS_ACROSS)
+        self._vis_h, self._vis_a = np.append(h.reshape(-1), VIS_HEAD), np.append(a.reshape(-1), 0.0)
 
     def sample_ir(self, pose: Pose, t: float, rng: np.random.Generator):
         """The IR array's readings at ``t`` (s) with the rig at ``pose`` (rig -> world)."""
@@ -109,7 +114,7 @@ class FollowCamera:
         cam = self.camera
         pos, _, _, _ = human.state
         eye = np.asarray(cam.pose.position_m, dtype=float)
-        H, half = human.dims.height, 0.5 * human.dims.shoulder_width
+        H, half = human.dims.height, 0.5 * min(human.dims.torso_width, human.dims.torso_depth)
         los = np.array([pos[0] - eye[0], pos[1] - eye[1]])
         n = np.hypot(*los)
         across = np.array([-los[1], los[0]]) / n if n > 1e-9 else np.array([1.0, 0.0])

@@ -26,12 +26,14 @@ camera 640x480, 60 deg, and radar 1.5 m ahead of the ego's centre):
 * with ``image=True`` ``image``: the camera's TinyRenderer colour image (uint8 HxWx3; a straight road of
   ``lanes`` lanes, highway-env's highway geometry).
 
-Randomness: the radar noise comes from the env's ``np_random`` (seeded by ``reset(seed=...)``), so a
-seed reproduces the observations exactly.
+Randomness: the radar noise comes from a generator seeded, at every reset (highway-env rebuilds the
+observation then), from the state of the env's ``np_random`` without drawing from it -- a ``reset(seed=...)``
+reproduces the observations exactly and the traffic is the same as with highway-env's own observations.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 
 import gymnasium as gym
@@ -75,6 +77,9 @@ class RadarCameraObservation(_observation.ObservationType):
         self.max_returns, self.max_boxes = int(max_returns), int(max_boxes)
         self.image = bool(image)
         self.lanes = lanes
+        # the radar's noise stream: seeded from the env's generator without drawing from it, so the traffic
+        # (placed from that generator) is the same as with any other observation type
+        self.rng = np.random.default_rng(int(copy.deepcopy(env.np_random).integers(2 ** 63)))
         self.last_truth: list[GroundTruth] = []
         self.last_scan = None
         self.last_frame = None
@@ -113,7 +118,7 @@ class RadarCameraObservation(_observation.ObservationType):
         truths, ego, t = self._truths()
         obs = self.camera.observe(truths, ego)
         _, ranges, az, rcs = self.sensors.radar_targets(obs, ego)
-        scan = self.radar.scan(ranges, rcs, self.env.np_random, t=t, sensor=self.sensors.radar_spec.name,
+        scan = self.radar.scan(ranges, rcs, self.rng, t=t, sensor=self.sensors.radar_spec.name,
                                detector=self.detector, azimuth_rad=az)
         returns = np.zeros((self.max_returns, 2), np.float32)
         dets = sorted(scan.detections, key=lambda d: d.range_m)[: self.max_returns]
@@ -177,6 +182,11 @@ def make_highway_radar(scene: str = "highway-v0", *, detector=None, image: bool 
                           "max_boxes": max_boxes, "image": image}
     env = gym.make(scene, config=cfg, render_mode=render_mode, disable_env_checker=True).unwrapped
     return _ClosingSensors(env)
+
+
+def make_highway_plain(scene: str = "highway-v0", config: dict | None = None):
+    """The same scene with highway-env's own default observation (the benchmark's reference)."""
+    return gym.make(scene, config=dict(config or {}), disable_env_checker=True).unwrapped
 
 
 class _ClosingSensors(gym.Wrapper):
