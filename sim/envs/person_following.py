@@ -21,15 +21,19 @@ same render's optical-axis depth, 0 outside the camera's ``[min_range_m, max_ran
 Reward per step: ``distance_weight * (1 - min(|d - follow_distance_m| / distance_scale_m, 1))`` (``d``
 the robot-centre to target-centre distance, m) ``+ centre_weight * (1 - min(|u - cx| / (W / 2), 1))``
 (``u`` the target's image column) while the target is visible, ``-lost_penalty`` while it is not,
-``-collision_penalty`` on a collision. Visible: at least ``visible_fraction_min`` of 15 points on the
+``-collision_penalty`` on a collision. Visible: at least ``visible_fraction_min`` of 13 points on the
 target's body are inside the image and on a clear line of sight from the camera (a ray batch, so the
 reward is the same whether or not the image is rendered). ``lost``: not visible for ``lost_after_s``.
 
-Terminated on a collision of the robot's footprint with a wall, an occluder or a person; truncated at
+Terminated when the robot's footprint touches a wall, an occluder or a person: a *collision* when the
+robot hit it (a person: while driving towards them faster than :data:`APPROACH_MPS`), else -- a scripted
+person, who never gives way, walking into a robot that stands or backs away -- a *contact*
+(``info["contact"]``, no penalty; the people cannot walk on through the robot); truncated at
 ``task.time_limit_s``. ``info``: ``t`` (s), ``robot_pose`` (x, y m, heading rad), ``target_xy_m``,
 ``target_rig_m`` (x right, y forward, m), ``target_distance_m``, ``target_bearing_rad`` (rig frame,
 positive = left), ``target_visible_fraction``, ``target_visible``, ``target_px`` (u, v or NaN),
-``target_lost``, ``time_unseen_s``, ``collision`` ("" or what was hit), ``wheel_limited`` (the
+``target_lost``, ``time_unseen_s``, ``collision`` ("" or what was hit), ``contact`` ("" or the person
+touching a robot that did not drive into them), ``wheel_limited`` (the
 achieved ``(v, w)``). The sensor records of the step (IR readings, camera frame, ground truth) are in
 :attr:`PersonFollowingEnv.records` for :mod:`sim.envs.recording`.
 
@@ -55,6 +59,9 @@ from sim.physics.sharp_ir import adc_quantise_v
 
 OPTIONS = ("scenario", "render_mode", "image", "depth", "image_size", "render_size")
 """The constructor's keyword options (anything else is a ``ValueError``)."""
+APPROACH_MPS = 0.05
+"""A touch of a person counts as the robot's collision only when the robot drives towards them faster than
+this (m/s); otherwise it is ``info["contact"]``."""
 RESET_OPTIONS: tuple[str, ...] = ()
 """Keys ``reset(options=...)`` accepts (none yet; anything else is a ``ValueError``)."""
 
@@ -141,9 +148,9 @@ class PersonFollowingEnv(gym.Env):
         self._speed = abs(v) + self.robot.jitter.lever_m * abs(w)
         self.k += 1
         obs, info, visible = self._observe(self.k * self.dt, (v, w))
-        hit = info["collision"]
+        end = bool(info["collision"] or info["contact"])
         reward = self._reward(info, visible)
-        return obs, reward, bool(hit), bool(self.k >= self.max_steps and not hit), info
+        return obs, reward, end, bool(self.k >= self.max_steps and not end), info
 
     def _check_action(self, action) -> tuple[float, float]:
         try:
@@ -170,6 +177,14 @@ class PersonFollowingEnv(gym.Env):
         pose = world.rig_pose(x, y, heading, jit, self.rig.pose)
         people_xy = np.array([s[0] for s in states], dtype=float).reshape(-1, 2)
         hit = world.collision(self.sc, (x, y), people_xy, self.people_r, self.ids) or ""
+        contact = ""
+        if hit in self.ids:
+            # the people are scripted and never give way: a person walking into a robot that stands or backs
+            # away is a contact, not the robot's collision
+            d = people_xy[self.ids.index(hit)] - np.array([x, y])
+            approach = achieved[0] * (math.cos(heading) * d[0] + math.sin(heading) * d[1]) / max(np.hypot(*d), 1e-9)
+            if approach <= APPROACH_MPS:
+                hit, contact = "", hit
         readings = self.cam.sample_ir(pose, t, self.np_random)
         obs = {"ir": np.array([r.range_m for r in readings], dtype=np.float32)}
         frame = None
@@ -190,7 +205,7 @@ class PersonFollowingEnv(gym.Env):
             "target_bearing_rad": float(math.atan2(-rel[0], rel[1])), "target_visible_fraction": vis["fraction"],
             "target_visible": bool(visible), "target_px": np.asarray(vis["px"], dtype=float),
             "target_lost": bool(self.time_unseen_s >= self.task.lost_after_s and not visible),
-            "time_unseen_s": float(self.time_unseen_s), "collision": hit,
+            "time_unseen_s": float(self.time_unseen_s), "collision": hit, "contact": contact,
             "wheel_limited": np.array(achieved, dtype=float),
         }
         self.records = {"t": float(t), "ir": readings, "frame": frame,

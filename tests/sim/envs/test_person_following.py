@@ -176,3 +176,30 @@ def test_default_rig_is_the_shipped_sec2_5_rig():
     from sim.envs.following_config import SEC2_5_RIG
 
     assert Rig.model_validate(SEC2_5_RIG) == load_rig("sec2_5")
+
+
+def test_a_person_walking_into_a_standing_robot_ends_with_a_contact_not_a_collision(tmp_path):
+    walk = """
+[[person]]
+id = "target"
+[person.trajectory]
+kind = "straight"
+start_m = [0.0, 2.0]
+heading_deg = -90.0
+speed_mps = 1.0
+[task.randomize]
+start_m = 0.0
+heading_deg = 0.0
+speed_scale = [1.0, 1.0]
+"""
+    e = PersonFollowingEnv(scenario=_write(tmp_path, walk))
+    try:
+        e.reset(seed=0)
+        for k in range(25):
+            _, r, term, _, info = e.step(np.zeros(2, np.float32))
+            if term:
+                break
+        assert term and info["contact"] == "target" and info["collision"] == "" and r > -5
+        assert 1.3 < k * 0.1 < 1.7                   # 2 m at 1 m/s, less both radii
+    finally:
+        e.close()

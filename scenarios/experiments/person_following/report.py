@@ -1,0 +1,67 @@
+"""The person-following report section and console text."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from scenarios.experiments.person_following.config import OCCLUSION_KINDS, TARGET_SUCCESS
+
+
+def _pct(v) -> str:
+    return "-" if v is None else f"{100 * v:.0f} %"
+
+
+def _f(v, nd: int = 2) -> str:
+    return "-" if v is None else f"{v:.{nd}f}"
+
+
+def _fails(r: dict) -> str:
+    parts = [f"{r[k]} {name}" for k, name in (("collisions", "coll."), ("contacts", "cont."), ("lost", "lost"))
+             if r.get(k)]
+    return f" ({', '.join(parts)})" if parts else ""
+
+
+def summary(result: dict) -> str:
+    s = result["summary"]
+    lines = [f"person-following: {result['episodes']} episodes per kind, seed {result['seed']}, "
+             f"{result['image_width']} px images", "success / mean distance error (m) / out of view (s):"]
+    for kind, row in s["table"].items():
+        cells = [f"{f} {_pct(r['success'])}{_fails(r)} / {_f(r['mean_distance_error_m'])} / "
+                 f"{_f(r['out_of_view_s'], 1)}" for f, r in row.items()]
+        lines.append(f"  {kind:12s} " + "   ".join(cells))
+    for k, v in s.get("targets", {}).items():
+        lines.append(f"  target {k}: {'met' if v else 'MISSED'}")
+    return "\n".join(lines)
+
+
+def report(result: dict, outdir: Path) -> str:
+    s = result["summary"]
+    followers = result["followers"]
+    lines = ["## Person following (PersonFollowing-v0, section 2.5's use case)", "",
+             f"A robot with the section 2.5 rig follows a person in `depthfusion/PersonFollowing-v0` at 1.5 m, "
+             f"driven by a proportional follower on a section 2.5 tracker; {result['episodes']} seeded episodes "
+             f"per scenario kind (every follower drives the same seeds), camera images {result['image_width']} px "
+             "wide. Success = the episode ran to its time limit with no collision (the robot drove into something), "
+             "no contact (a scripted person, who never gives way, walked into the robot) and the target never "
+             "out of the camera's view for 1 s; the failures are counted in brackets. Distance error = mean "
+             "|robot-target distance - 1.5 m| over the episode; out of view = mean time the target was not "
+             "visible (s). "
+             "`depthfusion experiment person-following --episodes 50` runs the full 50 per kind.", "",
+             "| kind | " + " | ".join(f"{f}: success / dist. err. (m) / out of view (s)" for f in followers) + " |",
+             "| --- |" + " --- |" * len(followers)]
+    for kind, row in s["table"].items():
+        tag = " (occlusion)" if kind in OCCLUSION_KINDS else ""
+        lines.append(f"| {kind}{tag} | " + " | ".join(
+            f"{_pct(row[f]['success'])}{_fails(row[f])} / {_f(row[f]['mean_distance_error_m'])} / "
+            f"{_f(row[f]['out_of_view_s'], 1)}" for f in followers) + " |")
+    lines.append("")
+    t = s.get("targets", {})
+    if "fused_success_unoccluded_>=90pct" in t:
+        lines.append(f"- Fused follower succeeds in >= {100 * TARGET_SUCCESS:.0f} % of the unoccluded episodes: "
+                     f"measured {_pct(s.get('fused_success_unoccluded'))} -- "
+                     f"**{'met' if t['fused_success_unoccluded_>=90pct'] else 'missed'}**.")
+    if "fused_beats_both_on_occlusion_kinds" in t:
+        per = ", ".join(f"{k}: {'yes' if v else 'no'}" for k, v in s["fused_beats_single_sensor_on"].items())
+        lines.append(f"- Fused follower beats both single-sensor followers (success, then distance error) on the "
+                     f"occlusion kinds ({per}) -- **{'met' if t['fused_beats_both_on_occlusion_kinds'] else 'missed'}**.")
+    return "\n".join(lines) + "\n"

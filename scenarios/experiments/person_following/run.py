@@ -1,0 +1,128 @@
+"""``run(config)``: every follower on every seeded episode of every scenario kind, and the summary."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from scenarios import DATA_DIR
+from scenarios.experiments.person_following.config import (
+    NAME,
+    OCCLUSION_KINDS,
+    TARGET_SUCCESS,
+    Config,
+    episode_seed,
+)
+from scenarios.experiments.person_following.policy import Follower
+from sensors.errors import InputError
+
+SCENARIO_DIR = DATA_DIR / "envs" / "person_following"
+
+
+def scenario_path(kind: str) -> Path:
+    path = SCENARIO_DIR / f"{kind}.toml"
+    if not path.exists():
+        have = ", ".join(sorted(p.stem for p in SCENARIO_DIR.glob("*.toml")))
+        raise InputError("--kinds", None, f"unknown scenario kind {kind!r}; have: {have}")
+    return path
+
+
+def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps: int | None = None) -> dict:
+    """One closed-loop episode of ``follower`` on scenario ``kind`` from ``reset(seed=seed)``: success (the
+    episode ran to its time limit without a collision or contact and the target was never lost), collision,
+    contact, lost, mean |distance - follow distance| (m), time out of view (s) and steps."""
+    import cv2
+
+    from sim.envs.person_following import PersonFollowingEnv
+
+    cv2.setNumThreads(1)
+    width = int(image_width)
+    env = PersonFollowingEnv(scenario=scenario_path(kind), image=True, image_size=(width, width * 3 // 4))
+    try:
+        obs, info = env.reset(seed=seed)
+        rec = env.records
+        target = next(g for g in rec["truth"] if g.target)
+        box = target.image.box_xyxy
+        if box is None:
+            raise RuntimeError(f"{kind} seed {seed}: the target starts out of view")
+        pol = Follower(follower, env.rig, env.cam.camera.name, (env.robot.min_speed_mps, env.robot.max_speed_mps,
+                                                                 env.robot.max_yaw_rate_rad_s),
+                       env.task.follow_distance_m, seed=seed)
+        pol.start(rec["frame"], box, tuple(float(v) for v in info["target_rig_m"]))
+        errors, unseen, lost, hit, touch, steps = [], 0, False, "", "", 0
+        limit = env.max_steps if max_steps is None else min(env.max_steps, int(max_steps))
+        for _ in range(limit):
+            v, w = pol.act(env.records["frame"], env.records["ir"])
+            obs, reward, term, trunc, info = env.step(np.array([v, w], np.float32))
+            steps += 1
+            errors.append(abs(info["target_distance_m"] - env.task.follow_distance_m))
+            unseen += 0 if info["target_visible"] else 1
+            lost |= info["target_lost"]
+            if term:
+                hit, touch = info["collision"], info["contact"]
+            if term or trunc:
+                break
+        return {"kind": kind, "follower": follower, "seed": int(seed), "success": bool(not hit and not touch and not lost),
+                "collision": hit, "contact": touch, "lost": bool(lost), "mean_distance_error_m": float(np.mean(errors)),
+                "out_of_view_s": float(unseen * env.dt), "steps": steps, "duration_s": float(steps * env.dt)}
+    finally:
+        env.close()
+
+
+def run(config: Config, progress: bool = True) -> dict:
+    """Every ``(kind, follower, episode)`` of the config, in ``config.workers`` processes."""
+    from scenarios.parallel import parallel_map
+
+    for k in config.kinds:
+        scenario_path(k)
+    jobs = [(k, f, episode_seed(config.seed, i), config.image_width, config.max_steps)
+            for k in config.kinds for i in range(config.episodes) for f in config.followers]
+    results = parallel_map(run_episode, jobs, workers=config.workers, progress=progress, desc=NAME, unit="episode")
+    out = {"seed": config.seed, "episodes": config.episodes, "kinds": list(config.kinds),
+           "followers": list(config.followers), "image_width": config.image_width, "options": config.options(),
+           "runs": results}
+    out["summary"] = summarise(results, config)
+    return out
+
+
+def _mean(v) -> float | None:
+    v = [x for x in v if x is not None and math.isfinite(x)]
+    return round(float(np.mean(v)), 4) if v else None
+
+
+def summarise(results: list[dict], config: Config) -> dict:
+    """Per kind and follower: success rate, collisions, losses, mean distance error (m), mean time out of view
+    (s); and the targets (fused success on the unoccluded kinds, fused best on the occlusion kinds)."""
+    table: dict = {}
+    for k in config.kinds:
+        table[k] = {}
+        for f in config.followers:
+            rs = [r for r in results if r["kind"] == k and r["follower"] == f]
+            table[k][f] = {"episodes": len(rs), "success": _mean([float(r["success"]) for r in rs]),
+                           "collisions": sum(bool(r["collision"]) for r in rs),
+                           "contacts": sum(bool(r.get("contact")) for r in rs), "lost": sum(r["lost"] for r in rs),
+                           "mean_distance_error_m": _mean([r["mean_distance_error_m"] for r in rs]),
+                           "out_of_view_s": _mean([r["out_of_view_s"] for r in rs])}
+    out: dict = {"table": table, "targets": {}}
+    if "fused" in config.followers:
+        clear = [k for k in config.kinds if k not in OCCLUSION_KINDS]
+        if clear:
+            rate = _mean([float(r["success"]) for r in results if r["follower"] == "fused" and r["kind"] in clear])
+            out["fused_success_unoccluded"] = rate
+            out["targets"]["fused_success_unoccluded_>=90pct"] = bool(rate is not None and rate >= TARGET_SUCCESS)
+        occl = [k for k in config.kinds if k in OCCLUSION_KINDS]
+        others = [f for f in ("ir_only", "camera_only") if f in config.followers]
+        if occl and others:
+            better = {k: all(_better(table[k]["fused"], table[k][o]) for o in others) for k in occl}
+            out["fused_beats_single_sensor_on"] = better
+            out["targets"]["fused_beats_both_on_occlusion_kinds"] = bool(all(better.values()))
+    return out
+
+
+def _better(a: dict, b: dict) -> bool:
+    """``a`` beats ``b``: a higher success rate, or the same and a smaller mean distance error."""
+    if a["success"] != b["success"]:
+        return (a["success"] or 0) > (b["success"] or 0)
+    return (a["mean_distance_error_m"] or math.inf) < (b["mean_distance_error_m"] or math.inf)

@@ -1,0 +1,51 @@
+"""The person-following experiment: short closed-loop episodes, the summary, the report and the CLI flags."""
+
+from __future__ import annotations
+
+import pytest
+
+from scenarios.experiments import person_following as pf
+from scenarios.experiments.person_following.config import KINDS, OCCLUSION_KINDS
+from scenarios.experiments.person_following.policy import Follower, scaled_params
+from scenarios.experiments.person_following.run import SCENARIO_DIR
+from tests.conftest import run_cli
+
+
+def test_every_kind_has_its_scenario_file():
+    assert sorted(p.stem for p in SCENARIO_DIR.glob("*.toml")) == sorted(KINDS)
+    assert set(OCCLUSION_KINDS) < set(KINDS)
+
+
+def test_short_run_summarises_and_reports(tmp_path):
+    cfg = pf.Config(episodes=1, kinds=("stop_and_go", "crossing"), followers=("fused", "ir_only"), max_steps=12,
+                    image_width=128, workers=1)
+    result = pf.run(cfg, progress=False)
+    assert len(result["runs"]) == 4
+    fused = [r for r in result["runs"] if r["follower"] == "fused"]
+    assert all(r["steps"] == 12 and r["success"] for r in fused)           # nothing happens in 1.2 s
+    assert all(0 <= r["mean_distance_error_m"] < 1.0 for r in fused)
+    table = result["summary"]["table"]
+    assert table["stop_and_go"]["fused"]["episodes"] == 1
+    assert "fused_success_unoccluded_>=90pct" in result["summary"]["targets"]
+    text = pf.report(result, tmp_path)
+    assert "| crossing (occlusion) |" in text and "--episodes 50" in text
+    assert "person-following" in pf.summary(result)
+
+
+def test_episodes_are_reproducible():
+    a = pf.run_episode("zigzag", "fused", 5, 128, max_steps=8)
+    b = pf.run_episode("zigzag", "fused", 5, 128, max_steps=8)
+    assert a == b
+
+
+def test_follower_rejects_unknown_kind_and_scales_pixels():
+    with pytest.raises(ValueError, match="unknown follower"):
+        Follower("lidar", None, "c920", (0, 1, 1), 1.5)
+    assert scaled_params(320).search_std_px == pytest.approx(scaled_params(640).search_std_px / 2)
+
+
+def test_cli_flags_come_from_the_config(capsys):
+    status, out, _ = run_cli(["experiment", "person-following", "--help"], capsys)
+    assert status == 0 and "--episodes" in out and "--image-width" in out
+    status, _, err = run_cli(["experiment", "person-following", "--kinds", "moonwalk"], capsys)
+    assert status == 2 and "kinds" in err
