@@ -2,7 +2,7 @@
 and ``depthfusion/HighwayRadar-v0``.
 
 highway-env builds observations with ``observation_factory(env, config)``, a closed ``match`` on
-``config["type"]``. Importing this module wraps that factory (in the two modules that call it:
+``config["type"]``. Importing this module (``gymnasium.make("depthfusion/HighwayRadar-v0")`` does) wraps that factory (in the two modules that call it:
 ``highway_env.envs.common.observation`` -- used by ``DictObservation``/``TupleObservation`` -- and
 ``highway_env.envs.common.abstract``) so that ``"RadarCamera"`` builds :class:`RadarCameraObservation`
 and every other type is highway-env's own: any highway-env scene takes it, e.g.
@@ -181,7 +181,14 @@ def make_highway_radar(scene: str = "highway-v0", *, detector=None, image: bool 
     cfg["observation"] = {"type": TYPE, "rig": rig, "detector": detector, "max_returns": max_returns,
                           "max_boxes": max_boxes, "image": image}
     env = gym.make(scene, config=cfg, render_mode=render_mode, disable_env_checker=True).unwrapped
-    return _ClosingSensors(env)
+    return HighwayRadarEnv(env)
+
+
+def _scalar(arr: np.ndarray, space):
+    """A 0-d action as the type ``space`` expects (an int for a ``Discrete`` space)."""
+    if isinstance(space, spaces.Discrete) and arr.dtype.kind in "iu":
+        return int(arr)
+    return arr
 
 
 def make_highway_plain(scene: str = "highway-v0", config: dict | None = None):
@@ -189,8 +196,17 @@ def make_highway_plain(scene: str = "highway-v0", config: dict | None = None):
     return gym.make(scene, config=dict(config or {}), disable_env_checker=True).unwrapped
 
 
-class _ClosingSensors(gym.Wrapper):
-    """Closes the observation's sensors (their PyBullet client) with the env."""
+class HighwayRadarEnv(gym.Wrapper):
+    """``HighwayRadar-v0``: checks every action against the action space (a ``ValueError`` naming ``action``,
+    never a silent clip) and closes the observation's sensors (their PyBullet client) with the env."""
+
+    def step(self, action):
+        arr = np.asarray(action)
+        if arr.dtype.kind in "fc" and not np.all(np.isfinite(arr)):
+            raise ValueError(f"HighwayRadar-v0: action: expected finite numbers, got {action!r}")
+        if not self.action_space.contains(action if arr.ndim else _scalar(arr, self.action_space)):
+            raise ValueError(f"HighwayRadar-v0: action: {action!r} is not in the action space {self.action_space}")
+        return self.env.step(action)
 
     def close(self):
         obs_type = getattr(self.env, "observation_type", None)

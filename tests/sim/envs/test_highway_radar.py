@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import sim.envs
+import sim.envs.highway_radar  # noqa: F401  (teaches highway-env the RadarCamera type)
 from algorithms.detection.cfar import CFARDetector
 
 SMALL = {"vehicles_count": 8, "duration": 3, "simulation_frequency": 5, "policy_frequency": 1}
@@ -19,7 +20,8 @@ def os_cfar(radar):
 
 
 def _make(**kw):
-    return gym.make(sim.envs.HIGHWAY_RADAR_ID, detector=os_cfar, config=dict(SMALL), **kw)
+    kw.setdefault("config", dict(SMALL))
+    return gym.make(sim.envs.HIGHWAY_RADAR_ID, detector=os_cfar, **kw)
 
 
 def test_observation_holds_profile_returns_and_boxes():
@@ -83,6 +85,20 @@ def test_bad_options_name_the_field():
         _make(max_returns=0)
     with pytest.raises(ValueError, match="'colour'"):
         gym.make(sim.envs.HIGHWAY_RADAR_ID, colour=True)
+    env = _make()
+    try:
+        env.reset(seed=0)
+        with pytest.raises(ValueError, match="action"):
+            env.step(7)                                  # DiscreteMetaAction has 5
+        cont = _make(config={**SMALL, "action": {"type": "ContinuousAction"}})
+        cont.reset(seed=0)
+        with pytest.raises(ValueError, match="finite"):
+            cont.step(np.array([np.nan, 0.0], np.float32))
+        with pytest.raises(ValueError, match="not in the action space"):
+            cont.step(np.array([3.0, 0.0], np.float32))
+        cont.close()
+    finally:
+        env.close()
 
 
 def test_image_render_and_close_release_the_renderer():
