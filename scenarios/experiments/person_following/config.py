@@ -23,9 +23,10 @@ TARGET_SUCCESS = 0.9
 """Target: the fused follower succeeds (no collision, never loses the target) in at least this share of the
 episodes of the unoccluded kinds."""
 DEFAULT_EPISODES = 2
-"""Episodes per kind by default: a closed-loop episode with the camera costs 10-20 s of rendering and
-tracking on one core, so ``reproduce`` runs this many (the issue's 50 per kind is ``--episodes 50``, about
-an hour and a half on two cores)."""
+"""Episodes per kind by default: a closed-loop episode with the 320-px camera costs 5-15 s of rendering and
+tracking on one core (the defaults, 6 kinds x 3 followers x 2 episodes, took 4 min 14 s with 2 workers on
+a shared 2-core machine), so ``reproduce`` runs this many; the issue's 50 per kind is ``--episodes 50``,
+900 episodes, about 1 h 45 min at that rate."""
 
 
 def episode_seed(seed: int, index: int) -> int:
@@ -45,6 +46,6 @@ class Config(ExperimentConfig):
     image_width: int = pydantic.Field(320, ge=64, le=640, description=(
         "width (px) of the camera images the followers track on (4:3; 640 = the C920's full size)"))
     max_steps: int | None = pydantic.Field(None, ge=1, description=(
-        "cut every episode after this many 0.1 s steps (default: the scenario's time limit)"),
-        json_schema_extra={"default_text": "the scenario's"})
+        "cut every episode after this many 0.1 s steps"),
+        json_schema_extra={"default_text": "the scenario's time limit"})
     workers: int = pydantic.Field(2, ge=1, description="episodes run in parallel processes")
