@@ -1,8 +1,8 @@
 """Gymnasium environment benchmarks.
 
 * ``env_person_following_step`` -- steps/s of ``PersonFollowing-v0`` (the built-in scenario: the section
-  2.5 rig, a random-walking target) on one core, IR only and with the 640x480 colour camera, measured in
-  the same run; a fixed gentle action, episodes restarted with the next seed when they end.
+  2.5 rig, a random-walking target) on one core, IR only and with the 640x480 colour camera (and, for
+  reference, at ``image_size=(320, 240)``), measured in the same run; a fixed gentle action, episodes restarted with the next seed when they end.
 * ``env_highway_radar_overhead`` -- the time ``HighwayRadar-v0`` (highway-v0 with the ``RadarCamera``
   observation and an OS-CFAR) adds to highway-env's own step: the same scene, seeds and actions with
   highway-env's default ``Kinematics`` observation, the two stepped alternately in one run; the figure is the median of the per-step
@@ -47,20 +47,24 @@ def env_person_following_step(ir_steps: int = 600, camera_steps: int = 30) -> di
             ir = _steps_per_s(with_ir, ir_steps, action)
         finally:
             with_ir.close()
-        with_cam = PersonFollowingEnv(image=True)
-        try:
-            cam = _steps_per_s(with_cam, camera_steps, action)
-        finally:
-            with_cam.close()
+        rates = []
+        for size in (None, (320, 240)):
+            with_cam = PersonFollowingEnv(image=True, image_size=size)
+            try:
+                rates.append(_steps_per_s(with_cam, camera_steps, action))
+            finally:
+                with_cam.close()
+        cam, cam_small = rates
     finally:
         cv2.setNumThreads(threads)
     return {
         "value": ir, "unit": "steps/s", "target": f">= {TARGET_IR_STEPS_S:g} (IR only), >= {TARGET_CAMERA_STEPS_S:g} "
                                                    "(640x480 camera)",
         "meets_target": bool(ir >= TARGET_IR_STEPS_S and cam >= TARGET_CAMERA_STEPS_S),
-        "camera_steps_per_s": cam, "ratio": cam / ir,
+        "camera_steps_per_s": cam, "camera_320x240_steps_per_s": cam_small, "ratio": cam / ir,
         "note": f"IR only {ir:.0f} steps/s over {ir_steps} steps; with the 640x480 camera {cam:.1f} steps/s over "
-                f"{camera_steps} steps (PyBullet TinyRenderer, one render per step); ratio = camera / IR-only",
+                f"{camera_steps} steps (PyBullet TinyRenderer, one render per step; {cam_small:.0f} steps/s at "
+                f"image_size=(320, 240)); ratio = camera / IR-only",
     }
 
 
