@@ -109,8 +109,9 @@ class FollowCamera:
         return np.ascontiguousarray(self._render(self.viewer, self._vproj)[0])
 
     def target_visibility(self, human) -> dict:
-        """``fraction`` (0..1), ``px`` (u, v of the torso centre, NaN when behind the camera) and ``image``
-        (an :class:`ImageTruth`) of ``human`` as the camera at its last pose sees it (see the module docstring)."""
+        """``fraction`` (0..1), ``px`` (u, v of the torso centre, NaN when behind the camera) and ``in_image``
+        (share of the points inside the image) of ``human`` as the camera at its last pose sees it (see the
+        module docstring)."""
         cam = self.camera
         pos, _, _, _ = human.state
         eye = np.asarray(cam.pose.position_m, dtype=float)
@@ -131,14 +132,20 @@ class FollowCamera:
         centre = np.array([[pos[0], pos[1], 0.65 * H]])
         cuv, cz = cam.project(centre)
         px = (float(cuv[0, 0]), float(cuv[0, 1])) if cz[0] > cam.near else (np.nan, np.nan)
+        return {"fraction": frac, "px": px, "in_image": float(np.mean(inside))}
+
+    def image_truth(self, human, vis: dict) -> ImageTruth:
+        """The camera's :class:`ImageTruth` of ``human`` (its box, and ``vis`` from :meth:`target_visibility`),
+        the scene and camera posed as they were for ``vis``."""
+        cam = self.camera
+        pos = human.state[0]
         box = self._box(human)
-        xyz = cam.to_camera(centre)[0]
-        in_img = float(np.mean(inside))
-        image = ImageTruth(camera=cam.name, box_xyxy=box, visible_fraction=frac, in_image_fraction=in_img,
-                           occlusion=occlusion_level(frac) if box is not None else "out_of_view",
-                           in_view=box is not None, xz_m=(float(xyz[0]), float(xyz[2])),
-                           camera_xyz_m=tuple(float(v) for v in xyz))
-        return {"fraction": frac, "px": px, "image": image}
+        xyz = cam.to_camera(np.array([[pos[0], pos[1], 0.65 * human.dims.height]]))[0]
+        frac = vis["fraction"]
+        return ImageTruth(camera=cam.name, box_xyxy=box, visible_fraction=frac, in_image_fraction=vis["in_image"],
+                          occlusion=occlusion_level(frac) if box is not None else "out_of_view",
+                          in_view=box is not None, xz_m=(float(xyz[0]), float(xyz[2])),
+                          camera_xyz_m=tuple(float(v) for v in xyz))
 
     def _box(self, human):
         """The projected box (px, clipped to the image) of the links' AABBs, or ``None`` when not in view."""

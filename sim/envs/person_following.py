@@ -113,7 +113,8 @@ class PersonFollowingEnv(gym.Env):
         if self.use_depth:
             obs["depth"] = spaces.Box(0, np.iinfo(np.uint16).max, (h, w), np.uint16)
         self.observation_space = spaces.Dict(obs)
-        self.records: dict = {}
+        self._records: dict = {}
+        self._pending = None
         self._pose = None
         self._closed = False
 
@@ -208,9 +209,19 @@ class PersonFollowingEnv(gym.Env):
             "time_unseen_s": float(self.time_unseen_s), "collision": hit, "contact": contact,
             "wheel_limited": np.array(achieved, dtype=float),
         }
-        self.records = {"t": float(t), "ir": readings, "frame": frame,
-                        "truth": self._truth(t, states, pose, vis)}
+        self._pending, self._records = (t, readings, frame, states, pose, vis), {}
         return obs, info, visible
+
+    @property
+    def records(self) -> dict:
+        """The last step's sensor records: ``t`` (s), ``ir`` (IRReading list), ``frame`` (CameraFrame or None),
+        ``truth`` (GroundTruth list). Built on first access in that step (ground truth costs a fifth of an
+        IR-only step), so read it before the next ``step``."""
+        if self._pending is not None:
+            t, readings, frame, states, pose, vis = self._pending
+            self._pending = None
+            self._records = {"t": float(t), "ir": readings, "frame": frame, "truth": self._truth(t, states, pose, vis)}
+        return self._records
 
     def _truth(self, t: float, states, pose, vis) -> list[GroundTruth]:
         """Every person's :class:`GroundTruth` at ``t`` (the target marked), then the robot's."""
@@ -224,7 +235,7 @@ class PersonFollowingEnv(gym.Env):
                 heading_rad=float(hdg), velocity_mps=(float(vel[0]), float(vel[1]), 0.0), size_m=h.size_m,
                 position_rig_m=tuple(float(v) for v in rel), bbox_min_m=lo, bbox_max_m=hi,
                 distance_walked_m=round(float(dist), 6), target=h.id == self.task.target_id, frame=self.k,
-                image=vis["image"] if h.id == self.task.target_id else None))
+                image=self.cam.image_truth(h, vis) if h.id == self.task.target_id else None))
         x, y, heading = self._pose
         r = self.robot.radius_m
         out.append(GroundTruth(
