@@ -34,6 +34,7 @@ reproduces the observations exactly and the traffic is the same as with highway-
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 
 import gymnasium as gym
@@ -43,10 +44,10 @@ from gymnasium import spaces
 from highway_env.envs.common import abstract as _abstract
 from highway_env.envs.common import observation as _observation
 
-from sensors.records import GroundTruth, Pose
+from sensors.records import GroundTruth, Pose, RadarTruth
 from sim.highway.camera import detections_from_truth
 from sim.highway.config import default_rig
-from sim.highway.ego import EgoSensors
+from sim.highway.ego import MIN_RANGE_M, EgoSensors
 
 TYPE = "RadarCamera"
 OPTIONS = ("type", "rig", "detector", "max_returns", "max_boxes", "image", "lanes")
@@ -80,6 +81,7 @@ class RadarCameraObservation(_observation.ObservationType):
         # the radar's noise stream: seeded from the env's generator without drawing from it, so the traffic
         # (placed from that generator) is the same as with any other observation type
         self.rng = np.random.default_rng(int(copy.deepcopy(env.np_random).integers(2 ** 63)))
+        self._ids: dict[int, tuple] = {}
         self.last_truth: list[GroundTruth] = []
         self.last_scan = None
         self.last_frame = None
@@ -104,19 +106,32 @@ class RadarCameraObservation(_observation.ObservationType):
         pose = Pose.from_yaw((float(x), float(-y), 0.0), -float(ego.heading) - math.pi / 2)
         t = float(getattr(self.env, "time", 0.0))
         out = []
-        for i, v in enumerate(v for v in self.env.road.vehicles if v is not ego):
+        for v in (v for v in self.env.road.vehicles if v is not ego):
             h = -float(v.heading)
             c, s = math.cos(h), math.sin(h)
             out.append(GroundTruth(
-                t=t, object_id=f"v{id(v) & 0xFFFFFF:06x}", cls=getattr(type(v), "CLASS", "car"),
+                t=t, object_id=self._object_id(v), cls=getattr(type(v), "CLASS", "car"),
                 position_m=(float(v.position[0]), float(-v.position[1]), 0.0), heading_rad=h,
                 velocity_mps=(float(v.speed) * c, float(v.speed) * s, 0.0),
                 size_m=(float(v.LENGTH), float(v.WIDTH), float(getattr(v, "HEIGHT", 1.5)))))
         return out, pose, t
 
+    def _object_id(self, vehicle) -> str:
+        """``"v<N>"``: vehicles numbered in the order this episode's observation first saw them (stable over
+        runs, unlike ``id()``; highway-env rebuilds the observation at every reset)."""
+        key = id(vehicle)
+        if key not in self._ids:
+            self._ids[key] = (vehicle, f"v{len(self._ids)}")       # the vehicle kept alive: its id() stays unique
+        return self._ids[key][1]
+
     def observe(self) -> dict:
         truths, ego, t = self._truths()
         obs = self.camera.observe(truths, ego)
+        if obs:        # the radar's truth of every vehicle, as sim.highway.source gives it
+            rng_m, azimuth = self.sensors.radar_view(obs, ego)
+            ok = (rng_m > MIN_RANGE_M) & self.sensors.in_beam(azimuth) & (rng_m <= self.radar.params.max_range_m)
+            obs = [dataclasses.replace(g, radar=RadarTruth(range_m=float(r), azimuth_rad=float(a), returns=bool(k)))
+                   for g, r, a, k in zip(obs, rng_m, azimuth, ok)]
         _, ranges, az, rcs = self.sensors.radar_targets(obs, ego)
         scan = self.radar.scan(ranges, rcs, self.rng, t=t, sensor=self.sensors.radar_spec.name,
                                detector=self.detector, azimuth_rad=az)

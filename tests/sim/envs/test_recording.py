@@ -66,13 +66,13 @@ def test_existing_episode_directory_is_not_overwritten(tmp_path):
         env.close()
 
 
-def test_highway_radar_episode_is_a_dataset(tmp_path):
+def test_highway_radar_episode_is_a_dataset_associate_reads(tmp_path, capsys):
     import gymnasium as gym
 
     import sim.envs
     from algorithms.detection.cfar import CFARDetector
 
-    env = RecordDataset(gym.make(sim.envs.HIGHWAY_RADAR_ID, config={"vehicles_count": 6, "duration": 2},
+    env = RecordDataset(gym.make(sim.envs.HIGHWAY_RADAR_ID, config={"vehicles_count": 6, "duration": 2}, image=True,
                                  detector=lambda r: CFARDetector(method="os", **r.cfar_params())), tmp_path)
     try:
         env.reset(seed=0)
@@ -85,3 +85,22 @@ def test_highway_radar_episode_is_a_dataset(tmp_path):
     assert len(scans) == 3 and scans[0].profile.shape == scans[0].range_bins_m.shape
     assert any(s.detections for s in scans)
     assert {g.frame for g in ds.ground_truth()} == {0, 1, 2}
+    assert any(g.radar is not None and g.radar.returns and g.radar.range_m > 0 for g in ds.ground_truth())
+    assert ds.camera_sensors() == ["front"]
+    status, out, err = run_cli(["associate", env.paths[0]], capsys)
+    assert status == 0, err
+    assert "3 frames" in out
+
+
+def test_highway_vehicle_ids_are_stable_across_runs():
+    import gymnasium as gym
+
+    import sim.envs
+
+    ids = []
+    for _ in range(2):
+        env = gym.make(sim.envs.HIGHWAY_RADAR_ID, config={"vehicles_count": 5, "duration": 2})
+        env.reset(seed=2)
+        ids.append([g.object_id for g in env.unwrapped.observation_type.last_truth])
+        env.close()
+    assert ids[0] == ids[1] and ids[0][0] == "v0"
