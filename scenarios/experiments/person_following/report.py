@@ -35,6 +35,11 @@ def summary(result: dict) -> str:
 
 
 def report(result: dict, outdir: Path) -> str:
+    from scenarios.experiments.person_following.plots import success_bars
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    figure = success_bars(result, outdir)
     s = result["summary"]
     followers = result["followers"]
     lines = ["## Person following (PersonFollowing-v0, section 2.5's use case)", "",
@@ -54,7 +59,7 @@ def report(result: dict, outdir: Path) -> str:
         lines.append(f"| {kind}{tag} | " + " | ".join(
             f"{_pct(row[f]['success'])}{_fails(row[f])} / {_f(row[f]['mean_distance_error_m'])} / "
             f"{_f(row[f]['out_of_view_s'], 1)}" for f in followers) + " |")
-    lines.append("")
+    lines += ["", f"![success and distance error per kind]({figure})", ""]
     t = s.get("targets", {})
     if "fused_success_unoccluded_>=90pct" in t:
         lines.append(f"- Fused follower succeeds in >= {100 * TARGET_SUCCESS:.0f} % of the unoccluded episodes: "

@@ -29,6 +29,7 @@ def test_short_run_summarises_and_reports(tmp_path):
     assert "fused_success_unoccluded_>=90pct" in result["summary"]["targets"]
     text = pf.report(result, tmp_path)
     assert "| crossing (occlusion) |" in text and "--episodes 50" in text
+    assert (tmp_path / "person_following_success.png").stat().st_size > 1000
     assert "person-following" in pf.summary(result)
 
 
