@@ -132,7 +132,8 @@ class RecordDataset(gym.Wrapper):
                 rig=rig, seed=b["seed"], scenario_text=text, scenario=scenario, ir=b["ir"], truth=truth,
                 camera=b["camera"], radar=b["radar"],
                 generator={"env": spec, "episode_file": "episode.csv", "steps": len(b["steps"]),
-                           "return": b["return"], "reset_seed": b["seed"]})
+                           "return": b["return"], "reset_seed": b["seed"],
+                           "scenario_file": getattr(self.env.unwrapped, "scenario_path", None)})
             write_dataset_files(tmp, contents)
         self.paths.append(path)
 
