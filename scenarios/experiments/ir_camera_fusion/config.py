@@ -32,14 +32,19 @@ TUNING_SEED_OFFSET = 1000
 """Tuning renders scenarios with ``seed + TUNING_SEED_OFFSET``: other IR noise, other jitter, other random
 walks -- never the reported seed's data."""
 TUNING_SCENARIOS = ("hallway_passerby_occlusion", "lab_occlusion_similar_then_different", "hallway_zigzag")
-"""The scenarios whose tuning-seed renderings choose the fused tracker's thresholds."""
-TUNING_GRID = {
-    "thresh_patch_matches": (0.05, 0.1, 0.2),
-    "thresh_ir_camera_overlap": (0.3, 0.5),
-    "thresh_restart": (0.3, 0.36),
-}
-"""The fused tracker's thresholds searched on the tuning renderings (cartesian product); the rest of
-:class:`algorithms.tracking.ir_camera.IRCameraParams` keeps its defaults."""
+"""The scenarios whose tuning-seed renderings choose the trackers' settings."""
+TUNING_STAGES: tuple[tuple[str, dict[str, tuple]], ...] = (
+    ("camera_only", {"position_noise_px": (20.0, 40.0), "velocity_noise_pxps": (75.0, 150.0)}),
+    ("ir_only", {"ir_max_speed_mps": (0.45, 1.0, 1.5)}),
+    ("fused", {"thresh_ir_camera_overlap": (0.3, 0.5), "thresh_restart": (0.3, 0.36),
+               "sigma_ir_px": (25.0, 50.0)}),
+)
+"""The tuning, stage by stage: each stage's tracker searches its own settings (cartesian product) on the
+tuning renderings with the earlier stages' choices in place, so every component is tuned once, by the same
+procedure, on the tracker that consists of it alone: the camera tracker's motion noise (px, px/s) as
+``camera_only``, the IR tracker's speed bound (m/s; Eq. 11's 0.45 is slower than the scenarios' walkers) as
+``ir_only``, and the fusion's own thresholds and Eq. 18's IR width (px) as ``fused``, which inherits the two
+components. The rest of :class:`algorithms.tracking.ir_camera.IRCameraParams` keeps its defaults."""
 
 OCCLUSION_RECOVERY_S = 1.0
 """Target: after every occlusion, the fused tracker is back on the target within this time (s)."""
@@ -65,8 +70,8 @@ class Config(ExperimentConfig):
     trackers: tuple[TrackerName, ...] = pydantic.Field(
         TRACKERS, min_length=1, description="trackers to run", json_schema_extra={"metavar": "TRACKER"})
     tune: bool = pydantic.Field(True, description=(
-        "choose the fused tracker's thresholds on tuning-seed renderings of the tuning scenarios (off: the "
-        "tracker's defaults)"))
+        "choose the trackers' settings (TUNING_STAGES) on tuning-seed renderings of the tuning scenarios "
+        "(off: the trackers' defaults)"))
     datasets: Path = pydantic.Field(DEFAULT_ROOT, description="where rendered datasets are cached")
     workers: int = pydantic.Field(2, ge=1, description="render processes for datasets not cached yet")
 

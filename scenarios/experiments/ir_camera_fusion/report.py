@@ -114,9 +114,13 @@ def report(result: dict, outdir) -> str:
         "",
     ]
     if tun:
-        sel = ", ".join(f"{k} = {v}" for k, v in tun["selected"].items())
-        lines += [f"Thresholds of the fused tracker (`IRCameraParams`): {sel}, chosen on {tun['selected_on']} "
-                  f"from {len(tun['grid'])} combinations; every other setting is the tracker's default.", ""]
+        stages = "; ".join(
+            f"`{st['tracker']}` chose " + ", ".join(f"{k} = {v}" for k, v in st["selected"].items())
+            + f" from {len(st['grid'])} combinations" for st in tun["stages"])
+        lines += [f"Settings (`IRCameraParams`), tuned stage by stage on {tun['selected_on']}, each component "
+                  "on the tracker made of it alone and inherited by the fused tracker (every tracker gets its "
+                  f"own settings searched by the same procedure on the same runs): {stages}. Every other "
+                  "setting is the trackers' default; OpenCV's MIL keeps OpenCV's.", ""]
     lines += _table(result) + ["", "**Targets and the dissertation's claims** (each verdict names the method "
                                    "it judges).", ""]
     lines += _verdicts(result)

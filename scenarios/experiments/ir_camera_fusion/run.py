@@ -14,9 +14,9 @@ from scenarios.experiments.ir_camera_fusion.config import (
     OCCLUSION_RECOVERY_S,
     TARGET_RATIO_CAMERA,
     TARGET_SHARE_BETTER,
-    TUNING_GRID,
     TUNING_SCENARIOS,
     TUNING_SEED_OFFSET,
+    TUNING_STAGES,
     Config,
     make_tracker,
 )
@@ -63,21 +63,29 @@ def run_tracker(name: str, seq: Sequence, params=None, seed: int = 0, init=None)
 
 
 def tune(seed: int, root: Path, workers: int, progress: bool = False) -> dict:
-    """The fused tracker's thresholds (:data:`TUNING_GRID`) with the lowest mean track error over the tuning
-    scenarios rendered at ``seed + TUNING_SEED_OFFSET``; ties keep the tracker's defaults' neighbourhood order."""
+    """The trackers' settings chosen stage by stage (:data:`TUNING_STAGES`): in each stage its tracker runs
+    every combination of the stage's grid, with the earlier stages' choices in place, on the tuning scenarios
+    rendered at ``seed + TUNING_SEED_OFFSET``; the lowest mean track error wins (the first of equals, in grid
+    order)."""
     from algorithms.tracking.ir_camera import IRCameraParams
 
     seqs = [load_sequence(dataset_for(p, seed + TUNING_SEED_OFFSET, root, workers), p.stem)
             for p in scenario_paths(TUNING_SCENARIOS)]
-    keys = list(TUNING_GRID)
-    table = []
-    for combo in itertools.product(*(TUNING_GRID[k] for k in keys)):
-        params = replace(IRCameraParams(), **dict(zip(keys, combo)))
-        errs = [run_tracker("fused", s, params, seed)["mean_track_error_px"] for s in seqs]
-        err = float(np.mean([e if e is not None else math.inf for e in errs]))
-        table.append({**dict(zip(keys, combo)), "mean_track_error_px": round(err, 3)})
-    best = min(table, key=lambda r: r["mean_track_error_px"])
-    return {"selected": {k: best[k] for k in keys}, "grid": table, "scenarios": list(TUNING_SCENARIOS),
+    selected: dict = {}
+    stages = []
+    for tracker, grid in TUNING_STAGES:
+        keys = list(grid)
+        table = []
+        for combo in itertools.product(*(grid[k] for k in keys)):
+            params = replace(IRCameraParams(), **selected, **dict(zip(keys, combo)))
+            errs = [run_tracker(tracker, s, params, seed)["mean_track_error_px"] for s in seqs]
+            err = float(np.mean([e if e is not None else math.inf for e in errs]))
+            table.append({**dict(zip(keys, combo)), "mean_track_error_px": round(err, 3)})
+        best = min(table, key=lambda r: r["mean_track_error_px"])
+        stage = {k: best[k] for k in keys}
+        selected.update(stage)
+        stages.append({"tracker": tracker, "selected": stage, "grid": table})
+    return {"selected": selected, "stages": stages, "scenarios": list(TUNING_SCENARIOS),
             "seed": seed + TUNING_SEED_OFFSET, "selected_on": (
                 f"{len(seqs)} tuning scenarios rendered with seed {seed + TUNING_SEED_OFFSET} (not the reported "
                 "seed), lowest mean track error")}

@@ -196,3 +196,36 @@ def test_unknown_scenario_is_an_input_error():
 
     with pytest.raises(InputError, match="unknown scenario"):
         scenario_paths(["nope"])
+
+
+def test_tuning_stages_inherit_earlier_choices_and_pick_the_lowest_error(dataset, monkeypatch):
+    import importlib
+
+    run_mod = importlib.import_module("scenarios.experiments.ir_camera_fusion.run")
+
+    seq = load_sequence(dataset, "tiny")
+    monkeypatch.setattr(run_mod, "scenario_paths", lambda names: [dataset])
+    monkeypatch.setattr(run_mod, "dataset_for", lambda path, seed, root, workers: path)
+    monkeypatch.setattr(run_mod, "load_sequence", lambda ds, name: seq)
+    monkeypatch.setattr(run_mod, "TUNING_STAGES", (
+        ("ir_only", {"ir_max_speed_mps": (0.45, 1.5)}),
+        ("fused", {"sigma_ir_px": (25.0, 50.0)}),
+    ))
+    seen = []
+    real = run_mod.run_tracker
+
+    def spy(name, s, params=None, seed=0, init=None):
+        seen.append((name, params.ir_max_speed_mps, params.sigma_ir_px))
+        return real(name, s, params, seed, init)
+
+    monkeypatch.setattr(run_mod, "run_tracker", spy)
+    tun = run_mod.tune(0, dataset.parent, 1)
+    ir_stage, fused_stage = tun["stages"]
+    assert [r["ir_max_speed_mps"] for r in ir_stage["grid"]] == [0.45, 1.5]
+    best = min(ir_stage["grid"], key=lambda r: r["mean_track_error_px"])
+    assert ir_stage["selected"] == {"ir_max_speed_mps": best["ir_max_speed_mps"]}
+    # the fused stage runs with the IR stage's choice in place, and the final settings hold both stages'
+    assert {v for n, v, _ in seen if n == "fused"} == {best["ir_max_speed_mps"]}
+    assert [n for n, *_ in seen] == ["ir_only", "ir_only", "fused", "fused"]
+    assert set(tun["selected"]) == {"ir_max_speed_mps", "sigma_ir_px"}
+    assert tun["seed"] == run_mod.TUNING_SEED_OFFSET
