@@ -11,6 +11,7 @@ from scenarios.experiments.ir_camera_fusion.config import (
     TARGET_SHARE_BETTER,
 )
 from scenarios.experiments.ir_camera_fusion.plots import error_curves, strip
+from scenarios.experiments.ir_camera_fusion.scoring import OFF_TARGET_MIN_S
 
 
 def _f(v, nd: int = 1, unit: str = "") -> str:
@@ -72,10 +73,12 @@ def _verdicts(result: dict) -> list[str]:
                       f"{sum(w is None for w in worst)} never)" if rec else "") + ".")
     if "camera_only_failures_detected" in t:
         failed, found = s["camera_only_failed"], s["camera_only_failures_detected_by_fused"]
-        out.append(f"- Where camera-only (Eq. 19, no restart) does not get back on the target within "
-                   f"{OCCLUSION_RECOVERY_S:g} s of a reappearance ({len(failed)} sequences"
-                   + (f": {', '.join(failed)}" if failed else "") + "), the fused tracker detects a failure: "
-                   f"**{'met' if t['camera_only_failures_detected'] else 'missed'}** ({len(found)} of {len(failed)}).")
+        out.append(f"- Where camera-only (Eq. 19, no restart) fails -- its box centre off the visible target for "
+                   f"at least {OFF_TARGET_MIN_S:g} s, or not back on it within {OCCLUSION_RECOVERY_S:g} s of a "
+                   f"reappearance ({len(failed)} sequences" + (f": {', '.join(failed)}" if failed else "")
+                   + "), the fused tracker declares a failure in the same sequence: "
+                   f"**{'met' if t['camera_only_failures_detected'] else 'missed'}** ({len(found)} of {len(failed)})"
+                   + ("; with no camera-only failure the target holds vacuously" if not failed else "") + ".")
     dim = [n for n in seqs if "dim" in n or "lighting" in n]
     for n in dim:
         r = seqs[n]

@@ -158,8 +158,8 @@ def summarise(sequences: dict) -> dict:
         out["targets"] = {"fused_better_than_both_on_90pct": bool(share >= TARGET_SHARE_BETTER),
                           "fused_at_most_0.6_of_camera_only": bool(ratio is not None and ratio <= TARGET_RATIO_CAMERA)}
     if {"fused", "camera_only"} <= set(names):
-        failed = [n for n, r in sequences.items() if any(s is None or s > OCCLUSION_RECOVERY_S
-                                                         for s in r["camera_only"]["recovery_s"])]
+        failed = [n for n, r in sequences.items() if r["camera_only"]["off_target_spells_s"]
+                  or any(s is None or s > OCCLUSION_RECOVERY_S for s in r["camera_only"]["recovery_s"])]
         detected = [n for n in failed if sequences[n]["fused"]["failures"]]
         out["camera_only_failed"] = failed
         out["camera_only_failures_detected_by_fused"] = detected

@@ -24,6 +24,9 @@ an occluder is not a trackable target, as in the x-z experiment's scoring).
 * **Recovery**: for each time the target reappears after being hidden for at
   least :data:`MIN_HIDDEN_S`, the time (s) until the tracker's box overlaps
   the target's by at least :data:`RECOVERED_IOU` again (``None``: never).
+* **Off-target spells**: runs of at least :data:`OFF_TARGET_MIN_S` in which the target is visible and
+  the tracker's box centre (its last one, when it reports none) lies outside the target's box -- the
+  tracker has failed, whether the target was hidden before or not (a look-alike took it, it drifted).
 """
 
 from __future__ import annotations
@@ -42,6 +45,8 @@ MIN_HIDDEN_S = 0.2
 """A hidden spell shorter than this (s) is not an occlusion to recover from."""
 RECOVERED_IOU = 0.3
 """Overlap with the target's box (IoU) from which a tracker is back on the target."""
+OFF_TARGET_MIN_S = 1.0
+"""Shortest run (s) of visible frames with the box centre off the target that counts as a failure."""
 PRECISION_PX = 20.0
 """Centre error (px) up to which a frame counts as precisely tracked."""
 
@@ -113,6 +118,26 @@ def recovery_times(pred: np.ndarray, full: np.ndarray, visible: np.ndarray, time
     return out
 
 
+def off_target_spells(pred: np.ndarray, full: np.ndarray, visible: np.ndarray, times: np.ndarray) -> list:
+    """``[start (s), duration (s)]`` of every run of at least :data:`OFF_TARGET_MIN_S` of visible frames
+    whose held box centre lies outside the target's box (hidden frames neither break nor extend a run)."""
+    c = held_centres(pred)
+    inside = ((c[:, 0] >= full[:, 0]) & (c[:, 0] <= full[:, 2]) & (c[:, 1] >= full[:, 1])
+              & (c[:, 1] <= full[:, 3]))
+    off = visible & ~inside & np.isfinite(c).all(axis=1)
+    out, start, last = [], None, None
+    for k in np.flatnonzero(visible):
+        if off[k]:
+            start, last = (k if start is None else start), k
+        elif start is not None:
+            out.append((start, last))
+            start = None
+    if start is not None:
+        out.append((start, last))
+    return [[round(float(times[a]), 3), round(float(times[b] - times[a]), 3)] for a, b in out
+            if times[b] - times[a] >= OFF_TARGET_MIN_S]
+
+
 def score(pred_boxes, statuses, images, times, fps: float, events: dict | None = None) -> dict:
     """All the figures of one tracker on one sequence (see the module docstring).
 
@@ -140,6 +165,7 @@ def score(pred_boxes, statuses, images, times, fps: float, events: dict | None =
         "failures": [int(k) for k in events.get("failures", [])],
         "restarts": [int(k) for k in events.get("restarts", [])],
         "recovery_s": rec,
+        "off_target_spells_s": off_target_spells(pred, full, visible, times),
         "status_counts": {s: int(sum(1 for x in statuses if x == s)) for s in sorted(set(statuses))},
     }
 

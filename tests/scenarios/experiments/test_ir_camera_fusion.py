@@ -131,7 +131,7 @@ def test_summary_targets_follow_the_figures():
     seqs = {"a": {"fused": {"mean_track_error_px": 2.0, "success": 1.0, "restarts": [], "lost_while_visible": 0,
                             "recovery_s": [0.5]},
                   "camera_only": {"mean_track_error_px": 10.0, "success": 0.5, "restarts": [], "lost_while_visible": 0,
-                                  "recovery_s": []},
+                                  "recovery_s": [], "off_target_spells_s": []},
                   "ir_only": {"mean_track_error_px": 8.0, "success": 0.2, "restarts": [], "lost_while_visible": 0,
                               "recovery_s": []}}}
     s = summarise(seqs)
@@ -139,6 +139,13 @@ def test_summary_targets_follow_the_figures():
     assert all(s["targets"].values())
     seqs["a"]["fused"]["recovery_s"] = [1.5]
     assert not summarise(seqs)["targets"]["fused_back_within_1s_after_every_occlusion"]
+    # camera-only drifting off the target is a failure the fused tracker must have declared
+    seqs["a"]["camera_only"]["off_target_spells_s"] = [[2.0, 3.0]]
+    seqs["a"]["fused"]["failures"] = []
+    s = summarise(seqs)
+    assert s["camera_only_failed"] == ["a"] and not s["targets"]["camera_only_failures_detected"]
+    seqs["a"]["fused"]["failures"] = [57]
+    assert summarise(seqs)["targets"]["camera_only_failures_detected"]
 
 
 def test_report_section_and_figures(results, dataset, tmp_path):
@@ -229,3 +236,15 @@ def test_tuning_stages_inherit_earlier_choices_and_pick_the_lowest_error(dataset
     assert [n for n, *_ in seen] == ["ir_only", "ir_only", "fused", "fused"]
     assert set(tun["selected"]) == {"ir_max_speed_mps", "sigma_ir_px"}
     assert tun["seed"] == run_mod.TUNING_SEED_OFFSET
+
+
+def test_off_target_spells_are_runs_of_visible_frames_with_the_centre_outside_the_box():
+    full = np.tile([100.0, 100.0, 140.0, 200.0], (12, 1))
+    pred = np.tile([110.0, 120.0, 130.0, 180.0], (12, 1))      # centre (120, 150): inside
+    pred[3:9] += 100.0                                          # centre outside from frame 3 to 8
+    pred[5] = np.nan                                            # no box: the last centre is held
+    visible = np.ones(12, dtype=bool)
+    visible[6] = False                                          # hidden frames do not break a run
+    times = np.arange(12) * 0.25
+    assert scoring.off_target_spells(pred, full, visible, times) == [[0.75, 1.25]]
+    assert scoring.off_target_spells(pred[:6], full[:6], visible[:6], times[:6]) == []   # 0.5 s < 1 s
