@@ -19,5 +19,6 @@ class MotionModel(Protocol):
 
 class Likelihood(Protocol):
     def log_likelihood(self, particles: np.ndarray, observation) -> np.ndarray:
-        """``(N,)`` log p(observation | particle), up to a constant."""
+        """``(N,)`` log p(observation | particle), up to a constant: a new array, which the filter core
+        may overwrite."""
         ...

@@ -19,16 +19,31 @@ class GaussianPositionLikelihood:
     """Gaussian likelihood of an observed position over given state columns.
 
     ``columns`` index the particle state (e.g. ``(0, 2)`` for x and y);
-    ``std`` is the measurement standard deviation (m) per column.
+    ``std`` is the measurement standard deviation (m) per column (a scalar or one per column).
+    Particles may carry leading batch axes, ``(..., N, D)``; the observation is then ``(..., k)``,
+    one position per filter (see :mod:`algorithms.filters.batch`).
     """
 
     def __init__(self, columns=(0, 2), std=0.1):
         self.columns = tuple(columns)
         self.std = std
+        c = self.columns
+        step = c[1] - c[0] if len(c) > 1 else 1
+        evenly = step > 0 and all(b - a == step for a, b in zip(c, c[1:]))
+        # a slice reads the columns as a view; a tuple index would copy them first
+        self._index = slice(c[0], c[-1] + 1, step) if evenly else list(c)
 
     def log_likelihood(self, particles, observation):
-        d = (particles[:, self.columns] - np.asarray(observation, dtype=float)) / np.asarray(self.std, dtype=float)
-        return -0.5 * np.einsum("ij,ij->i", d, d)
+        obs = np.asarray(observation, dtype=float)
+        if particles.ndim > 2 and obs.ndim == particles.ndim - 1:
+            obs = obs[..., None, :]
+        d = particles[..., self._index] - obs
+        if np.ndim(self.std) == 0:
+            d *= d
+            return d.sum(axis=-1) * (-0.5 / float(self.std) ** 2)
+        d /= np.asarray(self.std, dtype=float)
+        d *= d
+        return -0.5 * d.sum(axis=-1)
 
 
 class RobustPointLikelihood:

@@ -30,11 +30,12 @@ class ConstantVelocity:
 
     def propagate(self, particles, dt, rng):
         p = particles
-        n_axes = p.shape[1] // 2
-        a = np.broadcast_to(np.asarray(self.accel_std, dtype=float), (n_axes,)) * rng.standard_normal((p.shape[0], n_axes))
-        pos, vel = p[:, 0::2], p[:, 1::2]
-        pos += vel * dt + 0.5 * a * dt * dt
-        vel += a * dt
+        a = rng.standard_normal(p.shape[:-1] + (p.shape[-1] // 2,))
+        a *= self.accel_std if np.ndim(self.accel_std) == 0 else np.asarray(self.accel_std, dtype=float)
+        vel = p[..., 1::2]
+        p[..., 0::2] += (vel + (0.5 * dt) * a) * dt         # x + v dt + a dt^2 / 2
+        a *= dt
+        vel += a
         return p
 
 
@@ -68,13 +69,10 @@ class FeedbackVelocityModel:
                 step = rng.standard_normal((p.shape[0], 2))
                 step *= self.position_std_m * math.sqrt(dt)
                 step += (vx * dt, vy * dt)
-                p[:, 0] += step[:, 0]
-                p[:, 2] += step[:, 1]
+                p[:, 0::2] += step
             else:
-                p[:, 0] += vx * dt
-                p[:, 2] += vy * dt
-        p[:, 1] = vx
-        p[:, 3] = vy
+                p[:, 0::2] += (vx * dt, vy * dt)
+        p[:, 1::2] = (vx, vy)
         return p
 
     def correction(self, observation, predicted) -> np.ndarray:

@@ -5,9 +5,11 @@ Every tracker of the project is this core plus a *motion model*
 (:mod:`algorithms.filters.likelihoods`) -- Stone Soup's split into predictor,
 updater and resampler (:mod:`algorithms.filters.resampling`). Particles are an
 ``(N, D)`` float array whose columns the motion model defines; weights are
-kept as log-weights so that sharp likelihoods never underflow. Everything is
-vectorised over particles. Trackers drive the filter through its methods only: its
-state is exposed read-only.
+kept as log-weights so that sharp likelihoods never underflow, and beside them as
+normalised linear weights, computed once per change (the ESS test, the resampler
+and the estimate all read that one array). Everything is vectorised over particles.
+Trackers drive the filter through its methods only: its state is exposed read-only.
+:mod:`algorithms.filters.batch` runs many independent filters as one array.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from algorithms.filters.base import Likelihood, MotionModel
-from algorithms.filters.resampling import RESAMPLERS, effective_sample_size, log_normalise
+from algorithms.filters.resampling import KERNELS, RESAMPLERS
 
 
 class ParticleFilter:
@@ -57,8 +59,12 @@ class ParticleFilter:
         self._resampler = resampler
         self._ess_threshold = float(ess_threshold)
         self._rng = rng if rng is not None else np.random.default_rng(0)
+        self._kernel = KERNELS[resampler]
         self._particles: np.ndarray | None = None
         self._log_weights: np.ndarray | None = None
+        self._weights: np.ndarray | None = None
+        self._uniform: tuple[np.ndarray, np.ndarray] | None = None
+        self._is_uniform = False
 
     # configuration (read-only) -----------------------------------------------------
     @property
@@ -91,7 +97,7 @@ class ParticleFilter:
         if p.ndim != 2 or p.shape[0] != self._n:
             raise ValueError(f"expected ({self._n}, D) particles, got {p.shape}")
         self._particles = p
-        self._log_weights = np.full(self._n, -np.log(self._n))
+        self._set_uniform()
         return self
 
     def initialize_gaussian(self, mean, std) -> "ParticleFilter":
@@ -115,13 +121,35 @@ class ParticleFilter:
         return _read_only(self._log_weights)
 
     @property
-    def weights(self) -> np.ndarray:
-        return np.exp(self._log_weights)
+    def weights(self) -> np.ndarray | None:
+        """The ``(N,)`` normalised weights (summing to one), as a read-only view."""
+        return _read_only(self._weights)
 
     def add_log_prior(self, log_prior) -> None:
         """Multiply the weights by ``exp(log_prior)`` (``(N,)``, up to a constant) and renormalise:
         knowledge about the state that is not a measurement of the likelihood's kind."""
-        self._log_weights = log_normalise(self._log_weights + log_prior)
+        self._set_log_weights(self._log_weights + log_prior)
+
+    def _set_uniform(self) -> None:
+        # shared read-only arrays: every change of the weights makes new ones, never writes into these
+        if self._uniform is None:
+            self._uniform = (_frozen(np.full(self._n, -np.log(self._n))), _frozen(np.full(self._n, 1.0 / self._n)))
+        self._log_weights, self._weights = self._uniform
+        self._is_uniform = True
+
+    def _set_log_weights(self, log_w: np.ndarray) -> None:
+        """Normalise unnormalised log-weights (log-sum-exp) and keep both forms; all ``-inf`` or a NaN
+        makes them uniform (no particle is preferred)."""
+        m = log_w.max()
+        if not np.isfinite(m):
+            self._set_uniform()
+            return
+        w = np.exp(log_w - m)
+        total = w.sum()
+        w /= total
+        log_w -= m + np.log(total)
+        self._log_weights, self._weights = log_w, w
+        self._is_uniform = False
 
     def set_column(self, column: int, values, rows=None) -> None:
         """Overwrite state column ``column`` of the particles ``rows`` (indices; default all) with
@@ -140,21 +168,27 @@ class ParticleFilter:
         if observation is None:
             return
         ll = np.asarray(self._likelihood.log_likelihood(self._particles, observation), dtype=float)
-        self._log_weights = log_normalise(self._log_weights + ll)
+        # uniform prior weights (after every resampling) add a constant the normalisation removes
+        self._set_log_weights(ll if self._is_uniform else ll + self._log_weights)
+
+    def effective_sample_size(self) -> float:
+        """Kish's ESS ``1 / sum(w_i^2)`` of the current weights (between 1 and N)."""
+        w = self._weights
+        return float(1.0 / np.dot(w, w))
 
     def resample(self, force: bool = False) -> bool:
         """Resample if forced or if ESS < ``ess_threshold * N``; returns whether it did."""
-        w = np.exp(self._log_weights)
-        if not force and effective_sample_size(w) >= self._ess_threshold * self._n:
-            return False
-        idx = RESAMPLERS[self._resampler](w, self._rng, self._n)
-        self._particles = self._particles[idx]
-        self._log_weights = np.full(self._n, -np.log(self._n))
+        if not force:
+            if self._ess_threshold <= 0.0 or self.effective_sample_size() >= self._ess_threshold * self._n:
+                return False
+        idx = self._kernel(self._weights, self._rng, self._n)
+        self._particles = np.take(self._particles, idx, axis=0)
+        self._set_uniform()
         return True
 
     def estimate(self) -> np.ndarray:
         """The posterior mean ``(D,)``."""
-        return np.exp(self._log_weights) @ self._particles
+        return self._weights @ self._particles
 
     def step(self, observation, dt: float) -> np.ndarray:
         """predict -> update -> resample -> estimate."""
@@ -162,6 +196,11 @@ class ParticleFilter:
         self.update(observation)
         self.resample()
         return self.estimate()
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
 
 
 def _read_only(a: np.ndarray | None) -> np.ndarray | None:

@@ -28,32 +28,22 @@ def _normalised(weights: np.ndarray) -> np.ndarray:
 
 def _search(cumulative: np.ndarray, positions: np.ndarray) -> np.ndarray:
     idx = np.searchsorted(cumulative, positions, side="right")
-    return np.minimum(idx, len(cumulative) - 1)
+    return np.minimum(idx, len(cumulative) - 1, out=idx)
 
 
-def multinomial_resample(weights, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
-    w = _normalised(weights)
-    n = len(w) if n is None else n
+def _multinomial(w: np.ndarray, rng: np.random.Generator, n: int) -> np.ndarray:
     return _search(np.cumsum(w), rng.random(n))
 
 
-def systematic_resample(weights, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
-    w = _normalised(weights)
-    n = len(w) if n is None else n
-    positions = (rng.random() + np.arange(n)) / n
-    return _search(np.cumsum(w), positions)
+def _systematic(w: np.ndarray, rng: np.random.Generator, n: int) -> np.ndarray:
+    return _search(np.cumsum(w), _grid(n) + rng.random() / n)
 
 
-def stratified_resample(weights, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
-    w = _normalised(weights)
-    n = len(w) if n is None else n
-    positions = (rng.random(n) + np.arange(n)) / n
-    return _search(np.cumsum(w), positions)
+def _stratified(w: np.ndarray, rng: np.random.Generator, n: int) -> np.ndarray:
+    return _search(np.cumsum(w), _grid(n) + rng.random(n) / n)
 
 
-def residual_resample(weights, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
-    w = _normalised(weights)
-    n = len(w) if n is None else n
+def _residual(w: np.ndarray, rng: np.random.Generator, n: int) -> np.ndarray:
     scaled = n * w
     copies = np.floor(scaled).astype(np.int64)
     deterministic = np.repeat(np.arange(len(w)), copies)
@@ -61,8 +51,41 @@ def residual_resample(weights, rng: np.random.Generator, n: int | None = None) -
     if remaining == 0:
         return deterministic
     residual = scaled - copies
-    drawn = multinomial_resample(residual, rng, remaining)
+    drawn = _multinomial(residual / residual.sum(), rng, remaining)
     return np.concatenate([deterministic, drawn])
+
+
+_GRIDS: dict[int, np.ndarray] = {}
+
+
+def _grid(n: int) -> np.ndarray:
+    """``arange(n) / n``, made once per ``n`` (read-only): the strata of systematic/stratified draws."""
+    g = _GRIDS.get(n)
+    if g is None:
+        g = np.arange(n) / n
+        g.flags.writeable = False
+        _GRIDS[n] = g
+    return g
+
+
+def multinomial_resample(weights, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
+    w = _normalised(weights)
+    return _multinomial(w, rng, len(w) if n is None else n)
+
+
+def systematic_resample(weights, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
+    w = _normalised(weights)
+    return _systematic(w, rng, len(w) if n is None else n)
+
+
+def stratified_resample(weights, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
+    w = _normalised(weights)
+    return _stratified(w, rng, len(w) if n is None else n)
+
+
+def residual_resample(weights, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
+    w = _normalised(weights)
+    return _residual(w, rng, len(w) if n is None else n)
 
 
 RESAMPLERS: dict[str, Callable] = {
@@ -71,6 +94,15 @@ RESAMPLERS: dict[str, Callable] = {
     "stratified": stratified_resample,
     "residual": residual_resample,
 }
+"""The resamplers by name; each normalises the weights it is given."""
+
+KERNELS: dict[str, Callable] = {
+    "multinomial": _multinomial,
+    "systematic": _systematic,
+    "stratified": _stratified,
+    "residual": _residual,
+}
+"""The same resamplers for weights that are already normalised (the filter core keeps them so)."""
 
 
 def effective_sample_size(weights) -> float:

@@ -4,7 +4,7 @@ import pytest
 from algorithms.filters.likelihoods import GaussianPositionLikelihood
 from algorithms.filters.motion import ConstantVelocity
 from algorithms.filters.particle_filter import ParticleFilter
-from algorithms.filters.resampling import RESAMPLERS, effective_sample_size, log_normalise, residual_resample
+from algorithms.filters.resampling import KERNELS, RESAMPLERS, effective_sample_size, log_normalise, residual_resample
 
 
 @pytest.mark.parametrize("name", sorted(RESAMPLERS))
@@ -117,8 +117,11 @@ def test_the_same_draws_in_the_same_order():
     np.testing.assert_array_equal(pf.particles, p)
     pf.update([0.05, 2.0])
     lw = log_normalise(np.full(50, -np.log(50)) + GaussianPositionLikelihood((0, 2), 0.1).log_likelihood(p, [0.05, 2.0]))
-    np.testing.assert_array_equal(pf.log_weights, lw)
+    np.testing.assert_allclose(pf.log_weights, lw, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(pf.weights, np.exp(lw), rtol=1e-12)
+    assert pf.weights.sum() == pytest.approx(1.0, abs=1e-12)
+    w = pf.weights.copy()
     assert pf.resample(force=True)
-    p = p[RESAMPLERS["systematic"](np.exp(lw), rng, 50)]
+    p = p[KERNELS["systematic"](w, rng, 50)]
     np.testing.assert_array_equal(pf.particles, p)
-    np.testing.assert_array_equal(pf.estimate(), np.full(50, np.exp(-np.log(50))) @ p)
+    np.testing.assert_allclose(pf.estimate(), p.mean(axis=0), rtol=1e-12)
