@@ -139,7 +139,12 @@ class BatchParticleFilter:
             return which
         rows = np.flatnonzero(which)
         idx = batch_indices(self.resampler, self._weights[rows], self.rng)
-        self._particles[rows] = self._particles[rows[:, None], idx]
+        idx += rows[:, None] * self.n_particles           # flat row-major particle numbers
+        flat = self._particles.reshape(-1, self._particles.shape[-1])
+        if len(rows) == self.n_filters:
+            self._particles = np.take(flat, idx.ravel(), axis=0).reshape(self._particles.shape)
+        else:
+            self._particles[rows] = np.take(flat, idx.ravel(), axis=0).reshape(len(rows), self.n_particles, -1)
         self._set_uniform(rows)
         return which
 
