@@ -20,7 +20,14 @@ function, so there is one policy for worker processes:
   arguments (a seed per task), so results never depend on ``workers`` or on
   completion order; results come back in the order of ``items``.
 * **Failure**: the first task that raises cancels the rest and the
-  exception propagates unchanged (an ``InputError`` stays one line).
+  exception propagates unchanged (an ``InputError`` stays one line). A
+  worker *process* that dies (killed, out of memory) breaks the pool; with
+  ``retries`` the unfinished tasks run again in a new pool, each at most
+  ``retries`` more times, and the finished ones are kept.
+* **No orphans**: a worker dies with the process that made its pool
+  (Linux ``PR_SET_PDEATHSIG``, or a watchdog thread elsewhere), so killing a
+  run -- even with SIGKILL -- leaves no worker computing for nobody; workers
+  take SIGTERM's default action (exit) whatever the parent's handler is.
 
 ``workers <= 1`` runs everything in this process, with the same progress bar.
 """
@@ -28,9 +35,13 @@ function, so there is one policy for worker processes:
 from __future__ import annotations
 
 import concurrent.futures as cf
+import ctypes
 import multiprocessing as mp
 import os
+import signal
+import sys
 import threading
+import time
 from typing import Callable, Iterable, Sequence, TypeVar
 
 T = TypeVar("T")
@@ -72,16 +83,40 @@ def _call(fn, item):
     return fn(*item)
 
 
+_PR_SET_PDEATHSIG = 1
+
+
+def _worker_init(parent_pid: int) -> None:
+    """In each worker: exit on SIGTERM, and die when the parent process does."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl")
+    except (OSError, AttributeError):                          # not Linux: poll for the parent instead
+        threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
+    if os.getppid() != parent_pid and os.getppid() == 1:       # the parent died before the signal was armed
+        os._exit(1)
+
+
+def _watch_parent(ppid: int) -> None:  # pragma: no cover - only where prctl is missing
+    while os.getppid() == ppid:
+        time.sleep(0.5)
+    os._exit(1)
+
+
 def parallel_map(fn: Callable[..., R], items: Iterable[Sequence], *, workers: int = 1, progress: bool = False,
                  desc: str | None = None, unit: str = "task", weights: Sequence[int] | None = None,
-                 on_result: Callable[[int, R], None] | None = None) -> list[R]:
+                 on_result: Callable[[int, R], None] | None = None, retries: int = 0) -> list[R]:
     """``[fn(*item) for item in items]``, in up to ``workers`` processes.
 
     ``items`` are argument tuples; ``weights`` (one per item, default 1) is how
     far each finished item moves the progress bar (e.g. the frames of a chunk);
     ``on_result(index, result)`` is called as each item finishes (in completion
-    order), e.g. to check the first result early -- an exception it raises
-    cancels the rest like a failing task.
+    order), e.g. to check the first result early or to save it -- an exception
+    it raises cancels the rest like a failing task. ``retries``: how many more
+    times an item may run after a worker process died under it (0: the pool's
+    ``BrokenProcessPool`` propagates).
     """
     from tqdm import tqdm
 
@@ -100,19 +135,52 @@ def parallel_map(fn: Callable[..., R], items: Iterable[Sequence], *, workers: in
                 bar.update(w)
             return out
         results: list = [None] * len(items)
-        with cf.ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=mp_context()) as ex:
-            futs = {ex.submit(_call, fn, item): k for k, item in enumerate(items)}
+        todo = list(range(len(items)))
+        runs = [0] * len(items)
+        while todo:
             try:
-                for fu in cf.as_completed(futs):
-                    k = futs[fu]
-                    results[k] = fu.result()
-                    if on_result is not None:
-                        on_result(k, results[k])
-                    bar.update(weights[k])
-            except BaseException:
-                for fu in futs:
-                    fu.cancel()
-                raise
+                _pool_pass(fn, items, todo, results, workers, on_result, lambda k: bar.update(weights[k]))
+                todo = []
+            except cf.process.BrokenProcessPool:
+                todo = [k for k in todo if not _done(results, k)]
+                for k in todo:
+                    runs[k] += 1
+                if not todo or max(runs[k] for k in todo) > retries:
+                    raise
+                print(f"depthfusion: a worker process died; running the {len(todo)} unfinished task(s) again "
+                      f"(retry {max(runs[k] for k in todo)} of {retries})", file=sys.stderr, flush=True)
         return results
     finally:
         bar.close()
+
+
+_PENDING = object()
+
+
+def _done(results: list, k: int) -> bool:
+    return results[k] is not _PENDING
+
+
+def _pool_pass(fn, items, todo, results, workers, on_result, advance) -> None:
+    """Run the items ``todo`` in one pool; each finished result lands in ``results`` at once."""
+    for k in todo:
+        results[k] = _PENDING
+    ctx = mp_context()
+    with cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx, initializer=_worker_init,
+                                initargs=(os.getpid(),)) as ex:
+        futs = {ex.submit(_call, fn, items[k]): k for k in todo}
+        try:
+            for fu in cf.as_completed(futs):
+                k = futs[fu]
+                value = fu.result()
+                results[k] = value
+                if on_result is not None:
+                    on_result(k, value)
+                advance(k)
+        except BaseException as exc:
+            for fu in futs:
+                fu.cancel()
+            if isinstance(exc, KeyboardInterrupt):     # interrupted: stop the running tasks too
+                for proc in list(getattr(ex, "_processes", {}).values()):
+                    proc.terminate()
+            raise

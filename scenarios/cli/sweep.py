@@ -17,7 +17,11 @@ independent task: run here (--workers 1), in a local process pool (--workers N, 
 core), or on a Dask cluster (--scheduler ADDRESS, or --scheduler local for a LocalCluster on this
 machine). The metrics of a task do not depend on where it ran.
 
-With --out DIR it writes, atomically (nothing appears until everything is done):
+With --out DIR every finished task is saved at once in a hidden journal beside DIR
+(.DIR.sweep-journal/): a sweep that is interrupted or killed and run again with the same
+file and --out runs only the tasks that had not finished, and says how many it skipped
+(a changed sweep file or changed code starts afresh). A local worker process that dies has
+its task run again (twice at most). When everything is done it writes, atomically:
   results.csv   one row per task: grid values, seed, each metric
   summary.csv   per grid point: mean, std (over seeds, ddof 1), min, max of each metric
   sweep.json    the sweep file text, the resolved options, the package version, the executor
@@ -66,7 +70,19 @@ def _run(args) -> int:
         return 0
     if args.out is not None and args.out.exists() and not args.overwrite:
         raise FileExistsError(str(args.out))  # before hours of work, not after
-    result = sw.run_sweep(spec, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet)
+    journal = None
+    if args.out is not None:
+        from scenarios.sweep.journal import Journal
+
+        journal = Journal(spec, args.out)
+    result = sw.run_sweep(spec, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet,
+                          journal=journal)
+    if journal is not None and journal.discarded:
+        print(f"an earlier run's journal of another sweep file or other code ({journal.discarded} task(s)) "
+              "was discarded")
+    if result.skipped:
+        print(f"resumed: {result.skipped} of {len(tasks)} task(s) were done already (from {journal.path}) "
+              "and were skipped")
     print(sw.summary_text(spec, sw.summarise(spec, result)))
     ex = result.executor
     n = ex.get("workers")
@@ -74,5 +90,6 @@ def _run(args) -> int:
     print(f"{len(tasks)} tasks in {result.wall_seconds:.1f} s wall ({sum(result.task_seconds):.1f} s of task time), {where}")
     if args.out is not None:
         sw.write_outputs(spec, result, args.out, overwrite=args.overwrite)
+        journal.remove()
         print(f"wrote {args.out}/ (results.csv, summary.csv, sweep.json, {len(spec.metrics)} plot(s))")
     return 0

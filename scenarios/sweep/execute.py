@@ -23,6 +23,9 @@ from sensors.errors import InputError
 
 CONNECT_TIMEOUT = "10s"
 """How long to try to reach a remote Dask scheduler before giving up."""
+WORKER_RETRIES = 2
+"""How many more times a task runs after the local worker process running it died (Dask: its own
+``distributed.scheduler.allowed-failures``)."""
 
 
 def extract(result: dict, dotted: str):
@@ -86,6 +89,8 @@ class SweepResult:
     executor: dict
     wall_seconds: float
     task_seconds: list[float]
+    skipped: int = 0
+    """Tasks taken from the journal of an earlier, interrupted run instead of being run again."""
 
 
 def _check(sweep: Sweep, task: tuple[int, int], out: dict) -> None:
@@ -102,36 +107,44 @@ def _check(sweep: Sweep, task: tuple[int, int], out: dict) -> None:
 
 
 def run_sweep(sweep: Sweep, *, workers: int | None = None, scheduler: str | None = None,
-              progress: bool = True) -> SweepResult:
+              progress: bool = True, journal=None) -> SweepResult:
     """Run every task of ``sweep``; each result is checked as it arrives (fail fast on the first bad one).
 
     ``workers=1`` (and no scheduler): in this process, one task after another. ``workers>1``: the
-    project's process pool (:func:`scenarios.parallel.parallel_map`). ``scheduler``: a Dask scheduler
-    address, or ``"local"`` for a ``LocalCluster`` of ``workers`` single-threaded worker processes here.
+    project's process pool (:func:`scenarios.parallel.parallel_map`; a task whose worker process dies runs
+    again, up to :data:`WORKER_RETRIES` times). ``scheduler``: a Dask scheduler address, or ``"local"`` for
+    a ``LocalCluster`` of ``workers`` single-threaded worker processes here. ``journal``
+    (:class:`scenarios.sweep.journal.Journal`): tasks it holds are not run again, and every task that
+    finishes is saved in it at once.
     """
     tasks = sweep.tasks()
     workers = default_workers() if workers is None else int(workers)
     if workers < 1:
         raise InputError("--workers", None, f"expected at least 1 worker, got {workers}")
-    results: list[dict | None] = [None] * len(tasks)
+    done = journal.open() if journal is not None else {}
+    results: list[dict | None] = [done.get(t) for t in tasks]
+    todo = [k for k, r in enumerate(results) if r is None]
     t0 = time.perf_counter()
 
-    def accept(k: int, out: dict) -> None:
+    def accept(j: int, out: dict) -> None:
+        k = todo[j]
         _check(sweep, tasks[k], out)
         results[k] = out
+        if journal is not None:
+            journal.record(tasks[k], out)
 
-    payload = [(sweep.experiment, sweep.options(i), s, list(sweep.metrics)) for i, s in tasks]
+    payload = [(sweep.experiment, sweep.options(tasks[k][0]), tasks[k][1], list(sweep.metrics)) for k in todo]
+    n = min(workers, max(len(todo), 1))
     if scheduler:
         executor = _run_dask(payload, accept, scheduler, workers, progress, sweep.experiment)
     else:
-        n = min(workers, max(len(tasks), 1))
         parallel_map(run_task, payload, workers=n, progress=progress, desc=f"sweep {sweep.experiment}",
-                     on_result=accept)
+                     on_result=accept, retries=WORKER_RETRIES)
         executor = ({"kind": "in-process", "workers": 1} if n <= 1 else
                     {"kind": "process-pool", "workers": n, "start_method": mp_context().get_start_method()})
     wall = time.perf_counter() - t0
     return SweepResult(tasks=tasks, values=[r["values"] for r in results], executor=executor, wall_seconds=wall,
-                       task_seconds=[r["seconds"] for r in results])
+                       task_seconds=[r["seconds"] for r in results], skipped=len(tasks) - len(todo))
 
 
 def _run_dask(payload, accept, scheduler: str, workers: int, progress: bool, name: str) -> dict:

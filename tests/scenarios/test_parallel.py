@@ -71,3 +71,32 @@ def test_progress_bars_start_no_thread():
     with tqdm(total=3) as bar:
         bar.update()
         assert threading.active_count() == before
+
+
+def _die_once(k, marker_dir):
+    """Task ``k``; task 2 kills its own worker process the first time it runs."""
+    import os
+    import signal
+    from pathlib import Path
+
+    marker = Path(marker_dir) / f"ran-{k}"
+    if k == 2 and not marker.exists():
+        marker.touch()
+        os.kill(os.getpid(), signal.SIGKILL)
+    marker.touch()
+    return k * k
+
+
+def test_a_dead_worker_has_its_unfinished_tasks_run_again(tmp_path, capsys):
+    import concurrent.futures as cf
+
+    seen = []
+    out = parallel_map(_die_once, [(k, str(tmp_path)) for k in range(6)], workers=2, retries=1,
+                       on_result=lambda k, r: seen.append(k))
+    assert out == [k * k for k in range(6)]
+    assert sorted(seen) == list(range(6))                  # every result reported exactly once
+    assert "a worker process died" in capsys.readouterr().err
+    for p in tmp_path.iterdir():
+        p.unlink()
+    with pytest.raises(cf.process.BrokenProcessPool):      # without retries the broken pool propagates
+        parallel_map(_die_once, [(k, str(tmp_path)) for k in range(6)], workers=2)

@@ -265,12 +265,17 @@ def test_process_pool_matches_serial(pf_serial):
     assert sw.results_csv(spec, pooled) == sw.results_csv(spec, serial)
 
 
-def test_dask_local_cluster_matches_serial(pf_serial):
+def test_dask_local_cluster_matches_serial_and_resumes_from_a_journal(pf_serial, tmp_path):
     pytest.importorskip("dask.distributed")
     spec, serial = pf_serial
-    res = sw.run_sweep(spec, workers=2, scheduler="local", progress=False)
+    journal = sw.Journal(spec, tmp_path / "out")
+    journal.open()
+    for k in (0, 3):                                   # two tasks an interrupted run had finished
+        journal.record(serial.tasks[k], {"values": serial.values[k], "missing": {}, "seconds": 0.0})
+    res = sw.run_sweep(spec, workers=2, scheduler="local", progress=False, journal=sw.Journal(spec, tmp_path / "out"))
     assert res.executor == {"kind": "dask", "scheduler": "local", "workers": 2}
-    assert res.values == serial.values
+    assert res.skipped == 2 and res.values == serial.values
+    assert len(list(journal.path.glob("task-*.json"))) == 4      # the Dask results were journalled too
 
 
 def test_bad_scheduler_address_is_input_error(pf_serial, monkeypatch):
@@ -301,3 +306,130 @@ def test_no_grid_and_categorical_axis_plots(tmp_path, fake, grid):
     rows = _rows(tmp_path / "out" / "results.csv")
     assert len(rows) == 1 + len(spec.points) and rows[1][-1] == "nan"  # None -> NaN
     assert "nan" in _rows(tmp_path / "out" / "summary.csv")[1]  # std of one seed
+
+
+# ---------------------------------------------------------------------------
+# interrupted sweeps resume; dead workers are retried; a killed sweep leaves no orphans
+
+
+def test_an_interrupted_sweep_resumes_with_the_same_rows(tmp_path, fake, monkeypatch, capsys):
+    spec_file = _write(tmp_path, FAKE_SWEEP)
+    assert cli.main(["sweep", str(spec_file), "--out", str(tmp_path / "clean"), "--workers", "1", "--quiet"]) == 0
+    clean = (tmp_path / "clean" / "results.csv").read_text()
+    capsys.readouterr()
+    calls = {"n": 0}
+    real_run = FAKE.run
+
+    def interrupted(args, progress=True):
+        calls["n"] += 1
+        if calls["n"] == 10:
+            raise KeyboardInterrupt
+        return real_run(args, progress)
+
+    monkeypatch.setattr(FAKE, "run", interrupted)
+    out = tmp_path / "out"
+    assert cli.main(["sweep", str(spec_file), "--out", str(out), "--workers", "1", "--quiet"]) == 130
+    assert not out.exists()
+    journal = sw.journal_dir(out)
+    assert len(list(journal.glob("task-*.json"))) == 9              # the finished tasks are kept
+    monkeypatch.setattr(FAKE, "run", real_run)
+    assert cli.main(["sweep", str(spec_file), "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "resumed: 9 of 24 task(s) were done already" in printed
+    assert (out / "results.csv").read_text() == clean               # the rows of an uninterrupted run
+    assert not journal.exists()
+
+
+def test_a_journal_of_another_sweep_is_not_used(tmp_path, fake, capsys):
+    out = tmp_path / "out"
+    spec = sw.load_sweep(_write(tmp_path, FAKE_SWEEP))
+    j = sw.Journal(spec, out)
+    j.open()
+    j.record((0, 3), {"values": {"value": 123.0, "nested.curve.0.x": 1.0}, "missing": {}, "seconds": 0.0})
+    other = sw.load_sweep(_write(tmp_path, FAKE_SWEEP.replace('mode = "b"', 'mode = "a"'), "other.toml"))
+    j2 = sw.Journal(other, out)
+    assert j2.open() == {} and j2.discarded == 1
+    # a journalled task of this very sweep is taken as done, and its values are used as they are
+    j = sw.Journal(spec, out)
+    j.open()
+    j.record((0, 3), {"values": {"value": 123.0, "nested.curve.0.x": 1.0}, "missing": {}, "seconds": 0.0})
+    (j.path / "task-9-9.json").write_text("{not json")               # unreadable: ignored and removed
+    res = sw.run_sweep(spec, workers=1, progress=False, journal=sw.Journal(spec, out))
+    assert res.skipped == 1 and res.values[0]["value"] == 123.0
+    assert not (j.path / "task-9-9.json").exists()
+
+
+def _kill_once(args, progress=True):
+    import os
+    import signal
+    from pathlib import Path
+
+    marker = Path(os.environ["FAKE_KILL_MARKER"])
+    if args.count == 2 and args.seed == 4 and not marker.exists():
+        marker.touch()
+        os.kill(os.getpid(), signal.SIGKILL)
+    return _fake_run(args, progress)
+
+
+def test_a_dead_local_worker_is_retried_not_the_sweep_lost(tmp_path, fake, monkeypatch, capsys):
+    spec = sw.load_sweep(_write(tmp_path, FAKE_SWEEP))
+    serial = sw.run_sweep(spec, workers=1, progress=False)
+    monkeypatch.setenv("FAKE_KILL_MARKER", str(tmp_path / "killed"))
+    monkeypatch.setattr(FAKE, "run", _kill_once)
+    import multiprocessing
+    import scenarios.parallel
+
+    # the fake experiment exists only in this process: its workers must fork from it (a Dask test may
+    # have left threads here, which would make the pool use forkserver)
+    monkeypatch.setattr(scenarios.parallel, "mp_context", lambda: multiprocessing.get_context("fork"))
+    pooled = sw.run_sweep(spec, workers=2, progress=False)
+    assert (tmp_path / "killed").exists()
+    assert pooled.values == serial.values
+    assert "a worker process died" in capsys.readouterr().err
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/status") as fh:
+            return "\nState:\tZ" not in fh.read()
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not __import__("os").path.isdir("/proc"), reason="needs /proc to see the workers")
+def test_sigkilled_sweep_leaves_no_orphans_and_resumes(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from tests.conftest import REPO
+    from tests.scenarios.sweep import slow_fake
+
+    spec_file = _write(tmp_path, slow_fake.SWEEP)
+    out, pids = tmp_path / "out", tmp_path / "pids"
+    pids.mkdir()
+    cmd = [sys.executable, "-m", "tests.scenarios.sweep.slow_fake", str(spec_file), str(out), str(pids)]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    journal = sw.journal_dir(out)
+    deadline = time.monotonic() + 60
+    while len(list(journal.glob("task-*.json"))) < 4 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    workers = [int(p.name) for p in pids.iterdir()]
+    deadline = time.monotonic() + 10
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(_alive(w) for w in workers), "worker processes outlived the killed sweep"
+    finished = len(list(journal.glob("task-*.json")))
+    assert 4 <= finished < 18 and not out.exists()
+    again = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert again.returncode == 0, again.stderr
+    assert f"resumed: {finished} of 18 task(s)" in again.stdout
+    clean = subprocess.run([*cmd[:-2], str(tmp_path / "clean"), str(pids)], cwd=REPO, capture_output=True,
+                           text=True, timeout=120)
+    assert clean.returncode == 0, clean.stderr
+    assert (out / "results.csv").read_text() == (tmp_path / "clean" / "results.csv").read_text()
