@@ -94,3 +94,43 @@ def test_an_indoor_rgb_camera_is_rendered_with_the_ir(tmp_path, repo, capsys):
     ds = Dataset(tmp_path / "ds")
     assert ds.ir_readings() and ds.camera_sensors() == ["c920"]
     assert [f.image.shape for f in ds.camera_frames("c920")] == [(480, 640, 3)] * 6
+
+
+@pytest.mark.parametrize("sig", ["SIGKILL", "SIGTERM"])
+def test_a_killed_generate_leaves_nothing_visible_and_the_next_run_cleans_up(tmp_path, sig):
+    """Killed in the middle of rendering: no dataset appears; SIGTERM cleans up at once like Ctrl-C
+    (exit 130), and after SIGKILL the next run of the same output removes the dead run's partial
+    directory and writes a whole dataset."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from tests.conftest import REPO
+    from tests.scenarios.experiments.test_ir_camera_fusion import SCENARIO
+
+    scen = tmp_path / "tiny.toml"
+    scen.write_text(SCENARIO.replace("duration_s = 3.0", "duration_s = 6.0"))
+    out = tmp_path / "ds"
+    cmd = [sys.executable, "-c", "import sys; from scenarios.cli import main; sys.exit(main(sys.argv[1:]))",
+           "generate", str(scen), "--out", str(out), "--quiet", "--workers", "1"]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    partial = []
+    while proc.poll() is None and time.monotonic() < deadline:
+        partial = [p for p in tmp_path.glob(".ds.partial-*") if any(p.rglob("*.png"))]
+        if partial:
+            break
+        time.sleep(0.02)
+    assert proc.poll() is None, "generate finished before it could be killed"
+    proc.send_signal(getattr(signal, sig))
+    proc.wait()
+    assert not out.exists() and partial
+    if sig == "SIGTERM":
+        assert proc.returncode == 130 and not partial[0].exists()
+        return
+    assert partial[0].exists()
+    again = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert again.returncode == 0, again.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ds", "tiny.toml"]
+    assert (out / "manifest.json").is_file()
