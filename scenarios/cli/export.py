@@ -1,11 +1,12 @@
-"""``depthfusion export ptb DATASET --out DIR``: a dataset as a Princeton RGB-D Tracking Benchmark sequence."""
+"""``depthfusion export ptb|rosbag DATASET --out DIR``: a dataset as a Princeton RGB-D Tracking Benchmark sequence
+or as a ROS 2 bag (:mod:`scenarios.ros`)."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from scenarios.cli.common import add_out, add_overwrite
+from scenarios.cli.common import add_out, add_overwrite, add_quiet
 
 ORDER = 60
 
@@ -15,7 +16,7 @@ def register(sub) -> None:
 
     p = sub.add_parser(
         "export",
-        help="export a dataset to another tool's format (ptb: Princeton RGB-D Tracking Benchmark)",
+        help="export a dataset to another tool's format (ptb: Princeton RGB-D Tracking Benchmark; rosbag: ROS 2 bag)",
         description="Export a dataset to another tool's format.",
     )
     esub = p.add_subparsers(dest="format", metavar="FORMAT", parser_class=type(p))
@@ -39,6 +40,40 @@ def register(sub) -> None:
     ptb.add_argument("--target", default=TARGET_ID, help=f"object id of the target (default: {TARGET_ID})")
     add_overwrite(ptb)
     ptb.set_defaults(func=_run_ptb)
+    _register_rosbag(esub)
+
+
+def _register_rosbag(esub) -> None:
+    from scenarios.ros.export import STORAGES
+
+    r = esub.add_parser(
+        "rosbag",
+        help="write a ROS 2 bag (MCAP) that RViz and Foxglove open, and 'import rosbag' reads back",
+        description=(
+            "Write every stream of DATASET as a ROS 2 bag directory: IR as sensor_msgs/Range (+ an exact "
+            "[range_m, voltage_v] Float64MultiArray), RGB-D and colour frames as sensor_msgs/Image (rgb8, depth "
+            "16UC1 mm) with CameraInfo, radar profiles/detections as Float64MultiArray (layout in "
+            "scenarios.ros.topics), ground truth as visualization_msgs/MarkerArray (3-D boxes, world frame) and "
+            "ImageMarker (image boxes), the rig as /tf_static. Streams record by record; the bag appears only "
+            "once complete."),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    r.add_argument("dataset", type=Path, metavar="DATASET", help="dataset directory")
+    add_out(r, required=True, what="the bag directory to create (metadata.yaml + OUT.mcap)")
+    r.add_argument("--storage", choices=STORAGES, default=STORAGES[0],
+                   help=f"bag storage (default: {STORAGES[0]}; sqlite3 for ROS 2 distributions before Iron)")
+    add_overwrite(r)
+    add_quiet(r)
+    r.set_defaults(func=_run_rosbag)
+
+
+def _run_rosbag(args) -> int:
+    from scenarios.ros.export import export_rosbag
+
+    res = export_rosbag(args.dataset, args.out, storage=args.storage, overwrite=args.overwrite,
+                        progress=not args.quiet)
+    print(f"wrote {args.out} ({res['messages']} messages on {res['topics']} topics, {res['storage']} storage)")
+    return 0
 
 
 def _run_ptb(args) -> int:
