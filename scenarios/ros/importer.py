@@ -68,6 +68,8 @@ def open_bag(bag: Path):
 
 def _messages(reader, bag: Path, connections):
     """(connection, log time ns, message) in log-time order; a damaged file is an :class:`InputError`."""
+    if not connections:
+        return  # rosbags reads every topic when given none
     it = reader.messages(connections=connections)
     while True:
         try:
