@@ -127,9 +127,6 @@ class _Import:
             self._on(e.detections_topic, "array", e.sensor, self.radar[e.sensor].add_detections)
         if self.truth is not None:
             self._on(mapping.groundtruth, "string", "ground truth", self.truth.add)
-        for topic in (tp.TF_STATIC, tp.TF):
-            if self.types.get(topic) == st.TFMSG:
-                self.handlers.setdefault(topic, []).append(self._tf)
 
     def _on(self, topic: str | None, kind: str, sensor: str, fn) -> None:
         if topic is None:
@@ -161,6 +158,31 @@ class _Import:
                 self.edges[child] = (parent, cv.transform_to_pose(t.transform), static)
             except ValueError as exc:
                 raise InputError(where, f"transform {parent} -> {child}", str(exc)) from None
+
+    def place_sensors(self) -> None:
+        """Before the long pass: read tf and place every mapped sensor the rig leaves out (fail fast)."""
+        tf = [c for c in self.reader.connections if c.topic in (tp.TF_STATIC, tp.TF) and c.msgtype == st.TFMSG]
+        for conn, ns, msg in _messages(self.reader, self.bag, tf):
+            self._tf(msg, ns, f"{self.bag}: topic {conn.topic}")
+        have = {s.name for s in (*self.rig.ir_sensor, *self.rig.camera, *self.rig.radar)}
+        m = self.mapping
+        todo = [(e.sensor, e.frame_id, e.topic, True) for e in m.ir]
+        todo += [(e.sensor, None, e.topic, e.info_topic) for e in m.camera]
+        todo += [(e.sensor, None, e.color_topic, e.info_topic) for e in m.rgbd]
+        todo += [(e.sensor, e.frame_id, None, True) for e in m.radar]
+        for name, frame, topic, info in todo:
+            if name in have:
+                continue
+            if not info:
+                raise InputError(str(self.bag), name, "is not in the rig file and has no CameraInfo to take its "
+                                                      "intrinsics from (give info_topic in the mapping)")
+            self.tf_poses[name] = self.pose_in_rig(frame or self._first_frame_id(topic), name)
+
+    def _first_frame_id(self, topic: str | None) -> str | None:
+        conns = [c for c in self.reader.connections if c.topic == topic] if topic else []
+        for _, _, msg in _messages(self.reader, self.bag, conns):
+            return str(msg.header.frame_id) if hasattr(msg, "header") else None
+        return None
 
     def run(self, progress: bool) -> None:
         from tqdm import tqdm
@@ -213,12 +235,11 @@ class _Import:
 
         have = {s.name for s in (*self.rig.ir_sensor, *self.rig.camera, *self.rig.radar)}
         data, added = self.rig.to_dict(), []
-        frames = {e.sensor: e.frame_id for e in (*self.mapping.ir, *self.mapping.radar)}
         for kind, streams, spec in (("ir_sensor", self.ir, IRSensorSpec), ("radar", self.radar, RadarSpec)):
-            for name, s in streams.items():
+            for name in streams:
                 if name in have:
                     continue
-                pose = self.pose_in_rig(frames.get(name) or s.frame_id, name)
+                pose = self.tf_poses[name]
                 beam = np.asarray(pose.rotation)[:, 0]  # a ROS range sensor / radar looks along its +x
                 yaw = math.degrees(math.atan2(-beam[0], beam[1]))
                 data[kind] = [*data[kind], spec(name=name, position_m=pose.position_m, yaw_deg=yaw).model_dump()]
@@ -228,9 +249,9 @@ class _Import:
                 if name in have:
                     continue
                 if s.intrinsics is None:
-                    raise InputError(str(self.bag), name, "is not in the rig file and has no CameraInfo to take its "
-                                                          "intrinsics from (give info_topic in the mapping)")
-                pose = self.pose_in_rig(s.files.frame_id, name)
+                    raise InputError(str(self.bag), name, "is not in the rig file and its CameraInfo topic has no "
+                                                          "message to take its intrinsics from")
+                pose = self.tf_poses[name]
                 z = np.asarray(pose.rotation)[:, 2]
                 k = s.intrinsics
                 data["camera"] = [*data["camera"], CameraSpec(
@@ -238,7 +259,6 @@ class _Import:
                     yaw_deg=math.degrees(math.atan2(-z[0], z[1])), pitch_deg=math.degrees(math.asin(np.clip(z[2], -1, 1))),
                     width=k.width, height=k.height, hfov_deg=math.degrees(2 * math.atan(k.width / (2 * k.fx))),
                     vfov_deg=math.degrees(2 * math.atan(k.height / (2 * k.fy)))).model_dump()]
-                self.tf_poses[name] = pose
                 added.append(name)
         return validate(Rig, data, f"{self.bag}: rig"), added
 
@@ -350,6 +370,7 @@ def import_rosbag(bag: str | Path, out: str | Path, *, rig_path: str | Path | No
             origin = (reader.start_time // cv.NS_PER_S) * cv.NS_PER_S
         with atomic_dir(out, overwrite=overwrite) as tmp:
             imp = _Import(reader, bag, mapping, rig, tmp, origin)
+            imp.place_sensors()
             imp.run(progress)
             result = _write(imp, tmp, meta, origin)
     finally:
