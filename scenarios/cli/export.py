@@ -62,6 +62,8 @@ def _register_rosbag(esub) -> None:
     add_out(r, required=True, what="the bag directory to create (metadata.yaml + OUT.mcap)")
     r.add_argument("--storage", choices=STORAGES, default=STORAGES[0],
                    help=f"bag storage (default: {STORAGES[0]}; sqlite3 for ROS 2 distributions before Iron)")
+    r.add_argument("--compress", action="store_true",
+                   help="zstd-compress the MCAP chunks (smaller, slower to write; ROS 2 and Foxglove read them)")
     add_overwrite(r)
     add_quiet(r)
     r.set_defaults(func=_run_rosbag)
@@ -70,7 +72,7 @@ def _register_rosbag(esub) -> None:
 def _run_rosbag(args) -> int:
     from scenarios.ros.export import export_rosbag
 
-    res = export_rosbag(args.dataset, args.out, storage=args.storage, overwrite=args.overwrite,
+    res = export_rosbag(args.dataset, args.out, storage=args.storage, compress=args.compress, overwrite=args.overwrite,
                         progress=not args.quiet)
     print(f"wrote {args.out} ({res['messages']} messages on {res['topics']} topics, {res['storage']} storage)")
     return 0

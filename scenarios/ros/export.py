@@ -145,10 +145,14 @@ def _truth(out: _Out, truth: list[GroundTruth], ns: int) -> None:
         out.put(tp.truth_boxes(camera), marker, ns)
 
 
-def export_rosbag(dataset: str | Path, out: str | Path, *, storage: str = "mcap", overwrite: bool = False,
-                  progress: bool = False) -> dict:
-    """Write ``dataset`` as a ROS 2 bag directory ``out``; returns ``{"messages", "topics", "storage"}``."""
-    from rosbags.rosbag2 import StoragePlugin, Writer
+def export_rosbag(dataset: str | Path, out: str | Path, *, storage: str = "mcap", compress: bool = False,
+                  overwrite: bool = False, progress: bool = False) -> dict:
+    """Write ``dataset`` as a ROS 2 bag directory ``out``; returns ``{"messages", "topics", "storage"}``.
+
+    ``compress`` zstd-compresses the MCAP chunks (ROS 2 and Foxglove read them natively); sqlite3 bags are
+    written uncompressed.
+    """
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
     from tqdm import tqdm
 
@@ -163,7 +167,10 @@ def export_rosbag(dataset: str | Path, out: str | Path, *, storage: str = "mcap"
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     ts = get_typestore(Stores.ROS2_HUMBLE)
     with atomic_bag(Path(out), overwrite) as path:
-        with Writer(path, version=Writer.VERSION_LATEST, storage_plugin=plugin) as writer:
+        writer = Writer(path, version=Writer.VERSION_LATEST, storage_plugin=plugin)
+        if compress and storage == "mcap":
+            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        with writer:
             o = _Out(writer, ts)
             rig = ds.reset()
             bar = tqdm(total=total, unit="rec", desc="export rosbag", disable=not progress)

@@ -23,10 +23,13 @@ def test_round_trip_keeps_every_record(kind, request, tmp_path, capsys):
     assert_same_records(ds, tmp_path / "back")
 
 
-def test_sqlite3_storage_round_trips_too(rgbd_dataset, tmp_path, capsys):
+@pytest.mark.parametrize("flags,storage_file", [(["--storage", "sqlite3"], "bag.db3"), (["--compress"], "bag.mcap")])
+def test_sqlite3_and_compressed_bags_round_trip_too(flags, storage_file, rgbd_dataset, tmp_path, capsys):
     bag = tmp_path / "bag"
-    assert run_cli(["export", "rosbag", rgbd_dataset, "--out", bag, "--storage", "sqlite3", "--quiet"], capsys)[0] == 0
-    assert (bag / "bag.db3").is_file()
+    assert run_cli(["export", "rosbag", rgbd_dataset, "--out", bag, *flags, "--quiet"], capsys)[0] == 0
+    assert (bag / storage_file).is_file()
+    if flags == ["--compress"]:
+        assert b"zstd" in (bag / storage_file).read_bytes()[:4096]
     assert run_cli(["import", "rosbag", bag, "--out", tmp_path / "back", "--quiet"], capsys)[0] == 0
     assert_same_records(rgbd_dataset, tmp_path / "back")
 
