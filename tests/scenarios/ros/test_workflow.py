@@ -73,3 +73,16 @@ def test_bag_to_ir_classify_and_track(ir_dataset, tmp_path, capsys):
     assert status == 0, err
     res = json.loads(out)
     assert res["camera"] == "c920" and res["frames"] == len(res["boxes"]) == 7  # the frames after the first
+
+
+def test_the_readme_mapping_is_valid(tmp_path):
+    from scenarios.ros.mapping import load_mapping
+    from tests.conftest import REPO
+
+    text = (REPO / "README.md").read_text()
+    section = text.split("## Bringing your own ROS recordings", 1)[1]
+    block = section.split("```toml\n", 1)[1].split("```", 1)[0]
+    (tmp_path / "map.toml").write_text(block)
+    m = load_mapping(tmp_path / "map.toml")
+    assert [e.sensor for e in m.ir] == ["ir_left", "ir_middle", "ir_right"]
+    assert m.camera[0].info_topic and m.rgbd[0].depth_topic and m.radar[0].frame_id == "radar_link"
