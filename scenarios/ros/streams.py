@@ -37,13 +37,11 @@ class IRStream:
     def __init__(self, sensor: str, origin_ns: int):
         self.sensor, self.origin = sensor, origin_ns
         self.readings: list[IRReading] = []
-        self.frame_id: str | None = None
         self.dropped = 0
 
     def add(self, msg, log_ns: int, where: str) -> None:
         if hasattr(msg, "range"):
             ns, r, v = cv.stamp_ns(msg.header), float(msg.range), math.nan
-            self.frame_id = self.frame_id or str(msg.header.frame_id) or None
         else:
             ns, (r, v) = log_ns, cv.multiarray_rows(msg, ("field",), where)[:2]
         if not (math.isfinite(r) and r >= 0):
@@ -60,7 +58,6 @@ class FrameFiles:
         self.times: list[float] = []
         self.stamps: list[int] = []
         self.size: tuple[int, int] | None = None
-        self.frame_id: str | None = None
 
     def path(self, d: str, i: int) -> Path:
         return self.root / d / f"{i:06d}.png"
@@ -110,7 +107,6 @@ class CameraStream:
         ns = cv.stamp_ns(msg.header)
         self.files.times.append(cv.ns_to_t(ns, self.origin))
         self.files.stamps.append(ns)
-        self.files.frame_id = self.files.frame_id or str(msg.header.frame_id) or None
 
     def add_info(self, msg, log_ns: int, where: str) -> None:
         if self.intrinsics is None:
@@ -155,8 +151,6 @@ class RGBDStream:
     def _add(self, kind: str, img: np.ndarray, msg, where: str) -> None:
         self.files.check_size(img, where)
         ns = cv.stamp_ns(msg.header)
-        if kind == "color":
-            self.files.frame_id = self.files.frame_id or str(msg.header.frame_id) or None
         other = self.pending["depth" if kind == "color" else "color"]
         best = min(range(len(other)), key=lambda i: abs(other[i][0] - ns), default=None)
         if best is not None and abs(other[best][0] - ns) <= self.tol:
@@ -188,7 +182,6 @@ class RadarStream:
         self.bins: np.ndarray | None = None
         self.stamps: list[int] = []
         self.detections: dict[int, np.ndarray] = {}
-        self.frame_id: str | None = None
 
     def add(self, msg, log_ns: int, where: str) -> None:
         rows = cv.multiarray_rows(msg, ("row", "bin"), where)
