@@ -43,7 +43,10 @@ class IRStream:
         if hasattr(msg, "range"):
             ns, r, v = cv.stamp_ns(msg.header), float(msg.range), math.nan
         else:
-            ns, (r, v) = log_ns, cv.multiarray_rows(msg, ("field",), where)[:2]
+            row = cv.multiarray_rows(msg, ("field",), where)
+            if row.size != 2:
+                raise InputError(where, None, f"an IR sample is [range_m, voltage_v], got {row.size} values")
+            ns, (r, v) = log_ns, row
         if not (math.isfinite(r) and r >= 0):
             self.dropped += 1  # REP 117: +inf no return, -inf too close, NaN invalid -- not a range
             return
