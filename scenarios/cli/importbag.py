@@ -51,7 +51,9 @@ def register(sub) -> None:
                         "y forward, z up")
     r.add_argument("--time-origin", choices=("bag_start", "zero"), default=None,
                    help="t = 0 at the bag's first second (default) or at stamp 0")
-    add_out(r, required=True, what="the dataset directory to create")
+    r.add_argument("--list-topics", action="store_true",
+                   help="print the bag's topics (type, message count) to write a mapping from, and stop")
+    add_out(r, what="the dataset directory to create (required unless --list-topics)")
     add_overwrite(r)
     add_quiet(r)
     add_json(r)
@@ -59,8 +61,19 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
-    from scenarios.ros.importer import import_rosbag
+    from scenarios.ros.importer import import_rosbag, list_topics
     from scenarios.ros.mapping import load_mapping, mapping_from_flags
+    from sensors.errors import InputError
+
+    if args.list_topics:
+        rows = list_topics(args.bag)
+        if args.json:
+            print(json.dumps([{"topic": t, "type": k, "count": n} for t, k, n in rows], indent=2))
+        for t, k, n in rows if not args.json else ():
+            print(f"{t:40s} {k:40s} {n:8d}")
+        return 0
+    if args.out is None:
+        raise InputError("--out", None, "required: the dataset directory to create")
 
     base = load_mapping(args.mapping) if args.mapping else None
     mapping = mapping_from_flags(base, ir=args.ir, camera=args.camera, rgbd=args.rgbd, radar=args.radar,

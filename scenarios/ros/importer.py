@@ -66,6 +66,15 @@ def open_bag(bag: Path):
     return reader
 
 
+def list_topics(bag: str | Path) -> list[tuple[str, str, int]]:
+    """``(topic, message type, message count)`` of every topic of ``bag``, sorted by topic."""
+    reader = open_bag(Path(bag))
+    try:
+        return [(t, i.msgtype or "(several)", i.msgcount) for t, i in sorted(reader.topics.items())]
+    finally:
+        reader.close()
+
+
 def _messages(reader, bag: Path, connections):
     """(connection, log time ns, message) in log-time order; a damaged file is an :class:`InputError`."""
     if not connections:
@@ -328,8 +337,9 @@ def _write(imp: _Import, tmp: Path, meta: dict | None, origin_ns: int) -> Import
         manifest["streams"]["radar"] = {n: {**e, **extras.get("radar", {}).get(n, {})} for n, e in radar.items()}
         manifest["counts"]["radar"] = {n: e["count"] for n, e in radar.items()}
         mpath.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n", encoding="utf-8")
-    counts = {"ir": len(ir), "groundtruth": len(truth), **{f"rgbd.{n}": e["count"] for n, e in rgbd.items()},
-              **{f"camera.{n}": e["count"] for n, e in camera.items()}, **{f"radar.{n}": e["count"] for n, e in radar.items()}}
+    counts = {"ir": len(ir), "groundtruth": len(truth)}
+    for kind, entries in (("rgbd", rgbd), ("camera", camera), ("radar", radar)):
+        counts.update({f"{kind}.{n}": e["count"] for n, e in entries.items()})
     dropped = {**{f"ir.{n}": s.dropped for n, s in imp.ir.items() if s.dropped},
                **{f"rgbd.{n}": s.leftover() for n, s in imp.rgbd.items() if s.leftover()}}
     return ImportResult(Path(), counts, dropped, added)
@@ -342,7 +352,8 @@ def import_rosbag(bag: str | Path, out: str | Path, *, rig_path: str | Path | No
 
     ``mapping`` (topics -> sensors) may be left out for a bag ``depthfusion export rosbag`` wrote (it carries
     its own); ``rig_path`` is the rig TOML (it may describe only some of the mapped sensors; default: the rig
-    the bag carries, else an empty one); ``time_origin`` overrides the mapping's. Bad input is an :class:`InputError`; ``out`` then stays as it was.
+    the bag carries, else an empty one); ``time_origin`` overrides the mapping's. Bad input is an
+    :class:`InputError`; ``out`` then stays as it was.
     """
     from sensors.validation import read_toml
 

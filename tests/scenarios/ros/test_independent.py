@@ -218,3 +218,12 @@ def test_ros1_bag(tmp_path, capsys):
                               "--ir", "ir=/range", "--out", tmp_path / "ds", "--quiet"], capsys)
     assert status == 0, err
     assert [(r.t, r.range_m) for r in Dataset(tmp_path / "ds").ir_readings()] == [(0.0, 1.0), (1.0, 2.0), (2.0, 3.0)]
+
+
+def test_list_topics(tmp_path, capsys):
+    bag = write_bag(tmp_path / "robot")
+    status, out, err = run_cli(["import", "rosbag", bag, "--list-topics"], capsys)
+    assert status == 0, err
+    assert "/ir/front" in out and "sensor_msgs/msg/Range" in out
+    status, out, err = run_cli(["import", "rosbag", bag, "--ir", "a=/ir/front"], capsys)
+    assert status == 2 and "--out" in err
