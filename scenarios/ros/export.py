@@ -22,7 +22,7 @@ from scenarios.ros import convert as cv
 from scenarios.ros import topics as tp
 from sensors.errors import InputError
 from sensors.formats.dataset import Dataset
-from sensors.records import CameraFrame, GroundTruth, IRReading, RadarScan, RGBDFrame
+from sensors.records import CameraFrame, GroundTruth, IRReading, Pose, RadarScan, RGBDFrame
 
 STORAGES = ("mcap", "sqlite3")
 
@@ -78,15 +78,31 @@ class _Out:
         self.put(topic, self.types["std_msgs/msg/String"](data=text), ns)
 
 
-def _static_tfs(out: _Out, ds: Dataset, ns: int) -> None:
-    """The rig as ``/tf_static``: world -> rig, rig -> every sensor frame (ROS beam and optical conventions)."""
+PLATFORM = ("platform", "robot")
+"""(object id, class) of a moving rig's platform in the ground truth (:mod:`sim.indoor.platform`)."""
+
+
+def _platform_to_world(g: GroundTruth) -> Pose:
+    """Platform -> world from its ground-truth row: at ``position_m``, turned ``Rz(heading - 90 deg) @
+    Rx(pitch) @ Ry(roll)`` (the rig frame's +y is the direction of travel; roll/pitch in ``extra``, rad)."""
+    from scipy.spatial.transform import Rotation
+
+    extra = g.extra or {}
+    angles = [g.heading_rad - np.pi / 2, float(extra.get("pitch_rad", 0.0)), float(extra.get("roll_rad", 0.0))]
+    m = np.eye(4)
+    m[:3, :3] = Rotation.from_euler("ZXY", angles).as_matrix()  # intrinsic Z, X, Y = Rz @ Rx @ Ry
+    m[:3, 3] = g.position_m
+    return Pose.from_matrix(m)
+
+
+def _static_tfs(out: _Out, ds: Dataset, ns: int, moving: bool) -> None:
+    """The rig as ``/tf_static``: world -> rig (unless the rig moves: then ``/tf``), rig -> every sensor frame
+    (ROS beam and optical conventions)."""
     T, rig = out.types, ds.rig
-    tfs = [cv.transform_stamped(T, rig.pose, ns, tp.WORLD_FRAME, tp.RIG_FRAME)]
+    tfs = [] if moving else [cv.transform_stamped(T, rig.pose, ns, tp.WORLD_FRAME, tp.RIG_FRAME)]
     for s in rig.ir_sensor:
         tfs.append(cv.transform_stamped(T, cv.rotate(np.eye(3), s.pose, cv.BEAM_X_TO_Y), ns, tp.RIG_FRAME, s.name))
     for s in rig.radar:
-        from sensors.records import Pose
-
         pose = Pose.from_yaw(s.position_m, np.radians(s.yaw_deg))
         tfs.append(cv.transform_stamped(T, cv.rotate(np.eye(3), pose, cv.BEAM_X_TO_Y), ns, tp.RIG_FRAME, s.name))
     streams = ds.manifest.get("streams", {})
@@ -136,8 +152,14 @@ def _radar(out: _Out, s: RadarScan, ns: int) -> None:
     out.put(dets, cv.multiarray(out.types, d, [("detection", len(d)), ("field", 2)]), ns)
 
 
-def _truth(out: _Out, truth: list[GroundTruth], ns: int) -> None:
+def _truth(out: _Out, truth: list[GroundTruth], ns: int, rig, moving: bool) -> None:
     from sensors.formats.groundtruth import format_groundtruth_csv
+
+    for g in truth:
+        if moving and (g.object_id, g.cls) == PLATFORM:
+            pose = _platform_to_world(g).compose(rig.pose)
+            tf = cv.transform_stamped(out.types, pose, ns, tp.WORLD_FRAME, tp.RIG_FRAME)
+            out.put(tp.TF, out.types["tf2_msgs/msg/TFMessage"](transforms=[tf]), ns)
 
     out.string(tp.TRUTH_TOPIC, format_groundtruth_csv(truth), ns)
     out.put(tp.TRUTH_MARKERS, tp.marker_array(out.types, truth, ns), ns)
@@ -173,13 +195,16 @@ def export_rosbag(dataset: str | Path, out: str | Path, *, storage: str = "mcap"
         with writer:
             o = _Out(writer, ts)
             rig = ds.reset()
+            # a scenario's [platform] drives the rig: world -> rig then comes from the platform's truth rows
+            moving = bool((ds.manifest.get("scenario") or {}).get("platform")) and any(
+                (g.object_id, g.cls) == PLATFORM for g in ds.ground_truth())
             bar = tqdm(total=total, unit="rec", desc="export rosbag", disable=not progress)
             started = False
             while (tick := ds.step()) is not None:
                 ns = cv.t_to_ns(tick[0].t, str(ds.path))
                 if not started:
                     o.string(tp.DATASET_TOPIC, json.dumps(tp.dataset_message(ds), sort_keys=True), ns)
-                    _static_tfs(o, ds, ns)
+                    _static_tfs(o, ds, ns, moving)
                     started = True
                 truth = [r for r in tick if isinstance(r, GroundTruth)]
                 for r in tick:
@@ -192,11 +217,11 @@ def export_rosbag(dataset: str | Path, out: str | Path, *, storage: str = "mcap"
                     elif isinstance(r, RadarScan):
                         _radar(o, r, ns)
                 if truth:
-                    _truth(o, truth, ns)
+                    _truth(o, truth, ns, rig, moving)
                 bar.update(len(tick))
             bar.close()
             if not started:
                 o.string(tp.DATASET_TOPIC, json.dumps(tp.dataset_message(ds), sort_keys=True), 0)
-                _static_tfs(o, ds, 0)
+                _static_tfs(o, ds, 0, moving)
             ds.close()
     return {"messages": o.count, "topics": len(o.conns), "storage": storage}

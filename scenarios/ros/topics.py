@@ -6,6 +6,7 @@ Topics ``depthfusion export rosbag`` writes (every message's log time equals its
 topic                                type                                            holds
 ===================================  ==============================================  ============================
 ``/tf_static``                       tf2_msgs/msg/TFMessage (latched)                world -> rig -> each sensor
+``/tf``                              tf2_msgs/msg/TFMessage                          world -> rig of a moving rig
 ``/depthfusion/dataset``             std_msgs/msg/String (latched)                   JSON: seed, scenario, rig,
                                                                                      the topic mapping
 ``/ir/<s>/range``                    sensor_msgs/msg/Range (INFRARED)                range (m, float32)

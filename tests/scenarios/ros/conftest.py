@@ -44,7 +44,8 @@ def _truth(t, k, camera, **kw):
 
 @pytest.fixture(scope="package")
 def rgbd_dataset(tmp_path_factory):
-    """Six 8x6 RGB-D frames at 30 Hz (random colour; depth in whole mm with invalid pixels) and their truth."""
+    """Six 8x6 RGB-D frames at 30 Hz (random colour; depth in whole mm with invalid pixels) and their truth, the
+    rig on a moving platform (one ``platform`` truth row per frame)."""
     rng = np.random.default_rng(4)
     spec = CameraSpec(name="kinect", kind="rgbd", position_m=(0.0, 0.0, 1.0), pitch_deg=-5.0, width=8, height=6)
     rig = Rig(name="tiny-rgbd", camera=(spec,))
@@ -56,9 +57,12 @@ def rgbd_dataset(tmp_path_factory):
         frames.append(RGBDFrame(t=t, sensor="kinect", color=rng.integers(0, 256, (6, 8, 3), dtype=np.uint8),
                                 depth_m=mm_to_depth(mm), intrinsics=spec.intrinsics, extrinsics=spec.extrinsics))
         truth.append(_truth(t, k, "kinect"))
+        truth.append(GroundTruth(t=t, object_id="platform", cls="robot", position_m=(0.0, 0.1 * k, 0.0),
+                                 heading_rad=math.pi / 2 + 0.1 * k, velocity_mps=(0.0, 3.0, 0.0), size_m=(0.6, 0.6, 1.0),
+                                 frame=k, extra={"roll_rad": 0.0, "pitch_rad": 0.01}))
     return _write(tmp_path_factory.mktemp("rgbd") / "tiny", DatasetContents(
-        rig=rig, seed=7, scenario_text="# tiny\n", scenario={"scenario": {"name": "tiny-rgbd"}}, rgbd=frames,
-        truth=truth))
+        rig=rig, seed=7, scenario_text="# tiny\n", rgbd=frames, truth=truth,
+        scenario={"scenario": {"name": "tiny-rgbd"}, "platform": {"points_m": [[0.0, 0.0], [0.0, 1.0]]}}))
 
 
 @pytest.fixture(scope="package")

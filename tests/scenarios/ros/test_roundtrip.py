@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
@@ -60,6 +61,14 @@ def test_exported_bag_has_standard_messages(highway_dataset, rgbd_dataset, tmp_p
     with AnyReader([tmp_path / "rgbd"]) as r:
         img = next(r.deserialize(raw, c.msgtype) for c, _, raw in r.messages() if c.topic == "/kinect/depth/image_raw")
         assert img.encoding == "16UC1" and (img.width, img.height) == (8, 6) and img.header.frame_id == "kinect_optical"
+        # the rig rides a platform: world -> rig on /tf, one per tick, turned with the platform's heading
+        static = next(r.deserialize(raw, c.msgtype) for c, _, raw in r.messages() if c.topic == "/tf_static")
+        assert "rig" not in {t.child_frame_id for t in static.transforms}
+        moving = [r.deserialize(raw, c.msgtype).transforms[0] for c, _, raw in r.messages() if c.topic == "/tf"]
+        assert len(moving) == 6 and {(t.header.frame_id, t.child_frame_id) for t in moving} == {("world", "rig")}
+        q = moving[3].transform.rotation
+        assert moving[3].transform.translation.y == pytest.approx(0.3)
+        assert 2 * math.atan2(q.z, q.w) == pytest.approx(0.3, abs=0.01)  # yaw = heading - 90 deg (pitch 0.01)
 
 
 def test_export_is_atomic_and_refuses_to_overwrite(ir_dataset, tmp_path, capsys):
