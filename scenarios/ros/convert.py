@@ -16,6 +16,7 @@ z forward).
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 
@@ -37,14 +38,18 @@ columns are the ROS frame's axes in the depthfusion sensor frame (a 90 deg turn 
 
 # --- time --------------------------------------------------------------------------------------------
 def t_to_ns(t: float, where: str = "dataset") -> int:
-    """Seconds (dataset clock, >= 0) -> integer nanoseconds."""
+    """Seconds (dataset clock, >= 0) -> the nearest integer nanosecond.
+
+    Exact arithmetic: ``t * 1e9`` in floating point is off by up to 128 ns for Unix-epoch times.
+    """
     if not math.isfinite(t) or t < 0:
         raise InputError(where, "t", f"a ROS bag needs times >= 0 s, got {t!r}")
-    return int(round(float(t) * NS_PER_S))
+    return round(Fraction(float(t)) * NS_PER_S)
 
 
 def ns_to_t(ns: int, origin_ns: int = 0) -> float:
-    """Integer nanoseconds -> seconds after ``origin_ns``."""
+    """Integer nanoseconds -> seconds after ``origin_ns`` (Python's int division rounds correctly, so
+    ``ns_to_t(t_to_ns(t)) == t`` for every float ``t`` whose spacing exceeds 1 ns)."""
     return (int(ns) - int(origin_ns)) / NS_PER_S
 
 
