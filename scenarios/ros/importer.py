@@ -141,8 +141,9 @@ class _Import:
         if topic is None:
             return
         if topic not in self.types:
-            have = ", ".join(sorted(self.types)) or "(none)"
-            raise InputError(str(self.bag), f"topic {topic}", f"not in the bag (mapped to {sensor}); the bag has: {have}")
+            names = sorted(self.types)
+            have = ", ".join(names[:12]) + (f" and {len(names) - 12} more (--list-topics)" if len(names) > 12 else "")
+            raise InputError(str(self.bag), f"topic {topic}", f"not in the bag (mapped to {sensor}); the bag has: {have or '(none)'}")
         if self.types[topic] not in EXPECTED[kind]:
             raise InputError(str(self.bag), f"topic {topic}", f"is {self.types[topic]}, but {sensor} needs "
                                                                 f"{' or '.join(EXPECTED[kind])}")
