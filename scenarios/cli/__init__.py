@@ -17,13 +17,29 @@ from scenarios.cli.common import Parser
 from sensors.errors import InputError
 
 
-def _command_modules() -> list:
-    """Every module of this package with a ``register`` function, in ``ORDER``."""
-    mods = [importlib.import_module(f"{__name__}.{i.name}") for i in pkgutil.iter_modules(__path__)]
+def _command_modules(only: str | None = None) -> list:
+    """Every module of this package with a ``register`` function, in ``ORDER``; ``only``: just that one."""
+    names = [i.name for i in pkgutil.iter_modules(__path__)]
+    if only is not None:
+        names = [n for n in names if n == only]
+    mods = [importlib.import_module(f"{__name__}.{n}") for n in names]
     return sorted((m for m in mods if hasattr(m, "register")), key=lambda m: getattr(m, "ORDER", 100))
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _light_command(argv: list[str] | None) -> str | None:
+    """The command of ``argv`` when its module is marked ``LIGHT`` (it starts fast on its own: the others'
+    registration imports the experiments, which takes seconds), else ``None``."""
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0].startswith("-"):
+        return None
+    try:
+        mod = importlib.import_module(f"{__name__}.{argv[0]}")
+    except (ImportError, ValueError):
+        return None
+    return argv[0] if getattr(mod, "LIGHT", False) and hasattr(mod, "register") else None
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     parser = Parser(
         prog="depthfusion",
         description=(
@@ -36,13 +52,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
-    for mod in _command_modules():
+    for mod in _command_modules(only):
         mod.register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    parser = build_parser(_light_command(argv))
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
