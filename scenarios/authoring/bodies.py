@@ -35,6 +35,8 @@ def _sphere_dirs() -> np.ndarray:
 
 _SPHERE = _sphere_dirs()
 _ANG = np.linspace(0.0, 2 * math.pi, RING, endpoint=False)
+_OUT = 1.0 / math.cos(math.pi / RING)
+"""Ring radius over the cylinder's: the ring's polygon then encloses the circle (its outline is never too narrow)."""
 
 
 def _box_corners(half) -> np.ndarray:
@@ -51,7 +53,7 @@ def _limb(top: np.ndarray, angle: np.ndarray, length: float, radius: float, star
     axis = np.stack([np.sin(a), np.zeros_like(a), -np.cos(a)], axis=-1)      # (T, 1, 3)
     u = np.stack([np.cos(a), np.zeros_like(a), np.sin(a)], axis=-1)          # perpendicular, in the x-z plane
     v = np.array([0.0, 1.0, 0.0])
-    ring = radius * (np.cos(_ANG)[None, :, None] * u + np.sin(_ANG)[None, :, None] * v)  # (T, RING, 3)
+    ring = _OUT * radius * (np.cos(_ANG)[None, :, None] * u + np.sin(_ANG)[None, :, None] * v)  # (T, RING, 3)
     top = np.broadcast_to(np.asarray(top, dtype=float), (a.shape[0], 3))[:, None, :]
     p0 = top - start * axis
     p1 = top + (length - start) * axis
