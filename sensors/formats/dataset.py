@@ -4,7 +4,8 @@
 
     DIR/
       manifest.json      scenario (file text and parsed), seed, package version, rig, streams
-      ir.csv             t, sensor, voltage_v, range_m          (see sensors.formats.irlog)
+      ir.csv             t, sensor, voltage_v, range_m          (see sensors.formats.irlog;
+                                                               only when the rig has IR sensors)
       groundtruth.csv    t, object_id, class, x_m, y_m, z_m, heading_rad, vx_mps, vy_mps,
                          vz_mps, length_m, width_m, height_m, rig_x_m, rig_y_m, rig_z_m,
                          min_x_m ... max_z_m, extra (JSON)
@@ -18,6 +19,8 @@
       radar/<sensor>/    index.csv (scan, t), range_bins_m.npy, profiles.npy (scans x bins),
                          detections.csv (scan, t, range_m, amplitude)   (see sensors.formats.radar)
 
+A dataset holds only the streams its rig has; a reader finds an absent stream empty (``ir_readings()``
+is ``[]``) or, asked for a camera or radar stream it does not have, raises :class:`InputError`.
 Every stream is listed under ``streams`` in the manifest; RGB-D and camera streams
 under ``streams.rgbd.<sensor>`` / ``streams.camera.<sensor>`` with their intrinsics and
 extrinsics, radar streams under ``streams.radar.<sensor>``. Writers go through :func:`sensors.atomic.atomic_dir`,
@@ -74,10 +77,13 @@ class DatasetContents:
 def write_dataset_files(directory: Path, contents: DatasetContents) -> None:
     """Write the files of a dataset into an (empty, temporary) ``directory``."""
     directory = Path(directory)
-    (directory / "ir.csv").write_text(format_ir_csv(contents.ir), encoding="utf-8")
     (directory / "groundtruth.csv").write_text(format_groundtruth_csv(contents.truth), encoding="utf-8")
-    streams: dict = {"ir": "ir.csv", "groundtruth": "groundtruth.csv"}
-    counts: dict = {"ir": len(contents.ir), "groundtruth": len(contents.truth)}
+    streams: dict = {"groundtruth": "groundtruth.csv"}
+    counts: dict = {"groundtruth": len(contents.truth)}
+    if contents.rig.ir_sensor or contents.ir:
+        # only a rig with IR sensors has an IR stream (a camera-only or radar rig gets no empty ir.csv)
+        (directory / "ir.csv").write_text(format_ir_csv(contents.ir), encoding="utf-8")
+        streams["ir"], counts["ir"] = "ir.csv", len(contents.ir)
     rgbd = dict(contents.rgbd_streams)
     if contents.rgbd:
         from sensors.formats.rgbd import write_rgbd_stream

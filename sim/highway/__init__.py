@@ -12,6 +12,8 @@
   (GroundTruth + CameraFrame + RadarScan per frame);
 * :mod:`sim.highway.scenes`   -- :class:`SceneSimulator`, single scenes of several scene types for the
   radar-vision experiment (vehicles in the beam, their true ranges, scans, optional images);
+* :mod:`sim.highway.detection_rule` -- when a vehicle in the image counts as a detection (visible,
+  inside the image, large enough);
 * :mod:`sim.highway.truth_detector` -- :class:`TruthBoxDetector`, a simulated vision detector (truth
   boxes with noise, misses and false alarms).
 

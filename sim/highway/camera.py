@@ -25,6 +25,7 @@ import numpy as np
 
 from sensors.records import CameraFrame, CameraIntrinsics, Detection, GroundTruth, ImageTruth, Pose
 from sensors.rig import CameraSpec
+from sim.highway.detection_rule import is_detection
 from sim.highway.vehicles import CLASS_SPECS
 
 NEAR_M = 0.3
@@ -182,9 +183,9 @@ class ForwardCamera:
 
 
 def detections_from_truth(truths: list[GroundTruth]) -> tuple[Detection, ...]:
-    """Ground-truth image boxes (label = class) of the vehicles in view, for a frame's ``detections``."""
-    return tuple(Detection(tuple(g.image.box_xyxy), 1.0, g.cls) for g in truths
-                 if g.image is not None and g.image.box_xyxy is not None and g.image.visible() > 0.0)
+    """Ground-truth image boxes (label = class) of the vehicles that pass the detection rule of
+    :mod:`sim.highway.detection_rule`, for a frame's ``detections``."""
+    return tuple(Detection(tuple(g.image.box_xyxy), 1.0, g.cls) for g in truths if is_detection(g.image))
 
 
 # ---------------------------------------------------------------------------

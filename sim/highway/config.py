@@ -4,7 +4,6 @@ Example (``scenarios/highway/mixed_cars_trucks.toml``)::
 
     [scenario]
     name = "mixed_cars_trucks"
-    scene_type = "mixed_cars_trucks"   # same_size_cars | mixed_cars_trucks | occluded_vehicle | radar_miss
     seed = 0
 
     [road]
@@ -43,14 +42,21 @@ from sensors.rig import CameraSpec, RadarSpec, Rig
 from sensors.validation import StrictModel, read_toml, validate
 from sim.highway.vehicles import CLASS_SPECS
 
-SCENE_TYPES = ("same_size_cars", "mixed_cars_trucks", "occluded_vehicle", "radar_miss")
-
-
 class ScenarioMeta(StrictModel):
+    """What a scene holds is set by ``[traffic]`` (``class_mix``, ``staged``, ...) and ``[radar]``; there is
+    no scene-type label (the radar-vision experiment names its scene types after the shipped files)."""
+
     name: str = pydantic.Field(min_length=1)
     description: str = ""
-    scene_type: Literal["same_size_cars", "mixed_cars_trucks", "occluded_vehicle", "radar_miss"] = "mixed_cars_trucks"
     seed: int = 0
+
+    @pydantic.model_validator(mode="before")
+    @classmethod
+    def _no_scene_type(cls, data):
+        if isinstance(data, dict) and "scene_type" in data:
+            raise ValueError("scene_type is not a setting (it never changed what is generated): set the scene with "
+                             "[traffic] class_mix / staged and [radar] missing_returns, and delete the line")
+        return data
 
 
 class RoadConfig(StrictModel):

@@ -16,6 +16,7 @@ import numpy as np
 
 from sensors.errors import InputError
 from sensors.records import Detection, GroundTruth
+from sim.highway import detection_rule
 
 
 class TruthBoxDetector:
@@ -31,15 +32,18 @@ class TruthBoxDetector:
     (``image.in_image_fraction``) are not detected -- their boxes misstate their
     size; ``min_box_px``: vehicles whose box is
     smaller than this in both width and height are never detected (too far for an
-    image detector; HOG's smallest window is 16 px); ``rng``: a ``numpy.random.Generator``.
+    image detector; HOG's smallest window is 16 px) -- the three defaults are the rule of
+    :mod:`sim.highway.detection_rule`; ``rng``: a ``numpy.random.Generator``.
     The truth box is ``image.box_xyxy`` of each :class:`GroundTruth`
     (``None`` = not in view) and its visibility ``image.visible_fraction``.
     """
 
     def __init__(self, box_noise_px: float = 1.0, miss_rate: float = 0.0, false_alarm_rate: float = 0.0,
-                 rng: np.random.Generator | None = None, min_visible_fraction: float = 0.5,
-                 false_alarm_side_px: tuple[float, float] = (15.0, 80.0), min_box_px: float = 16.0,
-                 min_in_image_fraction: float = 0.5):
+                 rng: np.random.Generator | None = None,
+                 min_visible_fraction: float = detection_rule.MIN_VISIBLE_FRACTION,
+                 false_alarm_side_px: tuple[float, float] = (15.0, 80.0),
+                 min_box_px: float = detection_rule.MIN_BOX_PX,
+                 min_in_image_fraction: float = detection_rule.MIN_IN_IMAGE_FRACTION):
         for name, val, hi in (("box_noise_px", box_noise_px, math.inf), ("miss_rate", miss_rate, 1.0),
                               ("false_alarm_rate", false_alarm_rate, math.inf),
                               ("min_visible_fraction", min_visible_fraction, 1.0), ("min_box_px", min_box_px, math.inf),
@@ -58,12 +62,9 @@ class TruthBoxDetector:
         """Detections and, for each, the ``object_id`` it came from (``None`` = false alarm).
         ``image_size`` is ``(width, height)`` in pixels."""
         w, h = image_size
-        cands = [g for g in truths if g.image is not None and g.image.box_xyxy is not None
-                 and g.image.visible(1.0) >= self.min_visible_fraction
-                 and (1.0 if g.image.in_image_fraction is None else g.image.in_image_fraction)
-                 >= self.min_in_image_fraction
-                 and max(g.image.box_xyxy[2] - g.image.box_xyxy[0],
-                         g.image.box_xyxy[3] - g.image.box_xyxy[1]) >= self.min_box_px]
+        cands = [g for g in truths if detection_rule.is_detection(
+            g.image, min_visible_fraction=self.min_visible_fraction,
+            min_in_image_fraction=self.min_in_image_fraction, min_box_px=self.min_box_px)]
         n = len(cands)
         dets: list[Detection] = []
         srcs: list[str | None] = []

@@ -134,3 +134,21 @@ def test_corrupt_png_is_an_input_error(tmp_path):
     (tmp_path / "rgbd/kinect/color/000000.png").write_bytes(b"not a png")
     with pytest.raises(InputError, match=r"color/000000\.png: cannot read"):
         next(ds.rgbd_frames())
+
+
+def test_camera_only_rig_gets_no_ir_stream_and_readers_cope(tmp_path):
+    from sensors.rig import CameraSpec
+
+    cam = CameraSpec(name="kinect", kind="rgbd", position_m=(0.0, 0.0, 1.0), width=32, height=24)
+    fr = frames()
+    write_dataset_files(tmp_path, DatasetContents(rig=Rig(name="r", camera=(cam,)), seed=1, rgbd=fr))
+    assert not (tmp_path / "ir.csv").exists()
+    m = json.loads((tmp_path / "manifest.json").read_text())
+    assert "ir" not in m["streams"] and "ir" not in m["counts"]
+    ds = Dataset(tmp_path)
+    assert ds.ir_readings() == []
+    ds.reset()
+    kinds = []
+    while (tick := ds.step()) is not None:
+        kinds += [type(r).__name__ for r in tick]
+    assert kinds.count("RGBDFrame") == 3 and "IRReading" not in kinds

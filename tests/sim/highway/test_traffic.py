@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sensors.errors import InputError
-from sim.highway.config import SCENE_TYPES, load_scenario, scenario_from_dict
+from sim.highway.config import load_scenario, scenario_from_dict
 from sim.highway.traffic import HighwayTraffic
 from sim.highway.vehicles import CLASS_SPECS, VEHICLE_TYPES
 
@@ -102,5 +102,12 @@ def test_unknown_class_message_lists_the_known_ones():
 
 
 def test_shipped_highway_scenarios_load(repo):
-    found = {load_scenario(p).scenario.scene_type for p in (repo / "scenarios" / "highway").glob("*.toml")}
-    assert found == set(SCENE_TYPES)
+    paths = sorted((repo / "scenarios" / "highway").glob("*.toml"))
+    assert {p.stem for p in paths} == {"same_size_cars", "mixed_cars_trucks", "occluded_vehicle", "radar_miss"}
+    for p in paths:
+        assert load_scenario(p).scenario.name == p.stem
+
+
+def test_scene_type_is_not_a_setting():
+    with pytest.raises(InputError, match="scene_type is not a setting"):
+        scenario_from_dict({"scenario": {"name": "x", "scene_type": "radar_miss"}}, "f.toml")
