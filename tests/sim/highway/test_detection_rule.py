@@ -9,7 +9,8 @@ from sim.highway.truth_detector import TruthBoxDetector
 
 
 def _truth(oid, box, visible=1.0, in_image=1.0):
-    return GroundTruth(t=0.0, object_id=oid, cls="car", position_m=(0.0, 0.0, 0.0),
+    return GroundTruth(t=0.0, object_id=oid, cls="car", position_m=(0.0, 0.0, 0.0), heading_rad=0.0,
+                       velocity_mps=(0.0, 0.0, 0.0), size_m=(4.5, 1.8, 1.5),
                        image=ImageTruth(box_xyxy=box, visible_fraction=visible, in_image_fraction=in_image))
 
 
