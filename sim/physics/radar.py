@@ -70,7 +70,6 @@ from typing import Any, Literal
 import numpy as np
 import pydantic
 import scipy.fft
-import scipy.signal
 
 from sensors.errors import InputError
 from sensors.records import RadarDetection, RadarScan
@@ -155,6 +154,10 @@ class RadarParams(StrictModel):
 def _window(params: RadarParams, n: int) -> np.ndarray:
     if params.window == "rect":
         return np.ones(n)
+    # imported here, once per model: scipy.signal takes ~0.6 s to import, which commands that never build a
+    # profile (e.g. the highway preview) should not pay
+    import scipy.signal
+
     if params.window == "taylor":
         return scipy.signal.windows.taylor(n, nbar=params.taylor_nbar, sll=params.taylor_sll_db, sym=True)
     return scipy.signal.get_window(params.window, n, fftbins=False)
