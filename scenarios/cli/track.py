@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from scenarios.cli.common import add_json, add_seed
@@ -78,6 +79,7 @@ def _run(args) -> int:
         raise InputError("--tracker", None, f"{tracker!r} runs on IR + camera datasets; for a Princeton sequence "
                                             f"use one of {', '.join(TRACKERS)}")
     res = track_ptb(args.path, tracker, args.seed, args.max_frames)
+    res = {"init_frame": 0, "init_box": res.get("init_box"), "init_visible_fraction": None, **res}
     if args.json:
         print(json.dumps(res, indent=2))
         return 0
@@ -103,10 +105,15 @@ def _run_dataset(args) -> int:
     point = _floats(args.init_point, 2, "--init-point") if args.init_point else None
     res = track_dataset(args.path, tracker, args.seed, init_box=box, init_point=point, camera=args.camera,
                         max_frames=args.max_frames)
+    for w in res.get("warnings", []):
+        print(f"depthfusion: warning: {w}", file=sys.stderr)
     if args.json:
         print(json.dumps(res, indent=2))
         return 0
     k0 = res["start_frame"]
+    vis = res["init_visible_fraction"]
+    print(f"start: frame {k0}, box {' '.join(f'{v:.1f}' for v in res['init_box'])} px"
+          + (f", target {vis:.0%} visible" if vis is not None else ""))
     for i, (box, status, mode) in enumerate(zip(res["boxes"], res["status"], res["modes"])):
         shown = " ".join(f"{v:.1f}" for v in box) if box is not None else "-"
         print(f"{k0 + 1 + i:6d}  {status:9s} {mode or '':9s} {shown}")

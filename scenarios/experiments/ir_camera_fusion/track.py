@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from scenarios.experiments.ir_camera_fusion.config import START_VISIBLE_FRACTION
 from scenarios.experiments.ir_camera_fusion.data import load_sequence
 from scenarios.experiments.ir_camera_fusion.run import run_tracker
 from sensors.errors import InputError
@@ -27,11 +28,23 @@ def _check_init(box, point) -> None:
         raise InputError("--init-point", None, f"expected x,y (m, rig frame: right, forward), got {point}")
 
 
+def _init_warnings(k0: int, visible: float | None, has_truth: bool) -> list[str]:
+    if visible is not None and visible < START_VISIBLE_FRACTION:
+        return [f"the tracker starts on frame {k0} where the target is only {visible:.0%} visible (fully visible: "
+                f">= {START_VISIBLE_FRACTION:.0%}): its initial box covers part of it"]
+    if visible is None and has_truth:
+        return [f"no ground truth of the target at the start frame {k0}: its visibility there is unknown"]
+    return []
+
+
 def track_dataset(path: Path, tracker: str = "ir_camera", seed: int = 0, *, init_box=None, init_point=None,
                   camera: str | None = None, max_frames: int | None = None, params=None) -> dict:
-    """Run ``tracker`` on the dataset at ``path``: per-frame ``boxes``, ``modes``, ``status`` and, when the dataset
-    has the target's ground truth, the experiment's scores. ``init_box`` (px) and ``init_point`` (rig frame, m)
-    start it on frame 0; either missing is taken from the ground truth's first fully visible frame."""
+    """Run ``tracker`` on the dataset at ``path``: per-frame ``boxes`` (box ``i`` is frame ``init_frame + 1 + i``),
+    ``modes``, ``status`` and, when the dataset has the target's ground truth, the experiment's scores. ``init_box``
+    (px) and ``init_point`` (rig frame, m) start it on frame 0; either missing is taken from the ground truth's
+    first fully visible frame. The start is reported: ``init_frame``, ``init_box``, ``init_visible_fraction``
+    (the target's visible share there by the ground truth, ``None`` without it) and ``warnings`` (a start on a
+    target less than :data:`START_VISIBLE_FRACTION` visible: its box is partial)."""
     name = ALIASES.get(tracker, tracker)
     _check_init(init_box, init_point)
     seq = load_sequence(Path(path), camera=camera, max_frames=max_frames)
@@ -47,7 +60,12 @@ def track_dataset(path: Path, tracker: str = "ir_camera", seed: int = 0, *, init
         init = (0, tuple(init_box), tuple(init_point))
     out = run_tracker(name, seq, params, seed, init=init)
     keep = ("start_frame", "boxes", "modes", "status", "ir_point_px")
+    truth0 = seq.images[init[0]] if init[0] < len(seq.images) else None
+    vis0 = None if truth0 is None or truth0.visible_fraction is None else round(float(truth0.visible_fraction), 4)
     res = {"dataset": str(path), "tracker": tracker, "camera": seq.camera, "frames": len(out["boxes"]),
+           "init_frame": int(init[0]), "init_box": [float(v) for v in init[1]],
+           "init_point_m": [float(v) for v in init[2]], "init_visible_fraction": vis0,
+           "warnings": _init_warnings(init[0], vis0, has_truth),
            **{k: out[k] for k in keep}}
     if has_truth:
         res["score"] = {k: v for k, v in out.items() if k not in keep and k != "error_curve"}

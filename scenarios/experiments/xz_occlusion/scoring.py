@@ -60,7 +60,8 @@ def track_ptb(seq_dir, tracker: str = "xz", seed: int = 0, max_frames: int | Non
     tr = make_tracker(tracker, seed)
     tr.init(frames[0], init_box)
     outs = [tr.update(f) for f in frames[1:]]
-    res = {"frames": len(outs), "boxes": [o.box_xyxy for o in outs], "status": [o.status for o in outs]}
+    res = {"frames": len(outs), "init_box": [float(v) for v in init_box], "boxes": [o.box_xyxy for o in outs],
+           "status": [o.status for o in outs]}
     if gt is not None:
         truth = [None if b is None else ImageTruth(box_xyxy=tuple(b), visible_box_xyxy=tuple(b))
                  for b in gt[1:len(outs) + 1]]
