@@ -1,7 +1,8 @@
 """The flags every command spells the same way, and the parser class of the CLI.
 
 * ``--seed N`` -- the run's seed, its default shown;
-* ``--out DIR`` -- always a directory (created; a file inside it is named in the help);
+* ``--out DIR`` -- a directory (created; a file inside it is named in the help); only a command whose whole
+  output is one picture or video (``preview --out PNG``, ``view --out FILE.mp4``) takes a file;
 * ``--json`` -- machine-readable output on stdout instead of text;
 * ``--quiet`` -- no progress bar;
 * ``--workers N`` -- worker processes (:mod:`scenarios.parallel`);

@@ -111,12 +111,12 @@ def _run_dataset(args) -> int:
         print(json.dumps(res, indent=2))
         return 0
     k0 = res["start_frame"]
-    vis = res["init_visible_fraction"]
-    print(f"start: frame {k0}, box {' '.join(f'{v:.1f}' for v in res['init_box'])} px"
-          + (f", target {vis:.0%} visible" if vis is not None else ""))
     for i, (box, status, mode) in enumerate(zip(res["boxes"], res["status"], res["modes"])):
         shown = " ".join(f"{v:.1f}" for v in box) if box is not None else "-"
         print(f"{k0 + 1 + i:6d}  {status:9s} {mode or '':9s} {shown}")
+    vis = res["init_visible_fraction"]
+    print(f"started on frame {k0} with box {' '.join(f'{v:.1f}' for v in res['init_box'])} px"
+          + (f" (target {vis:.0%} visible)" if vis is not None else ""))
     s = res.get("score")
     if s:
         print(f"{res['frames']} frames: mean track error {s['mean_track_error_px']} px (Eq. 20, 3 Hz), success "

@@ -19,11 +19,12 @@ def _commands(parser, prefix=()):
 
 
 COMMANDS = dict(_commands(build_parser()))
+FILE_OUT = {"preview", "view"}
 
 
 def test_every_command_is_reachable():
     for name in ("generate", "experiment radar-vision", "reproduce", "sweep", "bench", "ir classify", "ir train",
-                 "associate", "track", "export ptb"):
+                 "associate", "track", "export ptb", "preview", "view"):
         assert name in COMMANDS
 
 
@@ -32,7 +33,9 @@ def test_shared_flags_are_spelled_the_same(name):
     opts = {s: a for a in COMMANDS[name]._actions for s in a.option_strings}
     assert "--no-progress" not in opts, f"{name}: use --quiet"
     if "--out" in opts:
-        assert opts["--out"].metavar == "DIR", f"{name}: --out is always a directory"
+        # a directory, except for the commands whose whole output is one picture or video
+        want = {"preview": "PNG", "view": "FILE.mp4"}.get(name, "DIR")
+        assert opts["--out"].metavar == want, f"{name}: --out is a directory (or the one file of {sorted(FILE_OUT)})"
     if "--seed" in opts:
         assert "default" in (opts["--seed"].help or ""), f"{name}: --seed must show its default"
     if "--json" in opts:

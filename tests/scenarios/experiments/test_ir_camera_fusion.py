@@ -248,3 +248,34 @@ def test_off_target_spells_are_runs_of_visible_frames_with_the_centre_outside_th
     times = np.arange(12) * 0.25
     assert scoring.off_target_spells(pred, full, visible, times) == [[0.75, 1.25]]
     assert scoring.off_target_spells(pred[:6], full[:6], visible[:6], times[:6]) == []   # 0.5 s < 1 s
+
+
+def test_track_reports_its_start_and_view_draws_its_boxes(dataset, tmp_path, capsys):
+    import cv2
+
+    status, out, err = run_cli(["track", dataset, "--tracker", "camera_only", "--max-frames", "12", "--json"], capsys)
+    assert status == 0 and err == ""
+    res = json.loads(out)
+    seq = load_sequence(dataset, "tiny")
+    k0 = res["init_frame"]
+    assert k0 == res["start_frame"] and res["init_box"] == list(seq.images[k0].box_xyxy)
+    assert res["init_visible_fraction"] >= icf.config.START_VISIBLE_FRACTION and res["warnings"] == []
+    tracks = tmp_path / "track.json"
+    tracks.write_text(out)
+    status, out, _ = run_cli(["view", dataset, "--out", tmp_path / "v.mp4", "--tracks", tracks, "--max-frames", "12",
+                              "--quiet", "--json"], capsys)
+    assert status == 0 and json.loads(out)["trackers"] == ["camera_only"]
+    cap = cv2.VideoCapture(str(tmp_path / "v.mp4"))
+    assert int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == 12
+    cap.release()
+    sheet = cv2.imread(str(tmp_path / "v.png"))
+    yellow = np.all(np.abs(sheet.astype(int) - [0, 220, 255]) <= 40, axis=-1)   # the tracker's box colour (BGR)
+    assert yellow.sum() > 50
+
+
+def test_a_partial_start_is_warned_about():
+    from scenarios.experiments.ir_camera_fusion.track import _init_warnings
+
+    (w,) = _init_warnings(4, 0.49, True)
+    assert "frame 4" in w and "49%" in w
+    assert _init_warnings(0, 1.0, True) == []
