@@ -52,11 +52,21 @@ def _pyplot():
     return plt
 
 
+def temporary_beside(out: Path, suffix: str) -> Path:
+    """A new empty file beside ``out`` (same directory, so a rename onto ``out`` is atomic), readable as an
+    ordinary new file would be (``mkstemp`` makes it private)."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=suffix, prefix=f".{out.stem}-", dir=out.parent)
+    os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+    return Path(tmp)
+
+
 def save_png_atomically(fig, out: Path) -> None:
     """Save ``fig`` to ``out`` through a temporary file in the same directory and a rename."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".png", prefix=f".{out.stem}-", dir=out.parent)
-    os.close(fd)
+    tmp = temporary_beside(out, ".png")
     try:
         fig.savefig(tmp, dpi=DPI)
         os.replace(tmp, out)

@@ -19,12 +19,12 @@ temporary names and renamed when complete.
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from scenarios.authoring.preview import temporary_beside
 from scenarios.authoring.view_data import ViewData, ViewFrame, load_tracks, load_view
 from sensors.errors import InputError
 
@@ -144,13 +144,6 @@ def compose(view: ViewData, f: ViewFrame, tracks: dict, max_depth_m: float) -> n
     return np.vstack(rows)
 
 
-def _tmp(out: Path, suffix: str) -> Path:
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=suffix, prefix=f".{out.stem}-", dir=out.parent)
-    os.close(fd)
-    return Path(tmp)
-
-
 def view(dataset: str | Path, out: str | Path | None = None, *, sheet: str | Path | None = None,
          tracks: str | Path | None = None, max_frames: int | None = None, every: int = 1,
          progress: bool = False) -> dict:
@@ -170,7 +163,7 @@ def view(dataset: str | Path, out: str | Path | None = None, *, sheet: str | Pat
     rig = Dataset(dataset).rig
     max_depth = max((c.max_range_m for c in rig.camera if c.kind == "rgbd"), default=4.5)
     tiles_at = set(np.linspace(0, max(data.count - 1, 0), min(SHEET_TILES, data.count)).round().astype(int).tolist())
-    tmp_video, writer, tiles = _tmp(out, ".mp4"), None, []
+    tmp_video, writer, tiles = temporary_beside(out, ".mp4"), None, []
     try:
         from tqdm import tqdm
 
@@ -208,7 +201,7 @@ def _write_sheet(tiles: list[np.ndarray], sheet: Path) -> None:
     blank = np.zeros_like(small[0])
     small += [blank] * (-len(small) % cols)
     grid = np.vstack([np.hstack(small[i:i + cols]) for i in range(0, len(small), cols)])
-    tmp = _tmp(sheet, ".png")
+    tmp = temporary_beside(sheet, ".png")
     try:
         if not cv2.imwrite(str(tmp), grid):
             raise InputError(str(sheet), None, "could not write the contact sheet")
