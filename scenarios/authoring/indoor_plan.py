@@ -81,6 +81,7 @@ def draw_plan(ax, scenario: IndoorScenario, rig: Rig, tracks: list[PersonTrack],
         ax.plot(rig_path[:, 0], rig_path[:, 1], "k--", lw=1, zorder=5, label="platform")
     for tr in tracks:
         col = tuple(tr.person.shirt_color)
+        ax.plot(tr.xy[:, 0], tr.xy[:, 1], "-", color="k", lw=2.4, alpha=0.35, zorder=6)  # keeps light shirts visible
         ax.plot(tr.xy[:, 0], tr.xy[:, 1], "-", color=col, lw=1.6, zorder=6)
         ax.plot(*tr.xy[0], "o", color=col, ms=5, zorder=7)
         ax.annotate(tr.id, tr.xy[0], xytext=(4, 4), textcoords="offset points", fontsize=7, color=col, zorder=8,
@@ -126,3 +127,26 @@ def draw_timeline(ax, tl: CameraTimeline, tracks: list[PersonTrack], tid: str | 
                 Patch(color=PARTIAL_COLOR, alpha=0.15, label="partly"), Patch(color=OUT_COLOR, alpha=0.25, label="out of view")]
     ax.legend(handles=handles, fontsize=6, loc="lower left", ncol=4)
     ax.grid(True, lw=0.3, alpha=0.5)
+
+
+MARKERS = "o^sDv<>pP*"
+
+
+def draw_ir(ax, hits, scenario: IndoorScenario, tracks: list[PersonTrack]) -> None:
+    """Every IR beam axis's range against time, each point coloured by what it meets (person: shirt colour,
+    occluder: its colour, wall: grey), one marker per sensor; gaps = nothing within the maximum range."""
+    colors = {tr.id: tuple(tr.person.shirt_color) for tr in tracks}
+    colors.update({(o.id or f"occluder{k}"): tuple(o.color) for k, o in enumerate(scenario.occluder)})
+    colors["wall"] = (0.7, 0.7, 0.7)
+    for i, name in enumerate(hits.sensors):
+        r, what = hits.range_m[i], hits.what[i]
+        ax.plot(hits.t, r, "-", color="k", lw=0.4, alpha=0.5)
+        ok = np.isfinite(r)
+        ax.scatter(hits.t[ok], r[ok], s=7, marker=MARKERS[i % len(MARKERS)],
+                   c=[colors.get(w, (0, 0, 0)) for w in what[ok]], label=name, linewidths=0)
+    ax.set_ylabel("range on the beam axis (m)")
+    ax.set_title("IR beams (axis only): range to what each meets; colour = what (person's shirt, wall grey)",
+                 fontsize=8)
+    ax.legend(fontsize=6, loc="upper right", ncol=5, markerscale=1.5)
+    ax.grid(True, lw=0.3, alpha=0.5)
+    ax.set_xlim(0, float(hits.t[-1]) if len(hits.t) else 1.0)

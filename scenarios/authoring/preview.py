@@ -4,12 +4,14 @@
 
 * indoor -- the top-down plan and, per camera, the visibility timeline of every person
   (:mod:`scenarios.authoring.indoor_plan`, from the geometric pass of :mod:`scenarios.authoring.visibility`),
-  with the warnings of :mod:`scenarios.authoring.checks` printed under them;
+  for a rig with IR sensors what each beam's axis meets (:mod:`scenarios.authoring.ir_beams`), with the
+  warnings of :mod:`scenarios.authoring.checks` printed under them;
 * highway -- the first frame's plan of lanes, vehicles and radar/camera coverage and a sketch of the camera
   image with the detection rule applied (:mod:`scenarios.authoring.highway_plan`).
 
 It returns a :class:`Preview`: the warnings, a JSON-ready ``summary`` (per camera and person the full and
-partial occlusion and out-of-view intervals, s; for highway scenes, per frame every vehicle's fate) and
+partial occlusion and out-of-view intervals, s; per IR sensor the runs of what its axis meets; for highway
+scenes, per frame every vehicle's fate) and
 ``plan_px``, the map from plan coordinates (world, m) to the PNG's pixels (x right, y down) that tests use.
 """
 
@@ -96,7 +98,8 @@ def indoor_preview(path: Path, out: Path, seed: int | None = None) -> Preview:
     """The indoor preview of ``path`` into ``out`` (see the module docstring)."""
     from scenarios.authoring.bodies import person_track
     from scenarios.authoring.checks import indoor_warnings, target_id
-    from scenarios.authoring.indoor_plan import draw_plan, draw_timeline
+    from scenarios.authoring.indoor_plan import draw_ir, draw_plan, draw_timeline
+    from scenarios.authoring.ir_beams import beam_hits
     from scenarios.authoring.visibility import camera_times, visibility_timeline
     from scenarios.datasets.loader import load_scenario
     from sim.indoor.frames import frame_times
@@ -115,32 +118,32 @@ def indoor_preview(path: Path, out: Path, seed: int | None = None) -> Preview:
     tid = target_id(sc)
     motion = RigMotion(rig, sc.platform, seed)
     rig_path = np.array([motion.state(float(tt))[0] for tt in t_plan]) if motion.moving else None
+    hits = beam_hits(sc, rig, plan_tracks, seed) if rig.ir_sensor else None
 
     plt = _pyplot()
-    n = max(1, len(timelines))
+    n = max(1, len(timelines) + (hits is not None))
     foot = 0.35 + 0.13 * len(warnings)
-    fig = plt.figure(figsize=(13, max(5.0, 2.3 * n + 1.0) + foot))
+    fig = plt.figure(dpi=DPI, figsize=(13, max(5.0, 2.3 * n + 1.0) + foot))
     bottom = foot / fig.get_size_inches()[1]
     gs = fig.add_gridspec(n, 2, width_ratios=[1.0, 1.5], left=0.06, right=0.98, top=0.88, bottom=bottom + 0.06,
                           hspace=0.45, wspace=0.15)
     ax_plan = fig.add_subplot(gs[:, 0])
     draw_plan(ax_plan, sc, rig, plan_tracks, rig_path, motion.rig_pose(0.0))
     for i, tl in enumerate(timelines):
-        ax = fig.add_subplot(gs[i, 1])
-        draw_timeline(ax, tl, plan_tracks, tid)
-        if i == n - 1:
-            ax.set_xlabel("t (s)")
-    if not timelines:
+        draw_timeline(fig.add_subplot(gs[i, 1]), tl, plan_tracks, tid)
+    if hits is not None:
+        draw_ir(fig.add_subplot(gs[n - 1, 1]), hits, sc, plan_tracks)
+    if not timelines and hits is None:
         ax = fig.add_subplot(gs[0, 1])
-        ax.text(0.5, 0.5, "no camera in the rig: no visibility timeline", ha="center", va="center")
+        ax.text(0.5, 0.5, "no camera and no IR sensor in the rig", ha="center", va="center")
         ax.set_axis_off()
+    fig.axes[-1].set_xlabel("t (s)")
     title = f"{sc.scenario.name} ({sc.scenario.duration_s:g} s, rig {rig.name!r})"
     fig.suptitle(title + ("\n" + textwrap.fill(sc.scenario.description, 160) if sc.scenario.description else ""),
                  fontsize=9)
     _footer(fig, warnings, bottom + 0.02)
-    fig.canvas.draw()
+    save_png_atomically(fig, out)  # draws the figure once, at DPI: the plan's transform is then the PNG's
     plan_px = _pixel_map(fig, ax_plan)
-    save_png_atomically(fig, out)
     plt.close(fig)
     summary = {"kind": "indoor", "scenario": sc.scenario.name, "target": tid, "out": str(out), "warnings": warnings,
                "cameras": {tl.camera: {pid: {"full_s": tl.intervals(pid, "full"),
@@ -150,7 +153,21 @@ def indoor_preview(path: Path, out: Path, seed: int | None = None) -> Preview:
                                              "min_visible_fraction": round(float(np.min(tl.fraction[pid])), 3)}
                                        for pid in tl.fraction}
                            for tl in timelines}}
+    if hits is not None:
+        summary["ir"] = {name: _ir_summary(hits.t, hits.what[i]) for i, name in enumerate(hits.sensors)}
     return Preview("indoor", sc.scenario.name, out, warnings, summary, plan_px)
+
+
+def _ir_summary(t: np.ndarray, what: np.ndarray) -> list[dict]:
+    """The runs of one beam axis: ``[{"what", "from_s", "to_s"}]`` ("" = nothing within range)."""
+    out, start = [], 0
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    for k in range(1, len(t) + 1):
+        if k == len(t) or what[k] != what[start]:
+            out.append({"what": str(what[start]), "from_s": round(float(t[start]), 3),
+                        "to_s": round(float(t[k]) if k < len(t) else float(t[-1]) + dt, 3)})
+            start = k
+    return out
 
 
 def default_out(path: Path) -> Path:
