@@ -102,9 +102,15 @@ def draw_plan(ax, scenario: IndoorScenario, rig: Rig, tracks: list[PersonTrack],
     ax.grid(True, lw=0.3, alpha=0.5)
 
 
-def draw_timeline(ax, tl: CameraTimeline, tracks: list[PersonTrack], tid: str | None) -> None:
-    """One camera's visibility timeline (see the module docstring)."""
+def draw_timeline(ax, tl: CameraTimeline, tracks: list[PersonTrack], tid: str | None, lighting=()) -> None:
+    """One camera's visibility timeline (see the module docstring); ``lighting``: the camera's lighting events
+    (``params.lighting`` tables), each marked where it starts with its gain."""
     colors = {tr.id: tuple(tr.person.shirt_color) for tr in tracks}
+    for ev in lighting or ():
+        t0 = float(ev.get("t_s", 0.0))
+        ax.axvline(t0, color="#8c564b", ls="--", lw=0.8)
+        ax.annotate(f"light x{float(ev.get('gain', 1.0)):g}", (t0, 0.5), xytext=(2, 0), textcoords="offset points",
+                    fontsize=6, color="#8c564b", rotation=90, va="center")
     if tid is not None:
         for level, col, alpha in (("full", FULL_COLOR, 0.30), ("partial", PARTIAL_COLOR, 0.15),
                                   ("out_of_view", OUT_COLOR, 0.25)):

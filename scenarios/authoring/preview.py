@@ -129,8 +129,8 @@ def indoor_preview(path: Path, out: Path, seed: int | None = None) -> Preview:
                           hspace=0.45, wspace=0.15)
     ax_plan = fig.add_subplot(gs[:, 0])
     draw_plan(ax_plan, sc, rig, plan_tracks, rig_path, motion.rig_pose(0.0))
-    for i, tl in enumerate(timelines):
-        draw_timeline(fig.add_subplot(gs[i, 1]), tl, plan_tracks, tid)
+    for i, (tl, cam) in enumerate(zip(timelines, rig.camera)):
+        draw_timeline(fig.add_subplot(gs[i, 1]), tl, plan_tracks, tid, cam.params.get("lighting"))
     if hits is not None:
         draw_ir(fig.add_subplot(gs[n - 1, 1]), hits, sc, plan_tracks)
     if not timelines and hits is None:
