@@ -95,9 +95,13 @@ def _sensor_rays(rig: Rig, motion: RigMotion, t: np.ndarray):
     return out
 
 
-def beam_hits(scenario: IndoorScenario, rig: Rig, tracks: list[PersonTrack], seed: int) -> BeamHits:
-    """The nearest object on every IR beam axis at the tracks' sample times (see the module docstring)."""
-    t = tracks[0].t if tracks else np.zeros(1)
+def beam_hits(scenario: IndoorScenario, rig: Rig, tracks: list[PersonTrack], seed: int,
+              t: np.ndarray | None = None) -> BeamHits:
+    """The nearest object on every IR beam axis at the times ``t`` (s; default: the tracks' sample times, which
+    must be the same for every track) -- see the module docstring."""
+    if t is None:
+        t = tracks[0].t if tracks else np.zeros(1)
+    t = np.asarray(t, dtype=float)
     motion = RigMotion(rig, scenario.platform, seed)
     names, ranges, whats = [], [], []
     for s, (o, d, z) in zip(rig.ir_sensor, _sensor_rays(rig, motion, t)):

@@ -118,7 +118,7 @@ def indoor_preview(path: Path, out: Path, seed: int | None = None) -> Preview:
     tid = target_id(sc)
     motion = RigMotion(rig, sc.platform, seed)
     rig_path = np.array([motion.state(float(tt))[0] for tt in t_plan]) if motion.moving else None
-    hits = beam_hits(sc, rig, plan_tracks, seed) if rig.ir_sensor else None
+    hits = beam_hits(sc, rig, plan_tracks, seed, t_plan) if rig.ir_sensor else None
 
     plt = _pyplot()
     n = max(1, len(timelines) + (hits is not None))
