@@ -93,6 +93,8 @@ def test_track_command_on_a_ptb_sequence(tmp_path, capsys):
     status, out, _ = run_cli(["track", seq, "--json"], capsys)
     res = json.loads(out)
     assert status == 0 and res["frames"] == 11 and res["success"] >= 0.9
+    assert res["init_frame"] == 0 and res["init_box"] == pytest.approx(boxes[0], abs=0.5)
+    assert res["init_visible_fraction"] is None  # a Princeton sequence does not say
     status, out, _ = run_cli(["track", seq], capsys)
     assert status == 0 and "success" in out.splitlines()[-1]
     status, _, err = run_cli(["track", tmp_path / "missing"], capsys)
