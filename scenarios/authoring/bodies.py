@@ -80,13 +80,30 @@ class PersonTrack:
         return self.person.shoulder_width_m / 2
 
 
+def rendered_limb_angles(angles: np.ndarray) -> np.ndarray:
+    """Forward angles (rad, from straight down, positive = forward) of the limbs *as PyBullet poses them*,
+    ``(T, 6)``: l/r arm, l/r thigh, l/r shin (absolute, not relative to the thigh), from the gait angles of
+    :func:`sim.indoor.humans.gait_angles` (l/r shoulder, l/r hip, l/r knee).
+
+    PyBullet numbers a multibody's links depth first, so :class:`sim.indoor.humans.Human`'s joints 3-6 are
+    the left thigh, the left shin, the right thigh and the right shin, while the angles it sets on them are
+    the left hip, the right hip, the left knee and the right knee (measured with ``getAABB``: a left-knee
+    angle of +0.7 rad swings the right thigh forward). The preview must match what is rendered, so it poses
+    the legs the same way: the left shin turns by the right hip's angle about its own axis (+y: backward
+    positive), the right thigh by the left knee's about -y (forward positive), the right shin by the right
+    knee's about +y. The arms get their own angles, about -y."""
+    sh_l, sh_r, hip_l, hip_r, knee_l, knee_r = (angles[..., i] for i in range(6))
+    thigh_l, thigh_r = hip_l, knee_l
+    return np.stack([sh_l, sh_r, thigh_l, thigh_r, thigh_l - hip_r, thigh_r - knee_r], axis=-1)
+
+
 def body_parts_local(person: config.Person, distance: np.ndarray, speed: np.ndarray) -> list[np.ndarray]:
-    """The parts' surface points in the body frame (m), each ``(T, K, 3)``, posed by the gait at the
-    distances walked ``distance`` (m) and speeds ``speed`` (m/s)."""
+    """The parts' surface points in the body frame (m), each ``(T, K, 3)``, posed as rendered
+    (:func:`rendered_limb_angles`) by the gait at the distances walked ``distance`` (m) and speeds ``speed`` (m/s)."""
     d = BodyDims(person.height_m, person.shoulder_width_m, person.torso_depth_m)
     H = d.height
     n = len(distance)
-    ang = gait_angles(distance, speed, H)  # (T, 6): l/r shoulder, l/r hip, l/r knee
+    ang = rendered_limb_angles(gait_angles(distance, speed, H))  # (T, 6): l/r arm, l/r thigh, l/r shin
     torso_c = np.array([0.0, 0.0, (SHOULDER_H + TORSO_BOTTOM_H) / 2 * H])
     torso = _box_corners((d.torso_depth / 2, d.torso_width / 2, (SHOULDER_H - TORSO_BOTTOM_H) * H / 2)) + torso_c
     head_r = HEAD_R * H
@@ -99,10 +116,10 @@ def body_parts_local(person: config.Person, distance: np.ndarray, speed: np.ndar
     for side, k in ((1.0, 0), (-1.0, 1)):
         parts.append(_limb(np.array([0.0, side * arm_y, shoulder_z]), ang[:, k], arm_len, d.arm_r, start=d.arm_r))
         hip = np.array([0.0, side * d.thigh_r, HIP_H * H])
-        parts.append(_limb(hip, ang[:, 2 + k], thigh_len, d.thigh_r))
-        a_hip = ang[:, 2 + k]
-        knee = hip + thigh_len * np.stack([np.sin(a_hip), np.zeros(n), -np.cos(a_hip)], axis=-1)
-        parts.append(_limb(knee, a_hip - ang[:, 4 + k], shin_len, d.shin_r))
+        a_thigh = ang[:, 2 + k]
+        parts.append(_limb(hip, a_thigh, thigh_len, d.thigh_r))
+        knee = hip + thigh_len * np.stack([np.sin(a_thigh), np.zeros(n), -np.cos(a_thigh)], axis=-1)
+        parts.append(_limb(knee, ang[:, 4 + k], shin_len, d.shin_r))
     return parts
 
 

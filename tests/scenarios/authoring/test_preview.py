@@ -67,7 +67,7 @@ def test_warns_when_the_promised_full_occlusion_does_not_happen(tmp_path):
 
 
 def test_warns_about_a_person_leaving_the_room_and_a_partial_first_frame(tmp_path):
-    path = _variant(tmp_path, "start_m = [-1.2, 3.0]", "start_m = [0.0, 3.0]")
+    path = _variant(tmp_path, "start_m = [-1.5, 3.0]", "start_m = [0.0, 3.0]")
     text = path.read_text().replace("x_max_m = 3.0", "x_max_m = 1.5")
     path.write_text(text)
     res = preview(path, tmp_path / "p.png")
