@@ -98,7 +98,6 @@ def indoor_preview(path: Path, out: Path, seed: int | None = None) -> Preview:
     """The indoor preview of ``path`` into ``out`` (see the module docstring)."""
     from scenarios.authoring.bodies import person_track
     from scenarios.authoring.checks import indoor_warnings, target_id
-    from scenarios.authoring.indoor_plan import draw_ir, draw_plan, draw_timeline
     from scenarios.authoring.ir_beams import beam_hits
     from scenarios.authoring.visibility import camera_times, visibility_timeline
     from scenarios.datasets.loader import load_scenario
@@ -110,15 +109,36 @@ def indoor_preview(path: Path, out: Path, seed: int | None = None) -> Preview:
     seed = sc.scenario.seed if seed is None else int(seed)
     t_plan = frame_times(sc.scenario.duration_s, TRACK_HZ)
     plan_tracks = [person_track(p, t_plan, with_parts=False) for p in sc.person]
-    timelines = []
-    for cam in rig.camera:
-        t = camera_times(sc, cam)
-        timelines.append(visibility_timeline(sc, rig, cam, [person_track(p, t) for p in sc.person], seed))
+    timelines = [visibility_timeline(sc, rig, cam, [person_track(p, camera_times(sc, cam)) for p in sc.person], seed)
+                 for cam in rig.camera]
     warnings = indoor_warnings(sc, plan_tracks, timelines)
     tid = target_id(sc)
     motion = RigMotion(rig, sc.platform, seed)
     rig_path = np.array([motion.state(float(tt))[0] for tt in t_plan]) if motion.moving else None
     hits = beam_hits(sc, rig, plan_tracks, seed, t_plan) if rig.ir_sensor else None
+    plan_px = _indoor_figure(out, sc, rig, plan_tracks, timelines, hits, warnings, tid, rig_path,
+                             motion.rig_pose(0.0))
+    summary = {"kind": "indoor", "scenario": sc.scenario.name, "target": tid, "out": str(out), "warnings": warnings,
+               "cameras": {tl.camera: {pid: {"full_s": _rounded(tl.intervals(pid, "full")),
+                                             "partial_s": _rounded(tl.intervals(pid, "partial")),
+                                             "out_of_view_s": _rounded(tl.intervals(pid, "out_of_view")),
+                                             "first_frame_visible_fraction": round(float(tl.fraction[pid][0]), 3),
+                                             "min_visible_fraction": round(float(np.min(tl.fraction[pid])), 3)}
+                                       for pid in tl.fraction}
+                           for tl in timelines}}
+    if hits is not None:
+        summary["ir"] = {name: _ir_summary(hits.t, hits.what[i]) for i, name in enumerate(hits.sensors)}
+    return Preview("indoor", sc.scenario.name, out, warnings, summary, plan_px)
+
+
+def _rounded(intervals) -> list[tuple[float, float]]:
+    """Intervals (s) to the millisecond, for the JSON."""
+    return [(round(a, 3), round(b, 3)) for a, b in intervals]
+
+
+def _indoor_figure(out: Path, sc, rig, tracks, timelines, hits, warnings, tid, rig_path, rig_pose0) -> Callable:
+    """Draw and save the indoor preview; returns the plan's pixel map."""
+    from scenarios.authoring.indoor_plan import draw_ir, draw_plan, draw_timeline
 
     plt = _pyplot()
     n = max(1, len(timelines) + (hits is not None))
@@ -128,11 +148,11 @@ def indoor_preview(path: Path, out: Path, seed: int | None = None) -> Preview:
     gs = fig.add_gridspec(n, 2, width_ratios=[1.0, 1.5], left=0.06, right=0.98, top=0.88, bottom=bottom + 0.06,
                           hspace=0.45, wspace=0.15)
     ax_plan = fig.add_subplot(gs[:, 0])
-    draw_plan(ax_plan, sc, rig, plan_tracks, rig_path, motion.rig_pose(0.0))
+    draw_plan(ax_plan, sc, rig, tracks, rig_path, rig_pose0)
     for i, (tl, cam) in enumerate(zip(timelines, rig.camera)):
-        draw_timeline(fig.add_subplot(gs[i, 1]), tl, plan_tracks, tid, cam.params.get("lighting"))
+        draw_timeline(fig.add_subplot(gs[i, 1]), tl, tracks, tid, cam.params.get("lighting"))
     if hits is not None:
-        draw_ir(fig.add_subplot(gs[n - 1, 1]), hits, sc, plan_tracks)
+        draw_ir(fig.add_subplot(gs[n - 1, 1]), hits, sc, tracks)
     if not timelines and hits is None:
         ax = fig.add_subplot(gs[0, 1])
         ax.text(0.5, 0.5, "no camera and no IR sensor in the rig", ha="center", va="center")
@@ -145,17 +165,7 @@ def indoor_preview(path: Path, out: Path, seed: int | None = None) -> Preview:
     save_png_atomically(fig, out)  # draws the figure once, at DPI: the plan's transform is then the PNG's
     plan_px = _pixel_map(fig, ax_plan)
     plt.close(fig)
-    summary = {"kind": "indoor", "scenario": sc.scenario.name, "target": tid, "out": str(out), "warnings": warnings,
-               "cameras": {tl.camera: {pid: {"full_s": tl.intervals(pid, "full"),
-                                             "partial_s": tl.intervals(pid, "partial"),
-                                             "out_of_view_s": tl.intervals(pid, "out_of_view"),
-                                             "first_frame_visible_fraction": round(float(tl.fraction[pid][0]), 3),
-                                             "min_visible_fraction": round(float(np.min(tl.fraction[pid])), 3)}
-                                       for pid in tl.fraction}
-                           for tl in timelines}}
-    if hits is not None:
-        summary["ir"] = {name: _ir_summary(hits.t, hits.what[i]) for i, name in enumerate(hits.sensors)}
-    return Preview("indoor", sc.scenario.name, out, warnings, summary, plan_px)
+    return plan_px
 
 
 def _ir_summary(t: np.ndarray, what: np.ndarray) -> list[dict]:
