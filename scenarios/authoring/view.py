@@ -68,7 +68,7 @@ def _image_panel(f: ViewFrame, tracks: dict, max_depth_m: float) -> np.ndarray:
     for i, (name, boxes) in enumerate(tracks.items()):
         if f.index in boxes:
             x0, y0 = _box(img, boxes[f.index], s, TRACK_COLORS[i % len(TRACK_COLORS)], 2)
-            _text(img, name, (x0 + 2, int(boxes[f.index][3] * s) + 12), TRACK_COLORS[i % len(TRACK_COLORS)])
+            _text(img, name, (x0 + 2, int(boxes[f.index][3] * s) + 12 * (i + 1)), TRACK_COLORS[i % len(TRACK_COLORS)])
     _text(img, f"t = {f.t:6.2f} s  frame {f.index}", (6, 16), scale=0.5)
     if f.depth_m is None:
         return img
