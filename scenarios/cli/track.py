@@ -79,7 +79,6 @@ def _run(args) -> int:
         raise InputError("--tracker", None, f"{tracker!r} runs on IR + camera datasets; for a Princeton sequence "
                                             f"use one of {', '.join(TRACKERS)}")
     res = track_ptb(args.path, tracker, args.seed, args.max_frames)
-    res = {"init_frame": 0, "init_box": res.get("init_box"), "init_visible_fraction": None, **res}
     if args.json:
         print(json.dumps(res, indent=2))
         return 0

@@ -52,7 +52,8 @@ def run_tracker(name: str, frames, truth, seed: int, target: str = TARGET_ID) ->
 def track_ptb(seq_dir, tracker: str = "xz", seed: int = 0, max_frames: int | None = None) -> dict:
     """Run a tracker on a Princeton RGB-D benchmark sequence (``sensors.formats.ptb`` layout: ours exported with
     ``depthfusion export ptb`` or a real one). Starts on ``init.txt``; returns the per-frame ``boxes`` (px,
-    ``[x0, y0, x1, y1]`` or None) and ``status``, and, when the sequence has ground truth, the :func:`score`
+    ``[x0, y0, x1, y1]`` or None; box ``i`` is frame ``i + 1``), ``status``, the start (``init_frame`` 0,
+    ``init_box``, ``init_visible_fraction`` None), and, when the sequence has ground truth, the :func:`score`
     ``success``, ``auc`` and ``precision`` (a frame without a ground-truth box needs no tracker box)."""
     from sensors.formats.ptb import read_ptb
 
@@ -60,8 +61,9 @@ def track_ptb(seq_dir, tracker: str = "xz", seed: int = 0, max_frames: int | Non
     tr = make_tracker(tracker, seed)
     tr.init(frames[0], init_box)
     outs = [tr.update(f) for f in frames[1:]]
-    res = {"frames": len(outs), "init_box": [float(v) for v in init_box], "boxes": [o.box_xyxy for o in outs],
-           "status": [o.status for o in outs]}
+    # the start, as 'track' reports it for every tracker; a Princeton sequence carries no visible fraction
+    res = {"frames": len(outs), "init_frame": 0, "init_box": [float(v) for v in init_box],
+           "init_visible_fraction": None, "boxes": [o.box_xyxy for o in outs], "status": [o.status for o in outs]}
     if gt is not None:
         truth = [None if b is None else ImageTruth(box_xyxy=tuple(b), visible_box_xyxy=tuple(b))
                  for b in gt[1:len(outs) + 1]]
