@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scenarios.authoring.preview import DPI, Preview, _footer, _pixel_map, _pyplot, save_png_atomically
+from scenarios.authoring.preview import Preview, _figure, _footer, _pixel_map, save_png_atomically
 
 CLASS_COLORS = {"car": "#1f77b4", "van": "#2ca02c", "truck": "#d62728", "bus": "#ff7f0e"}
 LANE_WIDTH_M = 4.0
@@ -170,9 +170,8 @@ def highway_preview(path: Path, out: Path, seed: int | None = None) -> Preview:
     sc, rig, frames = _frames(path, seed)
     frames_rows = [_vehicle_rows(truths, ego) for _, ego, truths in frames]
     warnings = highway_warnings(sc, frames_rows)
-    plt = _pyplot()
     foot = 0.35 + 0.13 * len(warnings)
-    fig = plt.figure(dpi=DPI, figsize=(13, 5.2 + foot))
+    fig = _figure((13, 5.2 + foot))
     bottom = foot / fig.get_size_inches()[1]
     gs = fig.add_gridspec(1, 2, width_ratios=[1.7, 1.0], left=0.05, right=0.98, top=0.86, bottom=bottom + 0.08,
                           wspace=0.12)
@@ -185,7 +184,6 @@ def highway_preview(path: Path, out: Path, seed: int | None = None) -> Preview:
     _footer(fig, warnings, bottom + 0.02)
     save_png_atomically(fig, out)  # draws the figure once, at DPI: the plan's transform is then the PNG's
     plan_px = _pixel_map(fig, ax_plan)
-    plt.close(fig)
     summary = {"kind": "highway", "scenario": sc.scenario.name, "out": str(out), "warnings": warnings,
                "frames": [{"frame": k, "t": round(float(t), 3), "vehicles": rows,
                            "detections": sum(r["not_detected_because"] is None for r in rows),

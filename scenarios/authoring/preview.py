@@ -45,13 +45,15 @@ class Preview:
     plan_px: Callable | None = None
 
 
-def _pyplot():
-    import matplotlib
+def _figure(figsize: tuple[float, float]):
+    """A matplotlib figure of ``figsize`` (inches) at :data:`DPI` drawn by Agg, without pyplot (faster to import,
+    no global state)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    fig = Figure(figsize=figsize, dpi=DPI)
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def temporary_beside(out: Path, suffix: str) -> Path:
@@ -140,10 +142,9 @@ def _indoor_figure(out: Path, sc, rig, tracks, timelines, hits, warnings, tid, r
     """Draw and save the indoor preview; returns the plan's pixel map."""
     from scenarios.authoring.indoor_plan import draw_ir, draw_plan, draw_timeline
 
-    plt = _pyplot()
     n = max(1, len(timelines) + (hits is not None))
     foot = 0.35 + 0.13 * len(warnings)
-    fig = plt.figure(dpi=DPI, figsize=(13, max(5.0, 2.3 * n + 1.0) + foot))
+    fig = _figure((13, max(5.0, 2.3 * n + 1.0) + foot))
     bottom = foot / fig.get_size_inches()[1]
     gs = fig.add_gridspec(n, 2, width_ratios=[1.0, 1.5], left=0.06, right=0.98, top=0.88, bottom=bottom + 0.06,
                           hspace=0.45, wspace=0.15)
@@ -164,7 +165,6 @@ def _indoor_figure(out: Path, sc, rig, tracks, timelines, hits, warnings, tid, r
     _footer(fig, warnings, bottom + 0.02)
     save_png_atomically(fig, out)  # draws the figure once, at DPI: the plan's transform is then the PNG's
     plan_px = _pixel_map(fig, ax_plan)
-    plt.close(fig)
     return plan_px
 
 

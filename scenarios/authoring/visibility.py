@@ -17,6 +17,7 @@ jitter included). Times are the frame times ``k / fps`` of the renderers (:func:
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import cv2
@@ -122,17 +123,44 @@ def _fill(img: np.ndarray, uv: np.ndarray, z: np.ndarray, value: int) -> None:
                        lineType=cv2.LINE_8, shift=SHIFT)
 
 
+def _boxes(parts, w: int, h: int) -> np.ndarray:
+    """``(T, 4)`` pixel bounds ``(u0, v0, u1, v1)`` of an object's points in front of the camera, clipped to the
+    image; an empty box (``u0 > u1``) when none of it can show."""
+    uv = np.concatenate([p[0] for p in parts], axis=1)
+    ok = np.concatenate([p[1] for p in parts], axis=1) > NEAR_M
+    u = np.where(ok, uv[..., 0], np.nan)
+    v = np.where(ok, uv[..., 1], np.nan)
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # an object wholly behind the camera: all NaN
+        box = np.stack([np.nanmin(u, axis=1), np.nanmin(v, axis=1), np.nanmax(u, axis=1), np.nanmax(v, axis=1)], axis=1)
+    box = np.nan_to_num(box, nan=-1.0)
+    box[:, :2] = np.maximum(box[:, :2], -1.0)
+    box[:, 2] = np.minimum(box[:, 2], w)
+    box[:, 3] = np.minimum(box[:, 3], h)
+    empty = (box[:, 2] < 0) | (box[:, 3] < 0) | (box[:, 0] > w) | (box[:, 1] > h) | ~ok.any(axis=1)
+    box[empty] = (1.0, 1.0, 0.0, 0.0)
+    return box
+
+
+def _overlap(a: np.ndarray, b: np.ndarray) -> bool:
+    return bool(a[0] <= a[2] and b[0] <= b[2] and a[0] <= b[2] and b[0] <= a[2] and a[1] <= b[3] and b[1] <= a[3])
+
+
 def visibility_timeline(scenario: IndoorScenario, rig: Rig, spec: CameraSpec, tracks: list[PersonTrack],
                         seed: int | None = None) -> CameraTimeline:
-    """The visible fraction of every person of ``tracks`` (sampled at :func:`camera_times`) in camera ``spec``."""
+    """The visible fraction of every person of ``tracks`` (sampled at :func:`camera_times`) in camera ``spec``.
+
+    Objects whose outline cannot reach the image are skipped, and a person's outline is painted alone (for
+    its full silhouette) only when a nearer object's box overlaps its box: otherwise all of it is visible."""
     t = tracks[0].t if tracks else camera_times(scenario, spec)
     scale, w, h = pass_size(spec)
     motion = RigMotion(rig, scenario.platform, scenario.scenario.seed if seed is None else seed)
     m = world_to_optical(rig, motion, spec, t)
     cam_xy = np.linalg.inv(m)[:, :2, 3]
-    people = [[_project(p, m, spec, scale) for p in tr.parts] for tr in tracks]
-    occ = [(o, _project(np.broadcast_to(occluder_points(o), (len(t),) + occluder_points(o).shape), m, spec, scale))
-           for o in scenario.occluder]
+    objects = [[_project(p, m, spec, scale) for p in tr.parts] for tr in tracks]
+    objects += [[_project(np.broadcast_to(occluder_points(o), (len(t),) + occluder_points(o).shape), m, spec, scale)]
+                for o in scenario.occluder]
+    boxes = [_boxes(parts, w, h) for parts in objects]
     n = len(tracks)
     visible = np.zeros((len(t), n))
     full = np.zeros((len(t), n))
@@ -140,16 +168,22 @@ def visibility_timeline(scenario: IndoorScenario, rig: Rig, spec: CameraSpec, tr
     alone = np.zeros((h, w), dtype=np.uint8)
     for k in range(len(t)):
         labels[:] = 0
-        dist = [(float(np.hypot(*(tr.xy[k] - cam_xy[k]))), i + 1) for i, tr in enumerate(tracks)]
-        dist += [(occluder_distance(o, cam_xy[k]), n + 1 + j) for j, (o, _) in enumerate(occ)]
-        for _, lab in sorted(dist, reverse=True):  # farthest first
-            parts = people[lab - 1] if lab <= n else [occ[lab - n - 1][1]]
-            for uv, z in parts:
-                _fill(labels, uv[k], z[k], lab)
-        visible[k] = np.bincount(labels.ravel(), minlength=n + len(occ) + 1)[1:n + 1]
-        for i in range(n):
+        dist = [(float(np.hypot(*(tr.xy[k] - cam_xy[k]))), i) for i, tr in enumerate(tracks)]
+        dist += [(occluder_distance(o, cam_xy[k]), n + j) for j, o in enumerate(scenario.occluder)]
+        order = [i for _, i in sorted(dist, reverse=True) if boxes[i][k, 0] <= boxes[i][k, 2]]  # farthest first
+        for i in order:
+            for uv, z in objects[i]:
+                _fill(labels, uv[k], z[k], i + 1)
+        counts = np.bincount(labels.ravel(), minlength=len(objects) + 1)[1:]
+        visible[k] = counts[:n]
+        for pos, i in enumerate(order):
+            if i >= n:
+                continue
+            if not any(_overlap(boxes[i][k], boxes[j][k]) for j in order[pos + 1:]):
+                full[k, i] = counts[i]
+                continue
             alone[:] = 0
-            for uv, z in people[i]:
+            for uv, z in objects[i]:
                 _fill(alone, uv[k], z[k], 1)
             full[k, i] = np.count_nonzero(alone)
     frac = np.where(full > 0, np.minimum(visible / np.maximum(full, 1), 1.0), 0.0)
