@@ -146,7 +146,7 @@ def compose(view: ViewData, f: ViewFrame, tracks: dict, max_depth_m: float) -> n
 
 def view(dataset: str | Path, out: str | Path | None = None, *, sheet: str | Path | None = None,
          tracks: str | Path | None = None, max_frames: int | None = None, every: int = 1,
-         progress: bool = False) -> dict:
+         camera: str | None = None, progress: bool = False) -> dict:
     """Write the video ``out`` (default ``<dataset dir name>-view.mp4``) and the contact sheet ``sheet``
     (default: ``out`` with ``.png``); returns ``{"video", "sheet", "frames", "fps"}``."""
     dataset = Path(dataset)
@@ -156,7 +156,7 @@ def view(dataset: str | Path, out: str | Path | None = None, *, sheet: str | Pat
     sheet = Path(sheet) if sheet is not None else out.with_suffix(".png")
     if every < 1:
         raise InputError("--every", None, f"expected a whole number >= 1, got {every}")
-    data = load_view(dataset, max_frames=max_frames, every=every)
+    data = load_view(dataset, max_frames=max_frames, every=every, camera=camera)
     track_boxes = load_tracks(tracks, data.name) if tracks is not None else {}
     from sensors.formats.dataset import Dataset
 

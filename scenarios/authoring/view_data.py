@@ -84,14 +84,20 @@ def _nearest(times: np.ndarray, t: float) -> int | None:
     return int(np.argmin(np.abs(times - t)))
 
 
-def load_view(path: str | Path, max_frames: int | None = None, every: int = 1) -> ViewData:
-    """The dataset at ``path`` as :class:`ViewData` (every ``every``-th frame, at most ``max_frames``)."""
+def load_view(path: str | Path, max_frames: int | None = None, every: int = 1, camera: str | None = None) -> ViewData:
+    """The dataset at ``path`` as :class:`ViewData` (every ``every``-th frame, at most ``max_frames``; the image
+    stream ``camera``, default the first RGB-D one, else the first colour one)."""
     from sensors.formats.dataset import Dataset
 
     ds = Dataset(path)
     name = (ds.manifest.get("scenario") or {}).get("scenario", {}).get("name") or Path(path).name
     rgbd, cams = ds.rgbd_sensors(), ds.camera_sensors()
-    camera = rgbd[0] if rgbd else (cams[0] if cams else None)
+    if camera is not None and camera not in rgbd + cams:
+        raise InputError(str(Path(path) / "manifest.json"), "streams",
+                         f"no image stream {camera!r}; have: {', '.join(rgbd + cams) or '(none)'}")
+    if camera is not None:
+        rgbd = [camera] if camera in rgbd else []
+    camera = camera or (rgbd[0] if rgbd else (cams[0] if cams else None))
     if camera is not None:
         index = [r[1] for r in ds.rgbd_index(camera)] if rgbd else None
         if index is None:

@@ -34,6 +34,7 @@ def register(sub) -> None:
                    help="the contact sheet to write (default: the video's name with .png)")
     p.add_argument("--tracks", type=Path, default=None, metavar="RESULT.json",
                    help="draw a tracker's boxes from this JSON (track --json, or an experiment's output)")
+    p.add_argument("--camera", default=None, help="the image stream to draw (default: the first RGB-D, else colour one)")
     p.add_argument("--every", type=int, default=1, metavar="N", help="draw every N-th frame (default: 1)")
     p.add_argument("--max-frames", type=int, default=None, metavar="N", help="draw at most N frames")
     add_json(p, "print what was written as JSON")
@@ -45,7 +46,7 @@ def _run(args) -> int:
     from scenarios.authoring.view import view
 
     res = view(args.dataset, args.out, sheet=args.sheet, tracks=args.tracks, max_frames=args.max_frames,
-               every=args.every, progress=not args.quiet)
+               every=args.every, camera=args.camera, progress=not args.quiet)
     if args.json:
         print(json.dumps(res, indent=2))
     else:

@@ -91,6 +91,8 @@ def test_highway_frames_show_the_radar_profile_and_returns(highway_dataset, tmp_
 def test_view_input_errors(highway_dataset, tmp_path, capsys):
     status, _, err = run_cli(["view", highway_dataset, "--out", tmp_path / "h.avi"], capsys)
     assert status == 2 and "mp4" in err
+    status, _, err = run_cli(["view", highway_dataset, "--out", tmp_path / "h.mp4", "--camera", "rear"], capsys)
+    assert status == 2 and "no image stream 'rear'; have: front" in err
     bad = tmp_path / "t.json"
     bad.write_text(json.dumps({"per_frame": {"other": {}}}))
     status, _, err = run_cli(["view", highway_dataset, "--out", tmp_path / "h.mp4", "--tracks", bad], capsys)
