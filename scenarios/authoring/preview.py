@@ -146,7 +146,7 @@ def _indoor_figure(out: Path, sc, rig, tracks, timelines, hits, warnings, tid, r
     foot = 0.35 + 0.13 * len(warnings)
     fig = _figure((13, max(5.0, 2.3 * n + 1.0) + foot))
     bottom = foot / fig.get_size_inches()[1]
-    gs = fig.add_gridspec(n, 2, width_ratios=[1.0, 1.5], left=0.06, right=0.98, top=0.88, bottom=bottom + 0.06,
+    gs = fig.add_gridspec(n, 2, width_ratios=[1.0, 1.5], left=0.06, right=0.98, top=0.85, bottom=bottom + 0.06,
                           hspace=0.45, wspace=0.15)
     ax_plan = fig.add_subplot(gs[:, 0])
     draw_plan(ax_plan, sc, rig, tracks, rig_path, rig_pose0)
