@@ -85,16 +85,10 @@ def rendered_limb_angles(angles: np.ndarray) -> np.ndarray:
     ``(T, 6)``: l/r arm, l/r thigh, l/r shin (absolute, not relative to the thigh), from the gait angles of
     :func:`sim.indoor.humans.gait_angles` (l/r shoulder, l/r hip, l/r knee).
 
-    PyBullet numbers a multibody's links depth first, so :class:`sim.indoor.humans.Human`'s joints 3-6 are
-    the left thigh, the left shin, the right thigh and the right shin, while the angles it sets on them are
-    the left hip, the right hip, the left knee and the right knee (measured with ``getAABB``: a left-knee
-    angle of +0.7 rad swings the right thigh forward). The preview must match what is rendered, so it poses
-    the legs the same way: the left shin turns by the right hip's angle about its own axis (+y: backward
-    positive), the right thigh by the left knee's about -y (forward positive), the right shin by the right
-    knee's about +y. The arms get their own angles, about -y."""
+    The thighs turn by the hip angles about -y (forward positive), the shins by the knee angles about +y
+    relative to their thigh (backward positive), the arms by the shoulder angles about -y."""
     sh_l, sh_r, hip_l, hip_r, knee_l, knee_r = (angles[..., i] for i in range(6))
-    thigh_l, thigh_r = hip_l, knee_l
-    return np.stack([sh_l, sh_r, thigh_l, thigh_r, thigh_l - hip_r, thigh_r - knee_r], axis=-1)
+    return np.stack([sh_l, sh_r, hip_l, hip_r, hip_l - knee_l, hip_r - knee_r], axis=-1)
 
 
 def body_parts_local(person: config.Person, distance: np.ndarray, speed: np.ndarray) -> list[np.ndarray]:

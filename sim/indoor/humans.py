@@ -10,11 +10,15 @@ base       --          torso box (depth x torso width x torso h.)   shirt
 1 l_arm    base        capsule, revolute shoulder (flexion)         shirt
 2 r_arm    base        capsule, revolute shoulder                   shirt
 3 l_thigh  base        capsule, revolute hip (flexion)              pants
-4 r_thigh  base        capsule, revolute hip                        pants
-5 l_shin   l_thigh     capsule, revolute knee (flexion)             pants
+4 l_shin   l_thigh     capsule, revolute knee (flexion)             pants
+5 r_thigh  base        capsule, revolute hip                        pants
 6 r_shin   r_thigh     capsule, revolute knee                       pants
 7 neck     base        cylinder, fixed joint                        skin
 =========  ==========  ===========================================  ======
+
+The links are listed depth first, the order in which PyBullet numbers a
+multibody's links whatever order they are given in, so these indices are
+PyBullet's.
 
 Limbs collide as capsules (what the IR rays hit) and are drawn as cylinders
 of the same total length (TinyRenderer draws capsule caps as coarse cones).
@@ -64,9 +68,9 @@ STRIDE_PER_HEIGHT = 0.83
 REF_SPEED_MPS, MAX_AMP = 1.3, 1.4
 HIP_AMP_RAD, KNEE_BASE_RAD, KNEE_SWING_RAD, SHOULDER_AMP_RAD = 0.38, 0.08, 0.85, 0.30
 
-LINK_NAMES = ("head", "l_arm", "r_arm", "l_thigh", "r_thigh", "l_shin", "r_shin", "neck")
+LINK_NAMES = ("head", "l_arm", "r_arm", "l_thigh", "l_shin", "r_thigh", "r_shin", "neck")
 NECK_BOTTOM_H, NECK_TOP_H = 0.80, 0.89
-JOINTS = (1, 2, 3, 4, 5, 6)  # the revolute joints, in this order: l/r shoulder, l/r hip, l/r knee
+JOINTS = (1, 2, 3, 5, 4, 6)  # the revolute joints, in this order: l/r shoulder, l/r hip, l/r knee
 
 
 @dataclass(frozen=True)
@@ -193,11 +197,11 @@ class Human:
             (shapes.collision("sphere", (head_r,)), shapes.visual("sphere", (head_r,), skin), 0, (0.0, 0.0, H - head_r), p.JOINT_FIXED, (0, 0, 1)),
             (shapes.collision("capsule", (d.arm_r, arm_len), arm_off), shapes.visual("cylinder", (d.arm_r, arm_len), shirt, arm_off), 0, (0.0, arm_y, shoulder_z), p.JOINT_REVOLUTE, (0, -1, 0)),
             (shapes.collision("capsule", (d.arm_r, arm_len), arm_off), shapes.visual("cylinder", (d.arm_r, arm_len), shirt, arm_off), 0, (0.0, -arm_y, shoulder_z), p.JOINT_REVOLUTE, (0, -1, 0)),
-            (shapes.collision("capsule", (d.thigh_r, thigh_len), down(thigh_len)), shapes.visual("cylinder", (d.thigh_r, thigh_len), pants, down(thigh_len)), 0, (0.0, hip_y, HIP_H * H), p.JOINT_REVOLUTE, (0, -1, 0)),
-            (shapes.collision("capsule", (d.thigh_r, thigh_len), down(thigh_len)), shapes.visual("cylinder", (d.thigh_r, thigh_len), pants, down(thigh_len)), 0, (0.0, -hip_y, HIP_H * H), p.JOINT_REVOLUTE, (0, -1, 0)),
-            (shapes.collision("capsule", (d.shin_r, shin_len), down(shin_len)), shapes.visual("cylinder", (d.shin_r, shin_len), pants, down(shin_len)), 4, (0.0, 0.0, -thigh_len), p.JOINT_REVOLUTE, (0, 1, 0)),
-            (shapes.collision("capsule", (d.shin_r, shin_len), down(shin_len)), shapes.visual("cylinder", (d.shin_r, shin_len), pants, down(shin_len)), 5, (0.0, 0.0, -thigh_len), p.JOINT_REVOLUTE, (0, 1, 0)),
         ]
+        for side in (1.0, -1.0):     # left then right leg, each thigh followed by its shin (depth first)
+            links.append((shapes.collision("capsule", (d.thigh_r, thigh_len), down(thigh_len)), shapes.visual("cylinder", (d.thigh_r, thigh_len), pants, down(thigh_len)), 0, (0.0, side * hip_y, HIP_H * H), p.JOINT_REVOLUTE, (0, -1, 0)))
+            # parent indices count the base as 0, so the thigh just appended (link len - 1) is len
+            links.append((shapes.collision("capsule", (d.shin_r, shin_len), down(shin_len)), shapes.visual("cylinder", (d.shin_r, shin_len), pants, down(shin_len)), len(links), (0.0, 0.0, -thigh_len), p.JOINT_REVOLUTE, (0, 1, 0)))
         neck_r = 0.22 * d.torso_depth
         neck_len = (NECK_TOP_H - NECK_BOTTOM_H) * H
         neck_at = (0.0, 0.0, (NECK_TOP_H + NECK_BOTTOM_H) / 2 * H)

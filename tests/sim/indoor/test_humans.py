@@ -133,3 +133,29 @@ def test_rays_see_people_after_they_move(client):
     # torso half-depth 0.125 m: seen exactly while |x| <= 0.125 (t = 3.0)
     assert hits == [abs(-3 + t) <= 0.125 for t in np.arange(0, 6, 0.5)]
     assert any(hits)
+
+
+def test_each_gait_angle_moves_the_limb_it_names(client):
+    """Facing +x, a positive left-hip angle swings the left leg (on +y) forward (+x) and leaves the right
+    one; a left-knee angle moves only the left shin, backwards; likewise on the right (link boxes' centres)."""
+    h = Human(person(dict(kind="stationary", position_m=(0.0, 0.0), heading_deg=0)), client)
+    h.pose_at(0.0)
+    order = ("l_shoulder", "r_shoulder", "l_hip", "r_hip", "l_knee", "r_knee")
+
+    def centres():
+        return {n: np.mean(p.getAABB(h.body, LINK_NAMES.index(n), physicsClientId=client), axis=0)
+                for n in ("l_arm", "r_arm", "l_thigh", "r_thigh", "l_shin", "r_shin")}
+
+    rest = centres()
+    assert rest["l_thigh"][1] > 0 > rest["r_thigh"][1] and rest["l_shin"][1] > 0 > rest["r_shin"][1]
+    moves = {"l_hip": ("l_thigh", +1, {"l_thigh", "l_shin"}), "r_hip": ("r_thigh", +1, {"r_thigh", "r_shin"}),
+             "l_knee": ("l_shin", -1, {"l_shin"}), "r_knee": ("r_shin", -1, {"r_shin"}),
+             "l_shoulder": ("l_arm", +1, {"l_arm"}), "r_shoulder": ("r_arm", +1, {"r_arm"})}
+    for joint, (link, sign, expected) in moves.items():
+        angles = np.zeros(6)
+        angles[order.index(joint)] = 0.5
+        p.resetJointStatesMultiDof(h.body, JOINTS, [[a] for a in angles], physicsClientId=client)
+        now = centres()
+        moved = {n for n in now if np.linalg.norm(now[n] - rest[n]) > 1e-6}
+        assert moved == expected, (joint, moved)
+        assert np.sign(now[link][0] - rest[link][0]) == sign, joint
