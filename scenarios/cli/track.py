@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from scenarios.cli.common import add_json, add_seed
@@ -103,6 +104,8 @@ def _run_dataset(args) -> int:
     point = _floats(args.init_point, 2, "--init-point") if args.init_point else None
     res = track_dataset(args.path, tracker, args.seed, init_box=box, init_point=point, camera=args.camera,
                         max_frames=args.max_frames)
+    for w in res.get("warnings", []):
+        print(f"depthfusion: warning: {w}", file=sys.stderr)
     if args.json:
         print(json.dumps(res, indent=2))
         return 0
@@ -110,6 +113,9 @@ def _run_dataset(args) -> int:
     for i, (box, status, mode) in enumerate(zip(res["boxes"], res["status"], res["modes"])):
         shown = " ".join(f"{v:.1f}" for v in box) if box is not None else "-"
         print(f"{k0 + 1 + i:6d}  {status:9s} {mode or '':9s} {shown}")
+    vis = res["init_visible_fraction"]
+    print(f"started on frame {k0} with box {' '.join(f'{v:.1f}' for v in res['init_box'])} px"
+          + (f" (target {vis:.0%} visible)" if vis is not None else ""))
     s = res.get("score")
     if s:
         print(f"{res['frames']} frames: mean track error {s['mean_track_error_px']} px (Eq. 20, 3 Hz), success "

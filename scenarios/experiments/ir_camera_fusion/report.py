@@ -11,6 +11,7 @@ from scenarios.experiments.ir_camera_fusion.config import (
     TARGET_SHARE_BETTER,
 )
 from scenarios.experiments.ir_camera_fusion.plots import error_curves, strip
+from scenarios.experiments.ir_camera_fusion.scoring import OFF_TARGET_MIN_S
 
 
 def _f(v, nd: int = 1, unit: str = "") -> str:
@@ -72,10 +73,12 @@ def _verdicts(result: dict) -> list[str]:
                       f"{sum(w is None for w in worst)} never)" if rec else "") + ".")
     if "camera_only_failures_detected" in t:
         failed, found = s["camera_only_failed"], s["camera_only_failures_detected_by_fused"]
-        out.append(f"- Where camera-only (Eq. 19, no restart) does not get back on the target within "
-                   f"{OCCLUSION_RECOVERY_S:g} s of a reappearance ({len(failed)} sequences"
-                   + (f": {', '.join(failed)}" if failed else "") + "), the fused tracker detects a failure: "
-                   f"**{'met' if t['camera_only_failures_detected'] else 'missed'}** ({len(found)} of {len(failed)}).")
+        out.append(f"- Where camera-only (Eq. 19, no restart) fails -- its box centre off the visible target for "
+                   f"at least {OFF_TARGET_MIN_S:g} s, or not back on it within {OCCLUSION_RECOVERY_S:g} s of a "
+                   f"reappearance ({len(failed)} sequences" + (f": {', '.join(failed)}" if failed else "")
+                   + "), the fused tracker declares a failure in the same sequence: "
+                   f"**{'met' if t['camera_only_failures_detected'] else 'missed'}** ({len(found)} of {len(failed)})"
+                   + ("; with no camera-only failure the target holds vacuously" if not failed else "") + ".")
     dim = [n for n in seqs if "dim" in n or "lighting" in n]
     for n in dim:
         r = seqs[n]
@@ -114,9 +117,13 @@ def report(result: dict, outdir) -> str:
         "",
     ]
     if tun:
-        sel = ", ".join(f"{k} = {v}" for k, v in tun["selected"].items())
-        lines += [f"Thresholds of the fused tracker (`IRCameraParams`): {sel}, chosen on {tun['selected_on']} "
-                  f"from {len(tun['grid'])} combinations; every other setting is the tracker's default.", ""]
+        stages = "; ".join(
+            f"`{st['tracker']}` chose " + ", ".join(f"{k} = {v}" for k, v in st["selected"].items())
+            + f" from {len(st['grid'])} combinations" for st in tun["stages"])
+        lines += [f"Settings (`IRCameraParams`), tuned stage by stage on {tun['selected_on']}, each component "
+                  "on the tracker made of it alone and inherited by the fused tracker (every tracker gets its "
+                  f"own settings searched by the same procedure on the same runs): {stages}. Every other "
+                  "setting is the trackers' default; OpenCV's MIL keeps OpenCV's.", ""]
     lines += _table(result) + ["", "**Targets and the dissertation's claims** (each verdict names the method "
                                    "it judges).", ""]
     lines += _verdicts(result)

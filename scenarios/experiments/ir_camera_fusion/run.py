@@ -14,9 +14,9 @@ from scenarios.experiments.ir_camera_fusion.config import (
     OCCLUSION_RECOVERY_S,
     TARGET_RATIO_CAMERA,
     TARGET_SHARE_BETTER,
-    TUNING_GRID,
     TUNING_SCENARIOS,
     TUNING_SEED_OFFSET,
+    TUNING_STAGES,
     Config,
     make_tracker,
 )
@@ -63,21 +63,29 @@ def run_tracker(name: str, seq: Sequence, params=None, seed: int = 0, init=None)
 
 
 def tune(seed: int, root: Path, workers: int, progress: bool = False) -> dict:
-    """The fused tracker's thresholds (:data:`TUNING_GRID`) with the lowest mean track error over the tuning
-    scenarios rendered at ``seed + TUNING_SEED_OFFSET``; ties keep the tracker's defaults' neighbourhood order."""
+    """The trackers' settings chosen stage by stage (:data:`TUNING_STAGES`): in each stage its tracker runs
+    every combination of the stage's grid, with the earlier stages' choices in place, on the tuning scenarios
+    rendered at ``seed + TUNING_SEED_OFFSET``; the lowest mean track error wins (the first of equals, in grid
+    order)."""
     from algorithms.tracking.ir_camera import IRCameraParams
 
     seqs = [load_sequence(dataset_for(p, seed + TUNING_SEED_OFFSET, root, workers), p.stem)
             for p in scenario_paths(TUNING_SCENARIOS)]
-    keys = list(TUNING_GRID)
-    table = []
-    for combo in itertools.product(*(TUNING_GRID[k] for k in keys)):
-        params = replace(IRCameraParams(), **dict(zip(keys, combo)))
-        errs = [run_tracker("fused", s, params, seed)["mean_track_error_px"] for s in seqs]
-        err = float(np.mean([e if e is not None else math.inf for e in errs]))
-        table.append({**dict(zip(keys, combo)), "mean_track_error_px": round(err, 3)})
-    best = min(table, key=lambda r: r["mean_track_error_px"])
-    return {"selected": {k: best[k] for k in keys}, "grid": table, "scenarios": list(TUNING_SCENARIOS),
+    selected: dict = {}
+    stages = []
+    for tracker, grid in TUNING_STAGES:
+        keys = list(grid)
+        table = []
+        for combo in itertools.product(*(grid[k] for k in keys)):
+            params = replace(IRCameraParams(), **selected, **dict(zip(keys, combo)))
+            errs = [run_tracker(tracker, s, params, seed)["mean_track_error_px"] for s in seqs]
+            err = float(np.mean([e if e is not None else math.inf for e in errs]))
+            table.append({**dict(zip(keys, combo)), "mean_track_error_px": round(err, 3)})
+        best = min(table, key=lambda r: r["mean_track_error_px"])
+        stage = {k: best[k] for k in keys}
+        selected.update(stage)
+        stages.append({"tracker": tracker, "selected": stage, "grid": table})
+    return {"selected": selected, "stages": stages, "scenarios": list(TUNING_SCENARIOS),
             "seed": seed + TUNING_SEED_OFFSET, "selected_on": (
                 f"{len(seqs)} tuning scenarios rendered with seed {seed + TUNING_SEED_OFFSET} (not the reported "
                 "seed), lowest mean track error")}
@@ -150,8 +158,8 @@ def summarise(sequences: dict) -> dict:
         out["targets"] = {"fused_better_than_both_on_90pct": bool(share >= TARGET_SHARE_BETTER),
                           "fused_at_most_0.6_of_camera_only": bool(ratio is not None and ratio <= TARGET_RATIO_CAMERA)}
     if {"fused", "camera_only"} <= set(names):
-        failed = [n for n, r in sequences.items() if any(s is None or s > OCCLUSION_RECOVERY_S
-                                                         for s in r["camera_only"]["recovery_s"])]
+        failed = [n for n, r in sequences.items() if r["camera_only"]["off_target_spells_s"]
+                  or any(s is None or s > OCCLUSION_RECOVERY_S for s in r["camera_only"]["recovery_s"])]
         detected = [n for n in failed if sequences[n]["fused"]["failures"]]
         out["camera_only_failed"] = failed
         out["camera_only_failures_detected_by_fused"] = detected

@@ -131,7 +131,7 @@ def test_summary_targets_follow_the_figures():
     seqs = {"a": {"fused": {"mean_track_error_px": 2.0, "success": 1.0, "restarts": [], "lost_while_visible": 0,
                             "recovery_s": [0.5]},
                   "camera_only": {"mean_track_error_px": 10.0, "success": 0.5, "restarts": [], "lost_while_visible": 0,
-                                  "recovery_s": []},
+                                  "recovery_s": [], "off_target_spells_s": []},
                   "ir_only": {"mean_track_error_px": 8.0, "success": 0.2, "restarts": [], "lost_while_visible": 0,
                               "recovery_s": []}}}
     s = summarise(seqs)
@@ -139,6 +139,13 @@ def test_summary_targets_follow_the_figures():
     assert all(s["targets"].values())
     seqs["a"]["fused"]["recovery_s"] = [1.5]
     assert not summarise(seqs)["targets"]["fused_back_within_1s_after_every_occlusion"]
+    # camera-only drifting off the target is a failure the fused tracker must have declared
+    seqs["a"]["camera_only"]["off_target_spells_s"] = [[2.0, 3.0]]
+    seqs["a"]["fused"]["failures"] = []
+    s = summarise(seqs)
+    assert s["camera_only_failed"] == ["a"] and not s["targets"]["camera_only_failures_detected"]
+    seqs["a"]["fused"]["failures"] = [57]
+    assert summarise(seqs)["targets"]["camera_only_failures_detected"]
 
 
 def test_report_section_and_figures(results, dataset, tmp_path):
@@ -196,3 +203,79 @@ def test_unknown_scenario_is_an_input_error():
 
     with pytest.raises(InputError, match="unknown scenario"):
         scenario_paths(["nope"])
+
+
+def test_tuning_stages_inherit_earlier_choices_and_pick_the_lowest_error(dataset, monkeypatch):
+    import importlib
+
+    run_mod = importlib.import_module("scenarios.experiments.ir_camera_fusion.run")
+
+    seq = load_sequence(dataset, "tiny")
+    monkeypatch.setattr(run_mod, "scenario_paths", lambda names: [dataset])
+    monkeypatch.setattr(run_mod, "dataset_for", lambda path, seed, root, workers: path)
+    monkeypatch.setattr(run_mod, "load_sequence", lambda ds, name: seq)
+    monkeypatch.setattr(run_mod, "TUNING_STAGES", (
+        ("ir_only", {"ir_max_speed_mps": (0.45, 1.5)}),
+        ("fused", {"sigma_ir_px": (25.0, 50.0)}),
+    ))
+    seen = []
+    real = run_mod.run_tracker
+
+    def spy(name, s, params=None, seed=0, init=None):
+        seen.append((name, params.ir_max_speed_mps, params.sigma_ir_px))
+        return real(name, s, params, seed, init)
+
+    monkeypatch.setattr(run_mod, "run_tracker", spy)
+    tun = run_mod.tune(0, dataset.parent, 1)
+    ir_stage, fused_stage = tun["stages"]
+    assert [r["ir_max_speed_mps"] for r in ir_stage["grid"]] == [0.45, 1.5]
+    best = min(ir_stage["grid"], key=lambda r: r["mean_track_error_px"])
+    assert ir_stage["selected"] == {"ir_max_speed_mps": best["ir_max_speed_mps"]}
+    # the fused stage runs with the IR stage's choice in place, and the final settings hold both stages'
+    assert {v for n, v, _ in seen if n == "fused"} == {best["ir_max_speed_mps"]}
+    assert [n for n, *_ in seen] == ["ir_only", "ir_only", "fused", "fused"]
+    assert set(tun["selected"]) == {"ir_max_speed_mps", "sigma_ir_px"}
+    assert tun["seed"] == run_mod.TUNING_SEED_OFFSET
+
+
+def test_off_target_spells_are_runs_of_visible_frames_with_the_centre_outside_the_box():
+    full = np.tile([100.0, 100.0, 140.0, 200.0], (12, 1))
+    pred = np.tile([110.0, 120.0, 130.0, 180.0], (12, 1))      # centre (120, 150): inside
+    pred[3:9] += 100.0                                          # centre outside from frame 3 to 8
+    pred[5] = np.nan                                            # no box: the last centre is held
+    visible = np.ones(12, dtype=bool)
+    visible[6] = False                                          # hidden frames do not break a run
+    times = np.arange(12) * 0.25
+    assert scoring.off_target_spells(pred, full, visible, times) == [[0.75, 1.25]]
+    assert scoring.off_target_spells(pred[:6], full[:6], visible[:6], times[:6]) == []   # 0.5 s < 1 s
+
+
+def test_track_reports_its_start_and_view_draws_its_boxes(dataset, tmp_path, capsys):
+    import cv2
+
+    status, out, err = run_cli(["track", dataset, "--tracker", "camera_only", "--max-frames", "12", "--json"], capsys)
+    assert status == 0 and err == ""
+    res = json.loads(out)
+    seq = load_sequence(dataset, "tiny")
+    k0 = res["init_frame"]
+    assert k0 == res["start_frame"] and res["init_box"] == list(seq.images[k0].box_xyxy)
+    assert res["init_visible_fraction"] >= icf.config.START_VISIBLE_FRACTION and res["warnings"] == []
+    tracks = tmp_path / "track.json"
+    tracks.write_text(out)
+    status, out, _ = run_cli(["view", dataset, "--out", tmp_path / "v.mp4", "--tracks", tracks, "--max-frames", "12",
+                              "--quiet", "--json"], capsys)
+    assert status == 0 and json.loads(out)["trackers"] == ["camera_only"]
+    cap = cv2.VideoCapture(str(tmp_path / "v.mp4"))
+    assert int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == 12
+    cap.release()
+    sheet = cv2.imread(str(tmp_path / "v.png"))
+    yellow = np.all(np.abs(sheet.astype(int) - [0, 220, 255]) <= 40, axis=-1)   # the tracker's box colour (BGR)
+    assert yellow.sum() > 50
+
+
+def test_a_partial_start_is_warned_about():
+    from scenarios.experiments.ir_camera_fusion.track import _init_warnings
+
+    (w,) = _init_warnings(4, 0.49, True)
+    assert "frame 4" in w and "49%" in w
+    assert _init_warnings(0, 1.0, True) == []
