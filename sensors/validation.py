@@ -59,6 +59,47 @@ def validate(model: type[M], data: Any, where: str | Path, prefix: str = "") -> 
         raise InputError(str(where), field, _describe(first)) from None
 
 
+def read_text(path: str | Path, what: str = "file") -> str:
+    """A file's UTF-8 text; a missing, unreadable or non-UTF-8 file is an :class:`InputError` naming the file
+    and, for bad bytes, the line and column (1-based) of the first one."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise InputError(str(path), None, f"{what} not found") from None
+    except OSError as exc:
+        raise InputError(str(path), None, f"cannot read the {what} ({type(exc).__name__})") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise InputError(str(path), f"line {line}, column {col}",
+                         f"not UTF-8 text (byte 0x{data[exc.start]:02x})") from None
+
+
+def read_json(path: str | Path, what: str = "JSON file", expect: type = dict):
+    """A UTF-8 JSON file's document, which must be a ``expect`` (an object by default); bad text, a syntax
+    error (with its line and column) or another top-level type is an :class:`InputError`. NaN and infinity
+    are not JSON and are rejected."""
+    import json
+
+    text = read_text(path, what)
+
+    def constant(name):
+        raise ValueError(name)
+    try:
+        doc = json.loads(text, parse_constant=constant)
+    except json.JSONDecodeError as exc:
+        raise InputError(str(path), f"line {exc.lineno}, column {exc.colno}", f"not valid JSON: {exc.msg}") from None
+    except ValueError as exc:
+        raise InputError(str(path), None, f"not valid JSON: {exc} is not a JSON number") from None
+    if not isinstance(doc, expect):
+        raise InputError(str(path), "(top level)", f"expected a JSON {'object' if expect is dict else expect.__name__}, "
+                                                   f"got {type(doc).__name__}")
+    return doc
+
+
 def open_csv(path: str | Path):
     """Open a CSV file for reading; a missing or unreadable file is an :class:`InputError`."""
     path = Path(path)
@@ -90,29 +131,36 @@ def csv_rows(path: str | Path, columns, what: str = "CSV"):
     import io
 
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(str(path), None, f"{what} file not found") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise InputError(str(path), None, f"cannot read the {what} file as UTF-8 text ({type(exc).__name__})") \
-            from None
+    text = read_text(path, f"{what} file")
     reader = csv.DictReader(io.StringIO(text))
-    missing = [c for c in columns if c not in (reader.fieldnames or ())]
+    try:
+        fields = reader.fieldnames or ()
+    except csv.Error as exc:
+        raise InputError(str(path), "line 1", f"not a CSV header ({exc})") from None
+    missing = [c for c in columns if c not in fields]
     if missing:
         raise InputError(str(path), "header", f"missing column {missing[0]!r}")
-    return enumerate(reader, start=2)
+    return _checked_rows(reader, path, len(fields))
+
+
+def _checked_rows(reader, path: Path, n_columns: int):
+    """``(line number, row)`` of a ``csv.DictReader``; a row with too few or too many cells, or text the csv
+    module rejects (a NUL byte, a field over its size limit), is an :class:`InputError` naming the line."""
+    import csv
+
+    line = 1
+    try:
+        for line, row in enumerate(reader, start=2):
+            if None in row or any(v is None for v in row.values()):
+                raise InputError(str(path), f"line {line}", f"expected {n_columns} columns")
+            yield line, row
+    except csv.Error as exc:
+        raise InputError(str(path), f"line {line + 1}", f"not valid CSV ({exc})") from None
 
 
 def read_toml(path: str | Path) -> dict:
     """Read a TOML file, mapping a missing file or a syntax error to :class:`InputError`."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(str(path), None, "file not found") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise InputError(str(path), None, f"cannot read as UTF-8 text ({type(exc).__name__})") from None
+    text = read_text(path)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import math
 import pkgutil
 from pathlib import Path
 
@@ -43,8 +44,12 @@ CLASSIFY_DESCRIPTION = (
 
 CLASSIFY_EPILOG = (
     "The log is a CSV with columns t (s), sensor (names from the rig), range_m and/or voltage_v; "
-    "see sensors/formats/irlog.py. Bad logs (missing column, unknown sensor, NaN or negative range, time "
-    "going backwards) are reported on one line with exit status 2."
+    "see sensors/formats/irlog.py. Bad logs (text that is not UTF-8, a missing column, an unknown sensor, a NaN, "
+    "infinite or negative value) are reported on one line naming the file, line and column, with exit status 2. "
+    "Timing faults are repaired and reported as warning lines on stderr (and under 'faults' with --json): rows out "
+    "of time order are sorted back, a row repeating an earlier row's time and sensor is dropped (the first kept; "
+    "a repeat with other values is a conflict), and gaps (a sensor silent for more than 5x its sampling interval "
+    "and 0.5 s) are listed. With --json the output is an object: log, readings, faults, and clusters (or events)."
 )
 
 
@@ -83,15 +88,37 @@ def register_classify(isub) -> None:
     p.set_defaults(func=_classify)
 
 
+MAX_WINDOWS = 1_000_000
+"""Most windows one ``ir classify`` run cuts a log into (each costs a few ms and some memory)."""
+
+
 def _check_positive(value, name: str):
-    if value is not None and not value > 0:
-        raise InputError(name, None, f"expected a positive number of seconds, got {value!r}")
+    if value is not None and not (value > 0 and math.isfinite(value)):
+        raise InputError(name, None, f"expected a finite, positive number of seconds, got {value!r}")
+
+
+def _check_windows(log, params, where: str) -> None:
+    """The run's window count is bounded: a tiny --hop over a long log would need unbounded memory."""
+    if len(log) == 0:
+        return
+    span = float(log.t.max() - log.t.min())
+    n = span / params.hop_s
+    if n > MAX_WINDOWS:
+        raise InputError("--hop", None, f"{params.hop_s:g} s over the {span:g} s of {where} gives {n:.3g} windows, "
+                                        f"more than the limit of {MAX_WINDOWS:g}: use a larger --hop")
+
+
+def _warn_faults(faults, where) -> None:
+    import sys
+
+    for msg in faults.messages():
+        print(f"depthfusion: warning: {where}: {msg}", file=sys.stderr)
 
 
 def _classify(args) -> int:
     from algorithms.classification.ir_direction import BackgroundFilter, DirectionPipeline
     from scenarios.models import load_ir_direction_model
-    from sensors.formats.irlog import read_ir_csv
+    from sensors.formats.irlog import read_ir_csv_checked
     from sensors.rig import Rig
 
     _check_positive(args.window, "--window")
@@ -100,18 +127,22 @@ def _classify(args) -> int:
     rig = Rig.load(args.rig)
     if not rig.ir_sensor:
         raise InputError(str(args.rig), "ir_sensor", "the rig has no IR sensor")
-    log = read_ir_csv(args.log, rig)
+    log, faults = read_ir_csv_checked(args.log, rig)
+    _warn_faults(faults, args.log)
     clf = load_ir_direction_model(args.model, progress=not (args.json or args.quiet))
     background = None
     if args.learn_background is not None:
         background = BackgroundFilter.from_rig(rig, mode="learned", learn_s=args.learn_background).fit(log)
     pipe = DirectionPipeline.from_classifier(rig, clf, background, window_s=args.window, hop_s=args.hop)
+    _check_windows(log, pipe.params, args.log)
     if args.events:
         rows = [e.to_dict() for e in pipe.events(log, label_method=args.event_label)]
     else:
         rows = [c.to_dict() for c in pipe.classify(log)]
     if args.json:
-        print(json.dumps(rows, indent=2))
+        key = "events" if args.events else "clusters"
+        print(json.dumps({"log": str(args.log), "readings": len(log), "faults": faults.to_dict(), key: rows},
+                         indent=2, allow_nan=False))
         return 0
     windows = f"windows of {pipe.params.window_s:g} s every {pipe.params.hop_s:g} s"
     if args.events:

@@ -36,7 +36,8 @@ def walk_log(tmp_path_factory):
 
 def _classify_json(capsys, *argv):
     assert main(["ir", "classify", *argv, "--json"]) == 0
-    return json.loads(capsys.readouterr().out)
+    doc = json.loads(capsys.readouterr().out)
+    return doc["events" if "--events" in argv else "clusters"]
 
 
 def test_classify_labels_the_walk(walk_log, capsys):
@@ -186,7 +187,9 @@ BAD_LOGS = {
     "unknown_sensor": (GOOD_HEADER + "0.0,ir_left,,2.0\n0.1,ir_nowhere,,2.0\n", "line 3"),
     "nan_range": (GOOD_HEADER + "0.0,ir_left,,2.0\n0.1,ir_left,,nan\n", "line 3"),
     "negative_range": (GOOD_HEADER + "0.0,ir_left,,-1.5\n", "line 2"),
-    "time_backwards": (GOOD_HEADER + "0.2,ir_left,,2.0\n0.1,ir_left,,2.0\n", "line 3"),
+    "huge_time": (GOOD_HEADER + "0.0,ir_left,,2.0\n1e300,ir_left,,2.0\n", "line 3: t"),
+    "infinite_range": (GOOD_HEADER + "0.0,ir_left,,inf\n", "line 2: range_m"),
+    "not_utf8": (GOOD_HEADER + "0.0,ir_left,,2.0\n0.1,ir_l\xe9ft,,2.0\n", "line 3, column 9"),
 }
 
 
@@ -194,11 +197,19 @@ BAD_LOGS = {
 def test_bad_logs_exit_2_with_one_line(case, tmp_path, capsys):
     text, where = BAD_LOGS[case]
     path = tmp_path / f"{case}.csv"
-    path.write_text(text)
+    path.write_bytes(text.encode("latin-1"))
     assert main(["ir", "classify", str(path), "--rig", RIG]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert str(path) in err and where in err
+
+
+@pytest.mark.parametrize("flag,value", [("--window", "inf"), ("--hop", "nan"), ("--hop", "1e-9"),
+                                        ("--learn-background", "inf")])
+def test_unbounded_flags_exit_2_with_one_line(walk_log, capsys, flag, value):
+    assert main(["ir", "classify", str(walk_log), "--rig", RIG, f"{flag}={value}"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and flag in err
 
 
 def test_bad_window_and_rig(walk_log, tmp_path, capsys):
