@@ -100,6 +100,30 @@ def read_json(path: str | Path, what: str = "JSON file", expect: type = dict):
     return doc
 
 
+def dataset_path(root: str | Path, name, where: str, field: str) -> Path:
+    """The file ``name`` (a relative path from a manifest or an index) inside the dataset ``root``; a name that
+    is not a string, is absolute or leaves the directory (``..``) is an :class:`InputError`."""
+    if not isinstance(name, str) or not name.strip():
+        raise InputError(where, field, f"expected a file name relative to the dataset, got {name!r}")
+    rel = Path(name)
+    if rel.is_absolute() or ".." in rel.parts or len(name) > 1024:
+        raise InputError(where, field, f"expected a file name inside the dataset directory, got {name[:80]!r}")
+    return Path(root) / rel
+
+
+def finite(value, where: str, field: str, *, low: float | None = None, what: str = "a finite number") -> float:
+    """``value`` as a float that is finite (and ``> low`` when given); else an :class:`InputError`."""
+    import math
+
+    try:
+        v = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(where, field, f"expected {what}, got {value!r}") from None
+    if isinstance(value, bool) or not math.isfinite(v) or (low is not None and not v > low):
+        raise InputError(where, field, f"expected {what}, got {value!r}")
+    return v
+
+
 def open_csv(path: str | Path):
     """Open a CSV file for reading; a missing or unreadable file is an :class:`InputError`."""
     path = Path(path)

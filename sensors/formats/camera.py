@@ -23,7 +23,7 @@ from typing import Iterator
 
 from sensors.errors import InputError
 from sensors.records import CameraFrame, Detection
-from sensors.validation import csv_rows, csv_table
+from sensors.validation import csv_rows, csv_table, dataset_path
 from sensors.formats.rgbd import (
     intrinsics_from_dict,
     intrinsics_to_dict,
@@ -119,7 +119,7 @@ def read_camera_index(dataset_dir: str | Path, sensor: str, entry: dict) -> list
     root = Path(dataset_dir)
     if not isinstance(entry, dict) or "index" not in entry:
         raise InputError(f"{root / 'manifest.json'}: streams.camera.{sensor}", "index", "required key is missing")
-    path = root / entry["index"]
+    path = dataset_path(root, entry["index"], f"{root / 'manifest.json'}: streams.camera.{sensor}", "index")
     rows = []
     for line, row in csv_rows(path, INDEX_COLUMNS, "camera index"):
         try:
@@ -128,6 +128,7 @@ def read_camera_index(dataset_dir: str | Path, sensor: str, entry: dict) -> list
             raise InputError(str(path), f"line {line}", "frame must be an integer and t a number") from None
         if not math.isfinite(rows[-1][1]):
             raise InputError(str(path), f"line {line}: t", "expected a finite time (s)")
+        dataset_path(root, row["color"], str(path), f"line {line}: color")
     return rows
 
 
@@ -138,7 +139,7 @@ def read_camera_detections(dataset_dir: str | Path, sensor: str, entry: dict,
     name = (entry or {}).get("detections")
     if not name:
         return None
-    path = root / name
+    path = dataset_path(root, name, f"{root / 'manifest.json'}: streams.camera.{sensor}", "detections")
     out: dict[int, list[Detection]] = {}
     for line, row in csv_rows(path, DETECTION_COLUMNS, "detections"):
         try:

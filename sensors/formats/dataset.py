@@ -34,11 +34,12 @@ from typing import Iterator
 
 from sensors.errors import InputError
 from sensors.formats.groundtruth import format_groundtruth_csv, read_groundtruth_csv
-from sensors.formats.irlog import IRLog, format_ir_csv, read_ir_csv
+from sensors.formats.irlog import IRLog, format_ir_csv, read_ir_csv_checked
 from sensors.provenance import package_version
 from sensors.records import CameraFrame, GroundTruth, IRReading, RadarScan, RGBDFrame, Record
 from sensors.rig import Rig
 from sensors.source import SourceBase
+from sensors.validation import dataset_path, read_json
 
 FORMAT = "depthfusion-dataset"
 FORMAT_VERSION = 1
@@ -119,6 +120,21 @@ def write_dataset_files(directory: Path, contents: DatasetContents) -> None:
     (directory / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n", encoding="utf-8")
 
 
+def _check_streams(manifest: dict, where: str) -> None:
+    """``streams`` is an object: ``ir``/``groundtruth`` file names, ``rgbd``/``camera``/``radar`` objects of
+    objects (one per sensor)."""
+    streams = manifest.get("streams", {})
+    if not isinstance(streams, dict):
+        raise InputError(where, "streams", f"expected an object, got {type(streams).__name__}")
+    for kind in ("rgbd", "camera", "radar"):
+        group = streams.get(kind) or {}
+        if not isinstance(group, dict) or not all(isinstance(v, dict) for v in group.values()):
+            raise InputError(where, f"streams.{kind}", "expected an object with one object per sensor")
+    for kind in ("ir", "groundtruth"):
+        if streams.get(kind) is not None and not isinstance(streams.get(kind), str):
+            raise InputError(where, f"streams.{kind}", f"expected a file name, got {streams.get(kind)!r}")
+
+
 class Dataset(SourceBase):
     """A dataset directory opened for reading; also a :class:`sensors.Source`.
 
@@ -132,13 +148,14 @@ class Dataset(SourceBase):
             raise InputError(str(self.path), None, "not a dataset directory (it does not exist)")
         if not mpath.exists():
             raise InputError(str(self.path), None, "not a complete dataset: manifest.json is missing")
-        try:
-            self.manifest = json.loads(mpath.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as exc:
-            raise InputError(str(mpath), None, f"not valid JSON: {exc}") from None
+        self.manifest = read_json(mpath, "manifest")
         if self.manifest.get("format") != FORMAT:
             raise InputError(str(mpath), "format", f"expected {FORMAT!r}, got {self.manifest.get('format')!r}")
-        self.rig = Rig.from_dict(self.manifest.get("rig", {}), where=f"{mpath}: rig")
+        _check_streams(self.manifest, str(mpath))
+        rig = self.manifest.get("rig", {})
+        if not isinstance(rig, dict):
+            raise InputError(str(mpath), "rig", f"expected an object, got {type(rig).__name__}")
+        self.rig = Rig.from_dict(rig, where=f"{mpath}: rig")
         self.seed = self.manifest.get("seed")
         self._ir: IRLog | None = None
         self._truth: list[GroundTruth] | None = None
@@ -149,8 +166,24 @@ class Dataset(SourceBase):
     def ir_log(self) -> IRLog:
         if self._ir is None:
             name = self.manifest.get("streams", {}).get("ir")
-            self._ir = read_ir_csv(self.path / name, self.rig) if name else IRLog.from_readings(())
+            if name:
+                path = dataset_path(self.path, name, str(self.path / "manifest.json"), "streams.ir")
+                self._ir, faults = read_ir_csv_checked(path, self.rig)
+                self._check_count(("ir",), len(self._ir) + len(faults.duplicates) + len(faults.conflicts), path)
+            else:
+                self._ir = IRLog.from_readings(())
         return self._ir
+
+    def _check_count(self, key: tuple[str, ...], n: int, path) -> None:
+        """``manifest.json``'s ``counts`` (where it has the entry ``key``) must match the ``n`` records read."""
+        want = self.manifest.get("counts")
+        for k in key:
+            want = want.get(k) if isinstance(want, dict) else None
+        if want is None:
+            return
+        if isinstance(want, bool) or not isinstance(want, int) or want != n:
+            raise InputError(str(self.path / "manifest.json"), "counts." + ".".join(key),
+                             f"says {want!r} records, but {path} holds {n}")
 
     def ir_readings(self) -> list[IRReading]:
         return list(self.ir_log().readings())
@@ -174,7 +207,9 @@ class Dataset(SourceBase):
         from sensors.formats.rgbd import read_rgbd_index
 
         sensor, entry = self._rgbd_entry(sensor)
-        return read_rgbd_index(self.path, sensor, entry)
+        rows = read_rgbd_index(self.path, sensor, entry)
+        self._check_count(("rgbd", sensor), len(rows), self.path / entry["index"])
+        return rows
 
     def rgbd_count(self, sensor: str | None = None) -> int:
         """Number of frames of an RGB-D stream (from its index)."""
@@ -189,6 +224,7 @@ class Dataset(SourceBase):
         from sensors.formats.rgbd import iter_rgbd_stream
 
         sensor, entry = self._rgbd_entry(sensor)
+        self.rgbd_index(sensor)
         return iter_rgbd_stream(self.path, sensor, entry)
 
     def _entry(self, kind: str, sensor: str | None) -> tuple[str, dict]:
@@ -210,7 +246,11 @@ class Dataset(SourceBase):
         """The frames of one colour camera (default: the first), read lazily, with their detections."""
         from sensors.formats.camera import iter_camera_stream
 
+        from sensors.formats.camera import read_camera_index
+
         sensor, entry = self._entry("camera", sensor)
+        self._check_count(("camera", sensor), len(read_camera_index(self.path, sensor, entry)),
+                          self.path / entry["index"])
         return iter_camera_stream(self.path, sensor, entry)
 
     def radar_sensors(self) -> list[str]:
@@ -222,12 +262,19 @@ class Dataset(SourceBase):
         from sensors.formats.radar import read_radar_stream
 
         sensor, entry = self._entry("radar", sensor)
-        return read_radar_stream(self.path, sensor, entry)
+        scans = read_radar_stream(self.path, sensor, entry)
+        self._check_count(("radar", sensor), len(scans), self.path / entry["index"])
+        return scans
 
     def ground_truth(self) -> list[GroundTruth]:
         if self._truth is None:
             name = self.manifest.get("streams", {}).get("groundtruth")
-            self._truth = read_groundtruth_csv(self.path / name) if name else []
+            if name:
+                path = dataset_path(self.path, name, str(self.path / "manifest.json"), "streams.groundtruth")
+                self._truth = read_groundtruth_csv(path)
+                self._check_count(("groundtruth",), len(self._truth), path)
+            else:
+                self._truth = []
         return self._truth
 
     # --- Source -------------------------------------------------------------

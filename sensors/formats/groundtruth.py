@@ -23,7 +23,7 @@ from typing import Any, Iterable, Sequence
 
 from sensors.errors import InputError
 from sensors.records import GroundTruth, ImageTruth, RadarTruth
-from sensors.validation import open_csv
+from sensors.validation import csv_rows
 
 GT_COLUMNS = (
     "t", "object_id", "class",
@@ -158,34 +158,32 @@ def _triple(row: dict, names: Sequence[str], where: str, line: int):
 
 
 def read_groundtruth_csv(path: str | Path) -> list[GroundTruth]:
+    """Read ``groundtruth.csv``; bad text, a missing column, a short row, a non-numeric, NaN or infinite
+    time or position, or an ``extra`` that is not a JSON object is an :class:`InputError` naming the line."""
     path = Path(path)
     where = str(path)
-    fh = open_csv(path)
     out: list[GroundTruth] = []
-    with fh:
-        reader = csv.DictReader(fh)
-        missing = [c for c in GT_COLUMNS if c not in (reader.fieldnames or ())]
-        if missing:
-            raise InputError(where, "header", f"missing column {missing[0]!r}")
-        for line, row in enumerate(reader, start=2):
-            t = _triple(row, ("t",), where, line)
-            pos = _triple(row, ("x_m", "y_m", "z_m"), where, line)
-            if t is None or pos is None:
-                raise InputError(where, f"line {line}", "t, x_m, y_m and z_m are required")
-            heading = _triple(row, ("heading_rad",), where, line)
-            vel = _triple(row, ("vx_mps", "vy_mps", "vz_mps"), where, line) or (0.0, 0.0, 0.0)
-            size = _triple(row, ("length_m", "width_m", "height_m"), where, line) or (0.0, 0.0, 0.0)
-            text = (row["extra"] or "").strip()
-            try:
-                extra = json.loads(text) if text else {}
-            except json.JSONDecodeError as exc:
-                raise InputError(where, f"line {line}: extra", f"not valid JSON: {exc.msg}") from None
-            out.append(GroundTruth(
-                t=t[0], object_id=row["object_id"], cls=row["class"], position_m=pos,
-                heading_rad=heading[0] if heading else math.nan, velocity_mps=vel, size_m=size,
-                position_rig_m=_triple(row, ("rig_x_m", "rig_y_m", "rig_z_m"), where, line),
-                bbox_min_m=_triple(row, ("min_x_m", "min_y_m", "min_z_m"), where, line),
-                bbox_max_m=_triple(row, ("max_x_m", "max_y_m", "max_z_m"), where, line),
-                **typed_fields(extra, f"{where}: line {line}"),
-            ))
+    for line, row in csv_rows(path, GT_COLUMNS, "ground-truth"):
+        t = _triple(row, ("t",), where, line)
+        pos = _triple(row, ("x_m", "y_m", "z_m"), where, line)
+        if t is None or pos is None:
+            raise InputError(where, f"line {line}", "t, x_m, y_m and z_m are required")
+        if not all(math.isfinite(v) for v in (*t, *pos)):
+            raise InputError(where, f"line {line}", "t, x_m, y_m and z_m must be finite numbers")
+        heading = _triple(row, ("heading_rad",), where, line)
+        vel = _triple(row, ("vx_mps", "vy_mps", "vz_mps"), where, line) or (0.0, 0.0, 0.0)
+        size = _triple(row, ("length_m", "width_m", "height_m"), where, line) or (0.0, 0.0, 0.0)
+        text = (row["extra"] or "").strip()
+        try:
+            extra = json.loads(text) if text else {}
+        except (json.JSONDecodeError, RecursionError) as exc:
+            raise InputError(where, f"line {line}: extra", f"not valid JSON: {getattr(exc, 'msg', 'nested too deeply')}") from None
+        out.append(GroundTruth(
+            t=t[0], object_id=row["object_id"], cls=row["class"], position_m=pos,
+            heading_rad=heading[0] if heading else math.nan, velocity_mps=vel, size_m=size,
+            position_rig_m=_triple(row, ("rig_x_m", "rig_y_m", "rig_z_m"), where, line),
+            bbox_min_m=_triple(row, ("min_x_m", "min_y_m", "min_z_m"), where, line),
+            bbox_max_m=_triple(row, ("max_x_m", "max_y_m", "max_z_m"), where, line),
+            **typed_fields(extra, f"{where}: line {line}"),
+        ))
     return out

@@ -220,7 +220,7 @@ def _row(row, header, ci, known, where: str, lineno: int) -> tuple[float, str, f
     else:
         r = float(voltage_to_range_m(v))
     if not r >= 0 or not math.isfinite(r):
-        raise InputError(where, f"line {lineno}: range_m", f"expected a finite range >= 0, got {r!r}")
+        raise InputError(where, f"line {lineno}: range_m", f"expected a range >= 0 (finite), got {r!r}")
     return t, name, r, v
 
 

@@ -46,6 +46,7 @@ import numpy as np
 from sensors.atomic import atomic_dir
 from sensors.errors import InputError
 from sensors.records import CameraIntrinsics, Pose, RGBDFrame
+from sensors.validation import read_json, read_text
 from sensors.formats.rgbd import (
     _write_png,
     depth_to_mm,
@@ -105,6 +106,14 @@ def parse_box_line(line: str, where: str, lineno: int) -> Box | None:
         vals = [float(s) for s in parts]  # float() accepts "NaN"
     except ValueError:
         raise InputError(where, f"line {lineno}", f"expected numbers or NaN, got {line.strip()!r}") from None
+    nan = [math.isnan(v) for v in vals]
+    if any(nan) and not all(nan):
+        raise InputError(where, f"line {lineno}", f"expected 4 numbers or NaN,NaN,NaN,NaN, got {line.strip()!r}")
+    if not any(nan):
+        if not all(math.isfinite(v) for v in vals):
+            raise InputError(where, f"line {lineno}", f"expected finite numbers, got {line.strip()!r}")
+        if vals[2] <= 0 or vals[3] <= 0:
+            raise InputError(where, f"line {lineno}", f"expected a width and height > 0 px, got {line.strip()!r}")
     return ptb_to_xyxy(vals)
 
 
@@ -181,7 +190,7 @@ def _list_frames(folder: Path, prefix: str) -> list[tuple[int, int, Path]]:
 
 
 def _read_boxes(path: Path) -> list[Box | None]:
-    lines = [ln for ln in path.read_text(encoding="utf-8").splitlines() if ln.strip()]
+    lines = [ln for ln in read_text(path, "box file").splitlines() if ln.strip()]
     return [parse_box_line(ln, str(path), i) for i, ln in enumerate(lines, start=1)]
 
 
@@ -195,20 +204,27 @@ def _frame_files(seq: Path, meta_path: Path) -> tuple[list[tuple[int, Path, Path
         if len(dep) < len(rgb):
             raise InputError(str(seq / "depth"), None, f"{len(dep)} depth frames for {len(rgb)} colour frames")
         return [(ts, f, d[2]) for (_, ts, f), d in zip(rgb, dep)], None
-    try:
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise InputError(str(meta_path), None, f"not valid JSON: {exc}") from None
-    try:
-        its, iid = list(meta["imageTimestamp"]), list(meta["imageFrameID"])
-        dts, did = list(meta["depthTimestamp"]), list(meta["depthFrameID"])
-    except (KeyError, TypeError) as exc:
-        raise InputError(str(meta_path), str(exc).strip("'"), "required key is missing (a list)") from None
-    n = min(len(its), len(iid), len(dts), len(did))
-    if "length" in meta and isinstance(meta["length"], int):
-        n = min(n, meta["length"])
-    pairs = [(int(its[i]), seq / "rgb" / f"r-{int(its[i])}-{int(iid[i])}.png",
-              seq / "depth" / f"d-{int(dts[i])}-{int(did[i])}.png") for i in range(n)]
+    meta = read_json(meta_path, "frames.json")
+    lists = {}
+    for key in ("imageTimestamp", "imageFrameID", "depthTimestamp", "depthFrameID"):
+        v = meta.get(key)
+        if not isinstance(v, list):
+            raise InputError(str(meta_path), key, "required key is missing (a list of integers)" if v is None
+                             else f"expected a list of integers, got {type(v).__name__}")
+        bad = next((i for i, x in enumerate(v) if isinstance(x, bool) or not isinstance(x, int) or x < 0), None)
+        if bad is not None:
+            raise InputError(str(meta_path), f"{key}[{bad}]", f"expected an integer >= 0, got {v[bad]!r}")
+        lists[key] = v
+    sizes = {k: len(v) for k, v in lists.items()}
+    if len(set(sizes.values())) != 1:
+        raise InputError(str(meta_path), None, "the frame lists differ in length: "
+                         + ", ".join(f"{k} {n}" for k, n in sizes.items()))
+    n = next(iter(sizes.values()))
+    if "length" in meta and meta["length"] != n:
+        raise InputError(str(meta_path), "length", f"expected {n} (the length of the frame lists), got {meta['length']!r}")
+    its, iid, dts, did = lists.values()
+    pairs = [(its[i], seq / "rgb" / f"r-{its[i]}-{iid[i]}.png", seq / "depth" / f"d-{dts[i]}-{did[i]}.png")
+             for i in range(n)]
     return pairs, meta.get("K")
 
 
@@ -237,9 +253,12 @@ def read_ptb(
     init = _read_boxes(init_path)
     if not init:
         raise InputError(str(init_path), None, "empty: expected one line x,y,w,h")
+    if len(init) != 1 or init[0] is None:
+        raise InputError(str(init_path), None, "expected one line x,y,w,h of finite numbers (the first frame's box)")
     init_box = init[0]
     meta_path = seq / "frames.json"
     pairs, K = _frame_files(seq, meta_path)
+    n_all = len(pairs)
     if max_frames is not None:
         pairs = pairs[:max_frames]
     if not pairs:
@@ -264,9 +283,24 @@ def read_ptb(
         cands = [f for f in sorted(seq.glob("*.txt")) if f.name != "init.txt"]
         gt_path = cands[0] if len(cands) == 1 else None
     gt = _read_boxes(gt_path) if gt_path is not None else None
-    if gt is not None and max_frames is not None:
-        gt = gt[:max_frames]
+    if gt is not None and len(gt) != n_all:
+        raise InputError(str(gt_path), None, f"{len(gt)} boxes for the sequence's {n_all} frames")
+    if gt is not None:
+        gt = gt[:len(frames)]
+    _check_init_box(init_box, size, init_path)
+    if not any(np.any(f.depth_m > 0) for f in frames[:1]):
+        raise InputError(str(pairs[0][2]), None, "the first frame's depth is zero everywhere (no valid depth "
+                                                 "to start the track from)")
     return frames, init_box, gt
+
+
+def _check_init_box(box: Box, size, where: Path) -> None:
+    """The initial box must overlap the image (``size`` = width, height px)."""
+    w, h = size
+    x0, y0, x1, y1 = box
+    if x1 <= -0.5 or y1 <= -0.5 or x0 >= w - 0.5 or y0 >= h - 0.5:
+        raise InputError(str(where), None, f"the box x,y,w,h = {','.join(f'{v:g}' for v in xyxy_to_ptb(box))} "
+                                           f"lies outside the {w}x{h} image")
 
 
 def _intrinsics(K, size: tuple[int, int], where: Path) -> CameraIntrinsics:
@@ -275,6 +309,10 @@ def _intrinsics(K, size: tuple[int, int], where: Path) -> CameraIntrinsics:
         return CameraIntrinsics.from_fov(w, h, math.radians(57.0))
     try:
         k = np.asarray(K, dtype=float).reshape(3, 3)
-    except (TypeError, ValueError):
-        raise InputError(str(where), "K", "expected a 3x3 matrix") from None
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(str(where), "K", "expected a 3x3 matrix of numbers") from None
+    if not np.all(np.isfinite(k)):
+        raise InputError(str(where), "K", "expected finite numbers, got NaN or infinity")
+    if not (k[0, 0] > 0 and k[1, 1] > 0):
+        raise InputError(str(where), "K", f"expected focal lengths fx, fy > 0 px, got {k[0, 0]:g}, {k[1, 1]:g}")
     return CameraIntrinsics(w, h, float(k[0, 0]), float(k[1, 1]), float(k[0, 2]), float(k[1, 2]))

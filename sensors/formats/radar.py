@@ -23,7 +23,7 @@ import numpy as np
 
 from sensors.errors import InputError
 from sensors.records import RadarDetection, RadarScan
-from sensors.validation import csv_rows, csv_table
+from sensors.validation import csv_rows, csv_table, dataset_path
 
 INDEX_COLUMNS = ("scan", "t")
 DETECTION_COLUMNS = ("scan", "t", "range_m", "amplitude")
@@ -60,9 +60,13 @@ def _load(path: Path, what: str) -> np.ndarray:
     if not path.is_file():
         raise InputError(str(path), None, f"{what} file not found")
     try:
-        return np.load(path, allow_pickle=False)
-    except (ValueError, OSError) as exc:
+        arr = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError) as exc:
         raise InputError(str(path), None, f"cannot read the {what} as a .npy array ({exc})") from None
+    if not isinstance(arr, np.ndarray) or not (np.issubdtype(arr.dtype, np.integer) or
+                                               np.issubdtype(arr.dtype, np.floating)):
+        raise InputError(str(path), None, f"expected an array of real numbers, got dtype {getattr(arr, 'dtype', '?')}")
+    return arr.astype(np.float64, copy=False)
 
 
 def read_radar_stream(dataset_dir: str | Path, sensor: str, entry: dict) -> list[RadarScan]:
@@ -72,7 +76,7 @@ def read_radar_stream(dataset_dir: str | Path, sensor: str, entry: dict) -> list
     for key in ("index", "range_bins", "profiles", "detections"):
         if not isinstance(entry, dict) or key not in entry:
             raise InputError(where, key, "required key is missing")
-    ipath = root / entry["index"]
+    ipath = dataset_path(root, entry["index"], where, "index")
     times: list[float] = []
     for line, row in csv_rows(ipath, INDEX_COLUMNS, "radar index"):
         try:
@@ -84,7 +88,7 @@ def read_radar_stream(dataset_dir: str | Path, sensor: str, entry: dict) -> list
         if not math.isfinite(t):
             raise InputError(str(ipath), f"line {line}: t", "expected a finite time (s)")
         times.append(t)
-    bpath, ppath = root / entry["range_bins"], root / entry["profiles"]
+    bpath, ppath = (dataset_path(root, entry[k], where, k) for k in ("range_bins", "profiles"))
     bins = _load(bpath, "range bins")
     profiles = _load(ppath, "range profiles")
     if bins.ndim != 1 or not np.all(np.isfinite(bins)) or (bins.size > 1 and np.any(np.diff(bins) <= 0)):
@@ -95,7 +99,7 @@ def read_radar_stream(dataset_dir: str | Path, sensor: str, entry: dict) -> list
     if not np.all(np.isfinite(profiles)):
         bad = int(np.flatnonzero(~np.all(np.isfinite(profiles), axis=1))[0])
         raise InputError(str(ppath), f"scan {bad}", "profile has NaN or infinite values")
-    dpath = root / entry["detections"]
+    dpath = dataset_path(root, entry["detections"], where, "detections")
     dets: list[list[RadarDetection]] = [[] for _ in times]
     for line, row in csv_rows(dpath, DETECTION_COLUMNS, "radar detections"):
         try:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 from pathlib import Path
 from typing import Iterator
 
@@ -29,6 +30,7 @@ import numpy as np
 
 from sensors.errors import InputError
 from sensors.records import CameraIntrinsics, Pose, RGBDFrame
+from sensors.validation import csv_rows, dataset_path, finite
 
 INDEX_COLUMNS = ("frame", "t", "color", "depth")
 DEPTH_UNIT_M = 0.001
@@ -84,8 +86,11 @@ def write_depth_png(path: str | Path, depth_m: np.ndarray) -> None:
 
 def _read(path: Path, flags: int, what: str) -> np.ndarray:
     cv2 = _cv2()
-    if not path.is_file():
-        raise InputError(str(path), None, f"{what} file not found")
+    try:
+        if not path.is_file():
+            raise InputError(str(path), None, f"{what} file not found")
+    except OSError as exc:
+        raise InputError(str(path)[:200], None, f"cannot open the {what} file ({exc.strerror})") from None
     img = cv2.imread(str(path), flags)
     if img is None:
         raise InputError(str(path), None, f"cannot read the {what} image (not a PNG OpenCV can decode)")
@@ -135,11 +140,28 @@ def intrinsics_to_dict(k: CameraIntrinsics) -> dict:
     return {"width": k.width, "height": k.height, "fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy}
 
 
+MAX_IMAGE_SIDE_PX = 16384
+"""Largest accepted image width or height (px) in a manifest."""
+
+
 def intrinsics_from_dict(d: dict, where: str) -> CameraIntrinsics:
-    try:
-        return CameraIntrinsics(int(d["width"]), int(d["height"]), float(d["fx"]), float(d["fy"]), float(d["cx"]), float(d["cy"]))
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(where, "intrinsics", f"expected width, height, fx, fy, cx, cy ({type(exc).__name__}: {exc})") from None
+    """Intrinsics from a manifest: sizes whole numbers in 1..MAX_IMAGE_SIDE_PX px, fx, fy > 0 and cx, cy finite."""
+    if not isinstance(d, dict):
+        raise InputError(where, "intrinsics", f"expected an object, got {type(d).__name__}")
+    missing = [k for k in ("width", "height", "fx", "fy", "cx", "cy") if k not in d]
+    if missing:
+        raise InputError(where, f"intrinsics.{missing[0]}", "required key is missing")
+    size = []
+    for k in ("width", "height"):
+        v = d[k]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or v != v or v != int(v) \
+                or not 1 <= v <= MAX_IMAGE_SIDE_PX:
+            raise InputError(where, f"intrinsics.{k}", f"expected a whole number of pixels in 1..{MAX_IMAGE_SIDE_PX}, "
+                                                        f"got {v!r}")
+        size.append(int(v))
+    fx, fy = (finite(d[k], where, f"intrinsics.{k}", low=0.0, what="a focal length > 0 px") for k in ("fx", "fy"))
+    cx, cy = (finite(d[k], where, f"intrinsics.{k}") for k in ("cx", "cy"))
+    return CameraIntrinsics(size[0], size[1], fx, fy, cx, cy)
 
 
 def pose_to_dict(pose: Pose) -> dict:
@@ -151,8 +173,13 @@ def pose_from_dict(d: dict, where: str) -> Pose:
         m = np.eye(4)
         m[:3, :3] = np.asarray(d["rotation"], dtype=float).reshape(3, 3)
         m[:3, 3] = np.asarray(d["position_m"], dtype=float).reshape(3)
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, OverflowError) as exc:
         raise InputError(where, "extrinsics", f"expected position_m (3) and rotation (3x3) ({type(exc).__name__})") from None
+    if not np.all(np.isfinite(m)):
+        raise InputError(where, "extrinsics", "expected finite numbers, got NaN or infinity")
+    r = m[:3, :3]
+    if not np.allclose(r @ r.T, np.eye(3), atol=1e-4) or not np.linalg.det(r) > 0:
+        raise InputError(where, "extrinsics.rotation", "expected a rotation matrix (orthonormal, determinant +1)")
     return Pose.from_matrix(m)
 
 
@@ -232,21 +259,17 @@ def read_rgbd_index(dataset_dir: str | Path, sensor: str, entry: dict) -> list[t
     where = f"{root / 'manifest.json'}: streams.rgbd.{sensor}"
     if not isinstance(entry, dict) or "index" not in entry:
         raise InputError(where, "index", "required key is missing")
-    path = root / entry["index"]
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(str(path), None, "RGB-D index file not found") from None
-    reader = csv.DictReader(io.StringIO(text))
-    missing = [c for c in INDEX_COLUMNS if c not in (reader.fieldnames or ())]
-    if missing:
-        raise InputError(str(path), "header", f"missing column {missing[0]!r}")
+    path = dataset_path(root, entry["index"], where, "index")
     rows = []
-    for line, row in enumerate(reader, start=2):
+    for line, row in csv_rows(path, INDEX_COLUMNS, "RGB-D index"):
         try:
             rows.append((int(row["frame"]), float(row["t"]), row["color"], row["depth"]))
         except (TypeError, ValueError):
             raise InputError(str(path), f"line {line}", "frame must be an integer and t a number") from None
+        if not math.isfinite(rows[-1][1]):
+            raise InputError(str(path), f"line {line}: t", "expected a finite time (s)")
+        for col in ("color", "depth"):
+            dataset_path(root, row[col], str(path), f"line {line}: {col}")
     return rows
 
 

@@ -108,7 +108,7 @@ def test_ir_log_round_trip_and_voltage_only(tmp_path, rig3):
         ("t,sensor,range_m\n0,a,1.0\n0.1,zz,1.0\n", "line 3: sensor: unknown sensor 'zz'"),
         ("t,sensor,range_m\n0,a,nan\n", "line 2: range_m: expected a finite number"),
         ("t,sensor,range_m\n0,a,-1.0\n", "line 2: range_m: expected a range >= 0"),
-        ("t,sensor,range_m\n0.2,a,1.0\n0.1,b,1.0\n", "line 3: t: time goes backwards"),
+        ("t,sensor,range_m\n0.2,a,1.0\n1e300,b,1.0\n", "line 3: t: expected a time of at most 1e+11 s"),
         ("t,sensor,range_m\n0,a,far\n", "line 2: range_m: expected a number"),
         ("", "empty file"),
     ],
