@@ -23,9 +23,20 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def seed(text: str) -> int:
+    """A ``--seed`` value: a whole number >= 0 (numpy's generators take no negative seed)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return value
+
+
 def add_seed(p, default: int | None = 0, what: str = "seed of the run's random generator") -> None:
     shown = "the scenario's own" if default is None else str(default)
-    p.add_argument("--seed", type=int, default=default, metavar="N", help=f"{what} (default: {shown})")
+    p.add_argument("--seed", type=seed, default=default, metavar="N", help=f"{what} (default: {shown})")
 
 
 def add_out(p, *, required: bool = False, default: Path | None = None, what: str = "write the results here") -> None:

@@ -4,7 +4,7 @@ One row per reading; columns
 
 * ``t`` -- seconds (finite, ``|t| <= 1e11``: Unix times fit),
 * ``sensor`` -- a sensor name from the rig,
-* ``range_m`` and/or ``voltage_v`` -- a voltage-only log is converted with
+* ``range_m`` (m, 0 to :data:`MAX_RANGE_M`) and/or ``voltage_v`` -- a voltage-only log is converted with
   Eq. (1) (:func:`sensors.sharp.voltage_to_range_m`).
 
 Extra columns are ignored. Faults of a recording are repaired deterministically and
@@ -36,6 +36,8 @@ from sensors.validation import read_text
 IR_COLUMNS = ("t", "sensor", "voltage_v", "range_m")
 MAX_ABS_T_S = 1e11
 """Largest accepted ``|t|`` (s): Unix times for the next 3000 years; beyond it a time is a corrupt value."""
+MAX_RANGE_M = 1000.0
+"""Largest accepted range (m): far beyond any IR sensor's reach, so a larger one is a corrupt value."""
 GAP_FACTOR = 5.0
 """A pause longer than this many times a sensor's median sampling interval is a gap ..."""
 MIN_GAP_S = 0.5
@@ -219,8 +221,9 @@ def _row(row, header, ci, known, where: str, lineno: int) -> tuple[float, str, f
             r = float(voltage_to_range_m(v))
     else:
         r = float(voltage_to_range_m(v))
-    if not r >= 0 or not math.isfinite(r):
-        raise InputError(where, f"line {lineno}: range_m", f"expected a range >= 0 (finite), got {r!r}")
+    if not 0 <= r <= MAX_RANGE_M:
+        raise InputError(where, f"line {lineno}: range_m", f"expected a range >= 0 (and at most {MAX_RANGE_M:g} m), "
+                                                            f"got {r!r}")
     return t, name, r, v
 
 
