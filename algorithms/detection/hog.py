@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import json
 import math
+import zipfile
 from pathlib import Path
 from typing import Sequence
 
@@ -284,8 +285,11 @@ class HOGVehicleDetector:
                 if "box_coef" in z.files:
                     det.box_coef_ = z["box_coef"].astype(np.float32)
                     det.box_intercept_ = z["box_intercept"].astype(np.float32).reshape(4)
-        except (OSError, KeyError, ValueError, TypeError) as exc:
-            raise InputError(str(path), None, f"not a HOG vehicle detector model ({exc})") from None
+        except (OSError, KeyError, ValueError, TypeError, IndexError, EOFError, zipfile.BadZipFile) as exc:
+            # a damaged archive or a missing, empty or mistyped array: not a model this class wrote
+            raise InputError(str(path), None, f"not a HOG vehicle detector model ({type(exc).__name__}: {exc})") from None
+        if not (np.all(np.isfinite(det.coef_)) and np.isfinite(det.intercept_)):
+            raise InputError(str(path), "coef", "expected finite weights, got NaN or infinity")
         expected = det._blocks_per_window ** 2 * det._block_dim
         if det.coef_.shape != (expected,):
             raise InputError(str(path), "coef", f"expected {expected} weights, got {det.coef_.shape}")

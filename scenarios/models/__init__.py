@@ -82,15 +82,52 @@ def _ir_direction_code_key() -> str:
     return code_fingerprint("algorithms.classification.ir_direction", "scenarios.experiments.ir_direction.data")[:12]
 
 
+_CHOICES = {"merge_rule": ("nearest", "junction"), "robust_line": ("theil_sen", "consensus")}
+
+
+def _checked(clf, path):
+    """``clf`` once the pipeline parameters in its ``meta["pipeline"]`` are valid: lengths, times and speeds
+    finite and > 0, ``min_readings`` a whole number >= 1, the named choices known; else an ``InputError``."""
+    import dataclasses
+    import math
+
+    from algorithms.classification.ir_direction import PipelineParams
+
+    pipe = clf.meta.get("pipeline") if isinstance(clf.meta, dict) else None
+    if pipe is None:
+        return clf
+    if not isinstance(pipe, dict):
+        raise InputError(str(path), "meta.pipeline", f"expected an object, got {type(pipe).__name__}")
+    defaults = {f.name: f.default for f in dataclasses.fields(PipelineParams)}
+    for key, v in pipe.items():
+        if key not in defaults:
+            continue
+        where = f"meta.pipeline.{key}"
+        d = defaults[key]
+        if key in _CHOICES:
+            ok = v in _CHOICES[key]
+        elif isinstance(d, bool):
+            ok = isinstance(v, bool)
+        elif isinstance(d, int):
+            ok = isinstance(v, int) and not isinstance(v, bool) and v >= 1
+        else:
+            # a float parameter (outlier_tol_m may be None: no pruning)
+            ok = (v is None and key == "outlier_tol_m") or (
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0)
+        if not ok:
+            raise InputError(str(path), where, f"unexpected value {v!r}")
+    return clf
+
+
 def load_ir_direction_model(path: str | Path | None = None, progress: bool = False):
     """The model file ``path`` (.json or .npz); by default the shipped model, and without it one
     trained on first use and cached under :func:`cache_dir`. A bad file is an ``InputError``."""
     from algorithms.classification.ir_direction import MotionDirectionClassifier
 
     if path is not None:
-        return MotionDirectionClassifier.load(path)
+        return _checked(MotionDirectionClassifier.load(path), path)
     if IR_DIRECTION_MODEL.is_file():
-        return MotionDirectionClassifier.load(IR_DIRECTION_MODEL)
+        return _checked(MotionDirectionClassifier.load(IR_DIRECTION_MODEL), IR_DIRECTION_MODEL)
     cached = cache_dir() / f"{IR_DIRECTION_NAME}-{_ir_direction_code_key()}.json"
     if cached.is_file():
         return MotionDirectionClassifier.load(cached)

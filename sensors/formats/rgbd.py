@@ -84,11 +84,31 @@ def write_depth_png(path: str | Path, depth_m: np.ndarray) -> None:
     _write_png(Path(path), depth_to_mm(d))
 
 
-def _read(path: Path, flags: int, what: str) -> np.ndarray:
+MAX_IMAGE_SIDE_PX = 16384
+"""Largest accepted image width or height (px), in a manifest or a PNG header."""
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _check_png_header(path: Path, size: tuple[int, int] | None, what: str) -> None:
+    """A PNG's size from its header, checked before decoding: a corrupt or hostile header claiming a huge
+    image would otherwise make the decoder allocate gigabytes."""
+    with path.open("rb") as fh:
+        head = fh.read(24)
+    if head[:8] != _PNG_SIGNATURE or head[12:16] != b"IHDR":
+        return  # not a PNG: OpenCV decodes it or refuses
+    w, h = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+    if not (1 <= w <= MAX_IMAGE_SIDE_PX and 1 <= h <= MAX_IMAGE_SIDE_PX):
+        raise InputError(str(path), None, f"{what} image header says {w}x{h} px (at most {MAX_IMAGE_SIDE_PX} a side)")
+    if size is not None and (w, h) != tuple(size):
+        raise InputError(str(path), None, f"{what} image is {w}x{h}, expected {size[0]}x{size[1]}")
+
+
+def _read(path: Path, flags: int, what: str, size: tuple[int, int] | None = None) -> np.ndarray:
     cv2 = _cv2()
     try:
         if not path.is_file():
             raise InputError(str(path), None, f"{what} file not found")
+        _check_png_header(path, size, what)
     except OSError as exc:
         raise InputError(str(path)[:200], None, f"cannot open the {what} file ({exc.strerror})") from None
     img = cv2.imread(str(path), flags)
@@ -106,7 +126,7 @@ def read_color_png(path: str | Path, size: tuple[int, int] | None = None) -> np.
     """Read an 8-bit colour PNG as (H, W, 3) uint8 RGB; ``size`` = expected (width, height)."""
     cv2 = _cv2()
     path = Path(path)
-    img = _read(path, cv2.IMREAD_UNCHANGED, "colour")
+    img = _read(path, cv2.IMREAD_UNCHANGED, "colour", size)
     if img.dtype != np.uint8:
         raise InputError(str(path), None, f"colour image must be 8-bit, got {img.dtype}")
     if img.ndim == 2:
@@ -123,7 +143,7 @@ def read_depth_raw(path: str | Path, size: tuple[int, int] | None = None) -> np.
     """Read a 16-bit 1-channel depth PNG as stored (uint16)."""
     cv2 = _cv2()
     path = Path(path)
-    img = _read(path, cv2.IMREAD_UNCHANGED, "depth")
+    img = _read(path, cv2.IMREAD_UNCHANGED, "depth", size)
     if img.dtype != np.uint16 or img.ndim != 2:
         raise InputError(str(path), None, f"depth image must be 16-bit single-channel, got {img.dtype} with shape {img.shape}")
     _check_size(path, img, size, "depth")
@@ -138,10 +158,6 @@ def read_depth_png(path: str | Path, size: tuple[int, int] | None = None) -> np.
 # --- intrinsics / extrinsics as JSON ------------------------------------------------------------
 def intrinsics_to_dict(k: CameraIntrinsics) -> dict:
     return {"width": k.width, "height": k.height, "fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy}
-
-
-MAX_IMAGE_SIDE_PX = 16384
-"""Largest accepted image width or height (px) in a manifest."""
 
 
 def intrinsics_from_dict(d: dict, where: str) -> CameraIntrinsics:

@@ -58,7 +58,7 @@ def encoding_mutation(draw, size: int) -> Mutation:
     if kind == "latin1":
         return Mutation(f"latin-1 e-acute at {at}", lambda b: b[:at] + "é".encode("latin-1") + b[at:], invalid=True)
     if kind == "utf16":
-        return Mutation("utf-16", lambda b: b.decode("utf-8").encode("utf-16"), invalid=True)
+        return Mutation("utf-16", lambda b: b.decode("utf-8", "replace").encode("utf-16"), invalid=True)
     if kind == "bom":
         return Mutation("utf-8 BOM", lambda b: b"\xef\xbb\xbf" + b)
     if kind == "crlf":
@@ -215,14 +215,16 @@ def _npy(arr, allow_pickle=False) -> bytes:
 @st.composite
 def npy_mutation(draw, arr: np.ndarray) -> Mutation:
     """An ``.npy`` of the wrong dtype or shape, with NaN or infinity, truncated, or a pickled object array."""
-    kind = draw(st.sampled_from(["int", "complex", "str", "object", "shape", "flat", "scalar", "nan", "inf",
-                                 "truncate", "fortran", "empty", "bool"]))
     a = np.asarray(arr)
+    numeric = a.dtype.kind in "biuf"
+    kind = draw(st.sampled_from(["int", "complex", "str", "object", "shape", "flat", "scalar", "nan", "inf",
+                                 "truncate", "fortran", "empty", "bool"] if numeric else
+                                ["object", "shape", "flat", "scalar", "truncate", "empty"]))
     alt = {
         "int": lambda: a.astype(np.int64),
         "complex": lambda: a.astype(np.complex128),
         "str": lambda: a.astype(str),
-        "shape": lambda: np.concatenate([a, a[-1:]]) if a.ndim else a,
+        "shape": lambda: np.concatenate([a, a[-1:]]) if a.ndim else a.reshape(1).repeat(2),
         "flat": lambda: a.reshape(-1)[:-1],
         "scalar": lambda: np.float64(1.0),
         "nan": lambda: np.where(np.arange(a.size).reshape(a.shape) == a.size // 2, np.nan, a),

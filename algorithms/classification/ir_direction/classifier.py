@@ -161,8 +161,10 @@ class MotionDirectionClassifier:
             X = np.asarray(d["X"], dtype=float)
             y = [str(v) for v in d["y"]]
             meta = d.get("meta") or {}
-        except (KeyError, TypeError, ValueError) as exc:
+        except (KeyError, TypeError, ValueError, OverflowError) as exc:
             raise InputError(where, None, f"malformed model file ({exc})") from None
+        if not isinstance(meta, dict):
+            raise InputError(where, "meta", f"expected an object, got {type(meta).__name__}")
         if X.ndim != 2 or X.shape[1] != 2 or len(X) != len(y) or len(X) < k or k < 1 or not np.all(np.isfinite(X)):
             raise InputError(where, "X", "expected an (n, 2) finite feature array with n >= k and one label per row")
         try:
