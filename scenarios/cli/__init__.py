@@ -52,6 +52,12 @@ def main(argv: list[str] | None = None) -> int:
     except FileExistsError as exc:
         print(f"depthfusion: error: {exc}: already exists (pass --overwrite to replace it)", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # the reader of stdout went away (e.g. `| head`): stop quietly, as Unix tools do
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except KeyboardInterrupt:
         print("depthfusion: interrupted; nothing incomplete was left behind", file=sys.stderr)
         return 130

@@ -119,3 +119,19 @@ def highway_dataset(fuzz_root) -> Path:
     from scenarios.datasets.generate import generate
 
     return generate(REPO / "scenarios/highway/radar_miss.toml", fuzz_root / "hw", seed=2, timestamp=False)
+
+
+@pytest.fixture(scope="session")
+def ir_camera_dataset(fuzz_root) -> Path:
+    """A 1 s IR + colour-camera dataset (the shipped hallway_unobstructed scene, shortened); ~20 s to render,
+    so only the large run (``DEPTHFUSION_FUZZ_EXAMPLES``) uses it."""
+    from scenarios.datasets.generate import generate
+
+    if not EXAMPLES:
+        pytest.skip("the IR + camera target runs only in a large fuzz run (DEPTHFUSION_FUZZ_EXAMPLES)")
+    text = (REPO / "scenarios/ir_camera/hallway_unobstructed.toml").read_text()
+    text = text.replace("duration_s = 10.0", "duration_s = 1.0", 1).replace(
+        '"../rigs/', f'"{REPO}/scenarios/rigs/')
+    scenario = fuzz_root / "hallway_short.toml"
+    scenario.write_text(text)
+    return generate(scenario, fuzz_root / "icam", timestamp=False)

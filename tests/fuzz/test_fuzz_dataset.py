@@ -53,3 +53,14 @@ def test_associate_on_mutated_datasets(highway_dataset, capsys, rel, data):
     with mutated_copy(highway_dataset, rel, m) as d:
         out = run_bounded(["associate", d, "--json"], capsys)
         check(out, f"{rel}: {m.label}", m.invalid and rel != "camera/front/color/000001.png")
+
+
+ICAM_FILES = ["manifest.json", "ir.csv", "groundtruth.csv", "camera/c920/index.csv", "camera/c920/color/000002.png"]
+
+
+@given(rel=st.sampled_from(ICAM_FILES), data=st.data())
+def test_track_on_mutated_ir_camera_datasets(ir_camera_dataset, capsys, rel, data):
+    m = _mutation(data, ir_camera_dataset, rel)
+    with mutated_copy(ir_camera_dataset, rel, m) as d:
+        out = run_bounded(["track", d, "--max-frames", "4", "--json"], capsys)
+        check(out, f"{rel}: {m.label}", m.invalid and rel != "groundtruth.csv")
