@@ -126,10 +126,13 @@ class RcsPrior:
             p.rcs_db_ = np.asarray(data["rcs_db"], dtype=float).reshape(-1)
             p.sigma_db_ = float(data["sigma_db"])
             p.n_samples_ = int(data.get("n_samples", p.heights_m_.size))
-        except (KeyError, TypeError, ValueError) as e:
+        except (KeyError, TypeError, ValueError, OverflowError, AttributeError) as e:
             raise InputError(where, "data", f"expected the keys of RcsPrior.to_dict(), got {e}") from None
-        if p.heights_m_.size == 0 or p.heights_m_.shape != p.rcs_db_.shape or not p.sigma_db_ > 0:
-            raise InputError(where, "data", "expected matching non-empty knots and sigma_db > 0")
+        if p.heights_m_.size == 0 or p.heights_m_.shape != p.rcs_db_.shape or not 0 < p.sigma_db_ < np.inf \
+                or not (np.all(np.isfinite(p.heights_m_)) and np.all(np.isfinite(p.rcs_db_))) \
+                or np.any(np.diff(p.heights_m_) < 0) or not (0 < p.sigma_floor_db < np.inf and 0 < p.cap < np.inf):
+            raise InputError(where, "data", "expected matching non-empty finite knots (heights increasing) and finite "
+                                            "sigma_db, sigma_floor_db and cap > 0")
         return p
 
 

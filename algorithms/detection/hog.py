@@ -278,13 +278,19 @@ class HOGVehicleDetector:
     def load(cls, path: str | Path) -> "HOGVehicleDetector":
         try:
             with np.load(Path(path), allow_pickle=False) as z:
+                def arr(key):
+                    # an npz member that is not a whole .npy array comes back as bytes
+                    a = z[key]
+                    if not isinstance(a, np.ndarray) or a.dtype.kind not in "biuf":
+                        raise ValueError(f"{key} is not an array of real numbers")
+                    return a.astype(np.float32)
                 params = json.loads(str(z["params"]))
                 det = cls(**params)
-                det.coef_ = z["coef"].astype(np.float32)
-                det.intercept_ = float(z["intercept"][0])
+                det.coef_ = arr("coef")
+                det.intercept_ = float(arr("intercept").reshape(-1)[0])
                 if "box_coef" in z.files:
-                    det.box_coef_ = z["box_coef"].astype(np.float32)
-                    det.box_intercept_ = z["box_intercept"].astype(np.float32).reshape(4)
+                    det.box_coef_ = arr("box_coef")
+                    det.box_intercept_ = arr("box_intercept").reshape(4)
         except (OSError, KeyError, ValueError, TypeError, IndexError, EOFError, zipfile.BadZipFile) as exc:
             # a damaged archive or a missing, empty or mistyped array: not a model this class wrote
             raise InputError(str(path), None, f"not a HOG vehicle detector model ({type(exc).__name__}: {exc})") from None
