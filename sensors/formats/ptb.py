@@ -49,6 +49,7 @@ from sensors.records import CameraIntrinsics, Pose, RGBDFrame
 from sensors.validation import read_json, read_text
 from sensors.formats.rgbd import (
     _write_png,
+    check_pinhole,
     depth_to_mm,
     mm_to_depth,
     read_color_png,
@@ -313,6 +314,5 @@ def _intrinsics(K, size: tuple[int, int], where: Path) -> CameraIntrinsics:
         raise InputError(str(where), "K", "expected a 3x3 matrix of numbers") from None
     if not np.all(np.isfinite(k)):
         raise InputError(str(where), "K", "expected finite numbers, got NaN or infinity")
-    if not (k[0, 0] > 0 and k[1, 1] > 0):
-        raise InputError(str(where), "K", f"expected focal lengths fx, fy > 0 px, got {k[0, 0]:g}, {k[1, 1]:g}")
+    check_pinhole(k[0, 0], k[1, 1], k[0, 2], k[1, 2], str(where), "K")
     return CameraIntrinsics(w, h, float(k[0, 0]), float(k[1, 1]), float(k[0, 2]), float(k[1, 2]))

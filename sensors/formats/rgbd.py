@@ -177,7 +177,21 @@ def intrinsics_from_dict(d: dict, where: str) -> CameraIntrinsics:
         size.append(int(v))
     fx, fy = (finite(d[k], where, f"intrinsics.{k}", low=0.0, what="a focal length > 0 px") for k in ("fx", "fy"))
     cx, cy = (finite(d[k], where, f"intrinsics.{k}") for k in ("cx", "cy"))
+    check_pinhole(fx, fy, cx, cy, where, "intrinsics")
     return CameraIntrinsics(size[0], size[1], fx, fy, cx, cy)
+
+
+MAX_FOCAL_PX = 1e6
+"""Largest accepted focal length or principal-point offset (px): a field of view of 0.001 degrees on a
+16384 px image; beyond it the value is corrupt."""
+
+
+def check_pinhole(fx: float, fy: float, cx: float, cy: float, where: str, field: str) -> None:
+    """Focal lengths in (0, MAX_FOCAL_PX] px and a principal point within MAX_FOCAL_PX px of the origin."""
+    if not (0 < fx <= MAX_FOCAL_PX and 0 < fy <= MAX_FOCAL_PX):
+        raise InputError(where, field, f"expected focal lengths fx, fy in (0, {MAX_FOCAL_PX:g}] px, got {fx:g}, {fy:g}")
+    if not (abs(cx) <= MAX_FOCAL_PX and abs(cy) <= MAX_FOCAL_PX):
+        raise InputError(where, field, f"expected a principal point within {MAX_FOCAL_PX:g} px, got {cx:g}, {cy:g}")
 
 
 def pose_to_dict(pose: Pose) -> dict:

@@ -230,7 +230,7 @@ def npy_mutation(draw, arr: np.ndarray) -> Mutation:
         "nan": lambda: np.where(np.arange(a.size).reshape(a.shape) == a.size // 2, np.nan, a),
         "inf": lambda: np.where(np.arange(a.size).reshape(a.shape) == 0, np.inf, a),
         "fortran": lambda: np.asfortranarray(a),
-        "empty": lambda: a[:0],
+        "empty": lambda: a.reshape(-1)[:0],
         "bool": lambda: a > a.mean(),
     }
     if kind == "object":

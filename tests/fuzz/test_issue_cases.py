@@ -53,7 +53,7 @@ TRACK_CASES = {
     "init negative": (_text("init.txt", "124,80,-66,-244\n"), "init.txt: line 1"),
     "init inf width": (_text("init.txt", "124,80,inf,244\n"), "init.txt: line 1: expected finite numbers"),
     "init not UTF-8": (_text("init.txt", b"124,80,\xff6,244\n"), "init.txt: line 1, column 8: not UTF-8"),
-    "K fx = 0": (_json_edit("frames.json", _set(["K", 0, 0], 0.0)), "frames.json: K: expected focal lengths"),
+    "K fx = 0": (_json_edit("frames.json", _set(["K", 0, 0], 0.0)), "frames.json: K: expected focal lengths fx, fy in (0, 1e+06] px, got 0"),
     "K NaN": (lambda d: (d / "frames.json").write_text((d / "frames.json").read_text().replace("361.", "NaN, 0.", 1)),
               "frames.json"),
     "all-zero depth": (_zero_depth, "d-0-1.png: the first frame's depth is zero everywhere"),
