@@ -244,9 +244,7 @@ class Dataset(SourceBase):
 
     def camera_frames(self, sensor: str | None = None) -> Iterator[CameraFrame]:
         """The frames of one colour camera (default: the first), read lazily, with their detections."""
-        from sensors.formats.camera import iter_camera_stream
-
-        from sensors.formats.camera import read_camera_index
+        from sensors.formats.camera import iter_camera_stream, read_camera_index
 
         sensor, entry = self._entry("camera", sensor)
         self._check_count(("camera", sensor), len(read_camera_index(self.path, sensor, entry)),

@@ -241,9 +241,12 @@ def read_ptb(
 
     Boxes are ``[x0, y0, x1, y1]`` (``None`` = NaN, fully occluded). Frames are
     taken in ``frames.json`` order (or, without it, by frame ID from the file
-    names). Errors -- a missing directory, ``init.txt`` or frame file, an
-    unreadable image, a frame of another size than the first, depth and colour
-    of different sizes -- are :class:`InputError`\\ s naming the file.
+    names). Errors -- a missing directory, ``init.txt`` or frame file, text that is not UTF-8, a
+    ``frames.json`` that is not a JSON object with four equal-length lists of integers >= 0 (and
+    ``length`` equal to them), a ``K`` that is not a finite 3x3 pinhole matrix, an initial box that is not
+    finite with w, h > 0 or lies outside the image, a ground truth without exactly one box per frame, an
+    all-zero first depth image, an unreadable image, a frame of another size than the first, depth and
+    colour of different sizes -- are :class:`InputError`\\ s naming the file.
     """
     seq = Path(seq_dir)
     if not seq.is_dir():
@@ -275,6 +278,8 @@ def read_ptb(
             size = (color.shape[1], color.shape[0])
             intr = _intrinsics(K, size, meta_path)
         raw = read_depth_raw(dpath, size)
+        if not frames:
+            _check_first_frame(init_box, size, raw, init_path, dpath)
         depth = mm_to_depth(decode_ptb_depth(raw))
         frames.append(RGBDFrame(t=(ts - t0) * timestamp_unit_s, sensor=sensor, color=color, depth_m=depth,
                                 intrinsics=intr, extrinsics=Pose()))
@@ -288,20 +293,20 @@ def read_ptb(
         raise InputError(str(gt_path), None, f"{len(gt)} boxes for the sequence's {n_all} frames")
     if gt is not None:
         gt = gt[:len(frames)]
-    _check_init_box(init_box, size, init_path)
-    if not any(np.any(f.depth_m > 0) for f in frames[:1]):
-        raise InputError(str(pairs[0][2]), None, "the first frame's depth is zero everywhere (no valid depth "
-                                                 "to start the track from)")
     return frames, init_box, gt
 
 
-def _check_init_box(box: Box, size, where: Path) -> None:
-    """The initial box must overlap the image (``size`` = width, height px)."""
+def _check_first_frame(box: Box, size, raw_depth: np.ndarray, init_path: Path, depth_path: Path) -> None:
+    """The initial box must overlap the image (``size`` = width, height px), and the first depth image must
+    hold some valid (non-zero) depth to start the track from."""
     w, h = size
     x0, y0, x1, y1 = box
     if x1 <= -0.5 or y1 <= -0.5 or x0 >= w - 0.5 or y0 >= h - 0.5:
-        raise InputError(str(where), None, f"the box x,y,w,h = {','.join(f'{v:g}' for v in xyxy_to_ptb(box))} "
-                                           f"lies outside the {w}x{h} image")
+        raise InputError(str(init_path), None, f"the box x,y,w,h = {','.join(f'{v:g}' for v in xyxy_to_ptb(box))} "
+                                               f"lies outside the {w}x{h} image")
+    if not np.any(raw_depth):
+        raise InputError(str(depth_path), None, "the first frame's depth is zero everywhere (no valid depth to "
+                                                "start the track from)")
 
 
 def _intrinsics(K, size: tuple[int, int], where: Path) -> CameraIntrinsics:
