@@ -82,14 +82,15 @@ def _ir_direction_code_key() -> str:
     return code_fingerprint("algorithms.classification.ir_direction", "scenarios.experiments.ir_direction.data")[:12]
 
 
+_MAX_PARAM = 1e6
+"""Largest accepted pipeline parameter (m, s, m/s or a reading count): anything larger is a corrupt model."""
 _CHOICES = {"merge_rule": ("nearest", "junction"), "robust_line": ("theil_sen", "consensus")}
 
 
 def _checked(clf, path):
     """``clf`` once the pipeline parameters in its ``meta["pipeline"]`` are valid: lengths, times and speeds
-    finite and > 0, ``min_readings`` a whole number >= 1, the named choices known; else an ``InputError``."""
+    in (0, 1e6], ``min_readings`` a whole number in 1..1e6, the named choices known; else an ``InputError``."""
     import dataclasses
-    import math
 
     from algorithms.classification.ir_direction import PipelineParams
 
@@ -109,11 +110,11 @@ def _checked(clf, path):
         elif isinstance(d, bool):
             ok = isinstance(v, bool)
         elif isinstance(d, int):
-            ok = isinstance(v, int) and not isinstance(v, bool) and v >= 1
+            ok = isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= _MAX_PARAM
         else:
             # a float parameter (outlier_tol_m may be None: no pruning)
             ok = (v is None and key == "outlier_tol_m") or (
-                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0)
+                isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v <= _MAX_PARAM)
         if not ok:
             raise InputError(str(path), where, f"unexpected value {v!r}")
     return clf
