@@ -193,6 +193,9 @@ def test_track_without_truth_needs_an_initial_box(dataset, tmp_path, capsys):
     copy = tmp_path / "no_truth"
     shutil.copytree(dataset, copy)
     (copy / "groundtruth.csv").write_text((dataset / "groundtruth.csv").read_text().splitlines()[0] + "\n")
+    manifest = json.loads((copy / "manifest.json").read_text())
+    manifest["counts"]["groundtruth"] = 0  # the manifest's counts must match the files
+    (copy / "manifest.json").write_text(json.dumps(manifest))
     status, _, err = run_cli(["track", copy], capsys)
     assert status == 2 and "give --init-box and --init-point" in err
 
