@@ -66,7 +66,7 @@ def test_bag_to_ir_classify_and_track(ir_dataset, tmp_path, capsys):
     assert "sensors placed from tf: c920" in out
     status, out, err = run_cli(["ir", "classify", ds / "ir.csv", "--rig", rig, "--events", "--json"], capsys)
     assert status == 0, err
-    events = json.loads(out)
+    events = json.loads(out)["events"]
     assert events and max(e["range_m"] for e in events) > 0
     status, out, err = run_cli(["track", ds, "--init-box", "19.5,14.5,31.5,49.5", "--init-point", "0.0,2.5",
                                 "--max-frames", "8", "--json"], capsys)
