@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 from pathlib import Path
 from typing import Iterator
 
@@ -29,6 +30,7 @@ import numpy as np
 
 from sensors.errors import InputError
 from sensors.records import CameraIntrinsics, Pose, RGBDFrame
+from sensors.validation import csv_rows, dataset_path, finite
 
 INDEX_COLUMNS = ("frame", "t", "color", "depth")
 DEPTH_UNIT_M = 0.001
@@ -82,10 +84,33 @@ def write_depth_png(path: str | Path, depth_m: np.ndarray) -> None:
     _write_png(Path(path), depth_to_mm(d))
 
 
-def _read(path: Path, flags: int, what: str) -> np.ndarray:
+MAX_IMAGE_SIDE_PX = 16384
+"""Largest accepted image width or height (px), in a manifest or a PNG header."""
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _check_png_header(path: Path, size: tuple[int, int] | None, what: str) -> None:
+    """A PNG's size from its header, checked before decoding: a corrupt or hostile header claiming a huge
+    image would otherwise make the decoder allocate gigabytes."""
+    with path.open("rb") as fh:
+        head = fh.read(24)
+    if head[:8] != _PNG_SIGNATURE or head[12:16] != b"IHDR":
+        return  # not a PNG: OpenCV decodes it or refuses
+    w, h = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+    if not (1 <= w <= MAX_IMAGE_SIDE_PX and 1 <= h <= MAX_IMAGE_SIDE_PX):
+        raise InputError(str(path), None, f"{what} image header says {w}x{h} px (at most {MAX_IMAGE_SIDE_PX} a side)")
+    if size is not None and (w, h) != tuple(size):
+        raise InputError(str(path), None, f"{what} image is {w}x{h}, expected {size[0]}x{size[1]}")
+
+
+def _read(path: Path, flags: int, what: str, size: tuple[int, int] | None = None) -> np.ndarray:
     cv2 = _cv2()
-    if not path.is_file():
-        raise InputError(str(path), None, f"{what} file not found")
+    try:
+        if not path.is_file():
+            raise InputError(str(path), None, f"{what} file not found")
+        _check_png_header(path, size, what)
+    except OSError as exc:
+        raise InputError(str(path)[:200], None, f"cannot open the {what} file ({exc.strerror})") from None
     img = cv2.imread(str(path), flags)
     if img is None:
         raise InputError(str(path), None, f"cannot read the {what} image (not a PNG OpenCV can decode)")
@@ -101,7 +126,7 @@ def read_color_png(path: str | Path, size: tuple[int, int] | None = None) -> np.
     """Read an 8-bit colour PNG as (H, W, 3) uint8 RGB; ``size`` = expected (width, height)."""
     cv2 = _cv2()
     path = Path(path)
-    img = _read(path, cv2.IMREAD_UNCHANGED, "colour")
+    img = _read(path, cv2.IMREAD_UNCHANGED, "colour", size)
     if img.dtype != np.uint8:
         raise InputError(str(path), None, f"colour image must be 8-bit, got {img.dtype}")
     if img.ndim == 2:
@@ -118,7 +143,7 @@ def read_depth_raw(path: str | Path, size: tuple[int, int] | None = None) -> np.
     """Read a 16-bit 1-channel depth PNG as stored (uint16)."""
     cv2 = _cv2()
     path = Path(path)
-    img = _read(path, cv2.IMREAD_UNCHANGED, "depth")
+    img = _read(path, cv2.IMREAD_UNCHANGED, "depth", size)
     if img.dtype != np.uint16 or img.ndim != 2:
         raise InputError(str(path), None, f"depth image must be 16-bit single-channel, got {img.dtype} with shape {img.shape}")
     _check_size(path, img, size, "depth")
@@ -136,10 +161,37 @@ def intrinsics_to_dict(k: CameraIntrinsics) -> dict:
 
 
 def intrinsics_from_dict(d: dict, where: str) -> CameraIntrinsics:
-    try:
-        return CameraIntrinsics(int(d["width"]), int(d["height"]), float(d["fx"]), float(d["fy"]), float(d["cx"]), float(d["cy"]))
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(where, "intrinsics", f"expected width, height, fx, fy, cx, cy ({type(exc).__name__}: {exc})") from None
+    """Intrinsics from a manifest: sizes whole numbers in 1..MAX_IMAGE_SIDE_PX px, fx, fy > 0 and cx, cy finite."""
+    if not isinstance(d, dict):
+        raise InputError(where, "intrinsics", f"expected an object, got {type(d).__name__}")
+    missing = [k for k in ("width", "height", "fx", "fy", "cx", "cy") if k not in d]
+    if missing:
+        raise InputError(where, f"intrinsics.{missing[0]}", "required key is missing")
+    size = []
+    for k in ("width", "height"):
+        v = d[k]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or v != v or v != int(v) \
+                or not 1 <= v <= MAX_IMAGE_SIDE_PX:
+            raise InputError(where, f"intrinsics.{k}", f"expected a whole number of pixels in 1..{MAX_IMAGE_SIDE_PX}, "
+                                                        f"got {v!r}")
+        size.append(int(v))
+    fx, fy = (finite(d[k], where, f"intrinsics.{k}", low=0.0, what="a focal length > 0 px") for k in ("fx", "fy"))
+    cx, cy = (finite(d[k], where, f"intrinsics.{k}") for k in ("cx", "cy"))
+    check_pinhole(fx, fy, cx, cy, where, "intrinsics")
+    return CameraIntrinsics(size[0], size[1], fx, fy, cx, cy)
+
+
+MAX_FOCAL_PX = 1e6
+"""Largest accepted focal length or principal-point offset (px): a field of view of 0.001 degrees on a
+16384 px image; beyond it the value is corrupt."""
+
+
+def check_pinhole(fx: float, fy: float, cx: float, cy: float, where: str, field: str) -> None:
+    """Focal lengths in (0, MAX_FOCAL_PX] px and a principal point within MAX_FOCAL_PX px of the origin."""
+    if not (0 < fx <= MAX_FOCAL_PX and 0 < fy <= MAX_FOCAL_PX):
+        raise InputError(where, field, f"expected focal lengths fx, fy in (0, {MAX_FOCAL_PX:g}] px, got {fx:g}, {fy:g}")
+    if not (abs(cx) <= MAX_FOCAL_PX and abs(cy) <= MAX_FOCAL_PX):
+        raise InputError(where, field, f"expected a principal point within {MAX_FOCAL_PX:g} px, got {cx:g}, {cy:g}")
 
 
 def pose_to_dict(pose: Pose) -> dict:
@@ -151,8 +203,13 @@ def pose_from_dict(d: dict, where: str) -> Pose:
         m = np.eye(4)
         m[:3, :3] = np.asarray(d["rotation"], dtype=float).reshape(3, 3)
         m[:3, 3] = np.asarray(d["position_m"], dtype=float).reshape(3)
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, OverflowError) as exc:
         raise InputError(where, "extrinsics", f"expected position_m (3) and rotation (3x3) ({type(exc).__name__})") from None
+    if not np.all(np.isfinite(m)):
+        raise InputError(where, "extrinsics", "expected finite numbers, got NaN or infinity")
+    r = m[:3, :3]
+    if not np.allclose(r @ r.T, np.eye(3), atol=1e-4) or not np.linalg.det(r) > 0:
+        raise InputError(where, "extrinsics.rotation", "expected a rotation matrix (orthonormal, determinant +1)")
     return Pose.from_matrix(m)
 
 
@@ -232,21 +289,17 @@ def read_rgbd_index(dataset_dir: str | Path, sensor: str, entry: dict) -> list[t
     where = f"{root / 'manifest.json'}: streams.rgbd.{sensor}"
     if not isinstance(entry, dict) or "index" not in entry:
         raise InputError(where, "index", "required key is missing")
-    path = root / entry["index"]
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(str(path), None, "RGB-D index file not found") from None
-    reader = csv.DictReader(io.StringIO(text))
-    missing = [c for c in INDEX_COLUMNS if c not in (reader.fieldnames or ())]
-    if missing:
-        raise InputError(str(path), "header", f"missing column {missing[0]!r}")
+    path = dataset_path(root, entry["index"], where, "index")
     rows = []
-    for line, row in enumerate(reader, start=2):
+    for line, row in csv_rows(path, INDEX_COLUMNS, "RGB-D index"):
         try:
             rows.append((int(row["frame"]), float(row["t"]), row["color"], row["depth"]))
         except (TypeError, ValueError):
             raise InputError(str(path), f"line {line}", "frame must be an integer and t a number") from None
+        if not math.isfinite(rows[-1][1]):
+            raise InputError(str(path), f"line {line}: t", "expected a finite time (s)")
+        for col in ("color", "depth"):
+            dataset_path(root, row[col], str(path), f"line {line}: {col}")
     return rows
 
 
