@@ -12,6 +12,17 @@ A rig file is TOML::
 
 Cameras (``[[camera]]``) and radars (``[[radar]]``) are described the same way.
 The rig travels with every dataset in its manifest.
+
+Physical limits (every number must also be finite; the limits are the ``Field`` bounds below):
+
+* IR model: ``min_range_m`` in [0.3, 10] m (Eq. (1) has its pole at 0.244 m), ``max_range_m`` in
+  (``min_range_m``, 20] m, ``max_ray_length_m`` in (0, 100] m, ``sample_rate_hz`` in (0, 1000] Hz,
+  ``voltage_noise_v`` in [0, 1] V, ``adc_vref_v`` in (0, 50] V and at least the sensor's highest output
+  voltage (``V(min_range_m)`` of Eq. (1), and ``no_return_voltage_v``), else every reading clips.
+* Camera: ``width``/``height`` 1..:data:`MAX_IMAGE_SIDE_PX` px and at most :data:`MAX_IMAGE_PIXELS`
+  pixels, horizontal and vertical field of view (given or implied by the aspect ratio) in
+  [:data:`MIN_FOV_DEG`, :data:`MAX_FOV_DEG`] deg (a pinhole image is meaningless beyond), ``min_range_m``
+  < ``max_range_m`` <= 1000 m.
 """
 
 from __future__ import annotations
@@ -24,9 +35,17 @@ import pydantic
 
 from sensors.errors import InputError
 from sensors.records import CameraIntrinsics, Pose
-from sensors.validation import StrictModel, read_toml, validate
+from sensors.sharp import V0, range_to_voltage_v
+from sensors.validation import StrictModel, finite_tree, read_toml, validate
 
 Vec3 = tuple[float, float, float]
+
+MAX_IMAGE_SIDE_PX = 4096
+"""Largest camera image width or height (px)."""
+MAX_IMAGE_PIXELS = 4096 * 2048
+"""Largest camera image (width x height, px): 4K UHD fits; PyBullet's renderer crashes far above."""
+MIN_FOV_DEG, MAX_FOV_DEG = 1.0, 150.0
+"""Range of a camera's horizontal and vertical field of view (deg)."""
 
 
 class IRSensorModel(StrictModel):
@@ -35,22 +54,31 @@ class IRSensorModel(StrictModel):
     Ranges in metres, voltages in volts, rates in hertz.
     """
 
-    min_range_m: float = pydantic.Field(1.0, gt=0)
-    max_range_m: float = pydantic.Field(5.5, gt=0)
+    min_range_m: float = pydantic.Field(1.0, ge=0.3, le=10)
+    max_range_m: float = pydantic.Field(5.5, gt=0, le=20)
     beam_width_deg: float = pydantic.Field(3.5, gt=0, lt=90)
     rays_per_beam: int = pydantic.Field(13, ge=1, le=200)
-    max_ray_length_m: float = pydantic.Field(12.0, gt=0)
-    voltage_noise_v: float = pydantic.Field(0.006, ge=0)
+    max_ray_length_m: float = pydantic.Field(12.0, gt=0, le=100)
+    voltage_noise_v: float = pydantic.Field(0.006, ge=0, le=1)
     adc_bits: int = pydantic.Field(10, ge=1, le=24)
-    adc_vref_v: float = pydantic.Field(5.0, gt=0)
+    adc_vref_v: float = pydantic.Field(5.0, gt=0, le=50)
     spurious_probability: float = pydantic.Field(0.01, ge=0, le=1)
-    sample_rate_hz: float = pydantic.Field(10.0, gt=0)
-    no_return_voltage_v: float = pydantic.Field(1.25, ge=0)
+    sample_rate_hz: float = pydantic.Field(10.0, gt=0, le=1000)
+    no_return_voltage_v: float = pydantic.Field(1.25, ge=0, le=50)
 
     @pydantic.model_validator(mode="after")
     def _ranges_ordered(self):
         if self.min_range_m >= self.max_range_m:
             raise ValueError(f"min_range_m ({self.min_range_m}) must be below max_range_m ({self.max_range_m})")
+        v_top = max(float(range_to_voltage_v(self.min_range_m)), self.no_return_voltage_v)
+        if self.adc_vref_v < v_top:
+            raise ValueError(f"adc_vref_v ({self.adc_vref_v} V) is below the sensor's highest output voltage "
+                             f"({v_top:.3f} V at min_range_m = {self.min_range_m} m, or no_return_voltage_v): "
+                             f"every reading would clip")
+        lsb = self.adc_vref_v / 2**self.adc_bits
+        if math.floor(V0 / lsb) + 1 > 2**self.adc_bits - 1:
+            raise ValueError(f"adc_bits = {self.adc_bits} over adc_vref_v = {self.adc_vref_v} V leaves no ADC code "
+                             f"above the 1.155 V asymptote of Eq. (1): every range would be the same")
         return self
 
 
@@ -88,13 +116,32 @@ class CameraSpec(StrictModel):
     position_m: Vec3
     yaw_deg: float = 0.0
     pitch_deg: float = 0.0
-    width: int = pydantic.Field(640, gt=0)
-    height: int = pydantic.Field(480, gt=0)
-    hfov_deg: float = pydantic.Field(70.0, gt=0, lt=180)
-    vfov_deg: float | None = pydantic.Field(None, gt=0, lt=180)
-    min_range_m: float = pydantic.Field(0.5, ge=0)
-    max_range_m: float = pydantic.Field(4.5, gt=0)
+    width: int = pydantic.Field(640, ge=1, le=MAX_IMAGE_SIDE_PX)
+    height: int = pydantic.Field(480, ge=1, le=MAX_IMAGE_SIDE_PX)
+    hfov_deg: float = pydantic.Field(70.0, ge=MIN_FOV_DEG, le=MAX_FOV_DEG)
+    vfov_deg: float | None = pydantic.Field(None, ge=MIN_FOV_DEG, le=MAX_FOV_DEG)
+    min_range_m: float = pydantic.Field(0.5, ge=0, le=1000)
+    max_range_m: float = pydantic.Field(4.5, gt=0, le=1000)
     params: dict[str, Any] = {}
+
+    @pydantic.field_validator("params")
+    @classmethod
+    def _finite_params(cls, v):
+        return finite_tree(v, "params")
+
+    @pydantic.model_validator(mode="after")
+    def _physical(self):
+        if self.width * self.height > MAX_IMAGE_PIXELS:
+            raise ValueError(f"width x height = {self.width} x {self.height} px is above the limit of "
+                             f"{MAX_IMAGE_PIXELS} pixels")
+        if self.min_range_m >= self.max_range_m:
+            raise ValueError(f"min_range_m ({self.min_range_m}) must be below max_range_m ({self.max_range_m})")
+        k = self.intrinsics
+        vfov = math.degrees(2 * math.atan(self.height / 2 / k.fy))
+        if not MIN_FOV_DEG <= vfov <= MAX_FOV_DEG:
+            raise ValueError(f"the vertical field of view ({vfov:.4g} deg, from hfov_deg {self.hfov_deg} and "
+                             f"{self.width} x {self.height} px) must lie in [{MIN_FOV_DEG}, {MAX_FOV_DEG}] deg")
+        return self
 
     @property
     def intrinsics(self) -> CameraIntrinsics:
@@ -124,6 +171,11 @@ class RadarSpec(StrictModel):
     position_m: Vec3
     yaw_deg: float = 0.0
     params: dict[str, Any] = {}
+
+    @pydantic.field_validator("params")
+    @classmethod
+    def _finite_params(cls, v):
+        return finite_tree(v, "params")
 
 
 class Rig(StrictModel):

@@ -1,7 +1,21 @@
-"""Turning pydantic validation failures into one-line :class:`InputError`s."""
+"""Turning pydantic validation failures into one-line :class:`InputError`s; reading input files safely.
+
+* :class:`StrictModel` -- the base of every file schema: unknown keys are errors, values are frozen and no
+  number may be NaN or infinite (TOML has ``nan`` and ``inf``; none of them is ever a valid input).
+* :func:`validate` -- a pydantic model from parsed data, or one :class:`InputError` naming the field;
+  :func:`reject_non_finite` finds a NaN/inf anywhere in parsed data (also inside free-form tables such as a
+  camera's ``params``).
+* :func:`check_regular_file` / :func:`read_toml` -- an input path must be a regular file of at most
+  :data:`MAX_INPUT_BYTES` (so ``/dev/zero``, a FIFO or a directory is a clear error, not a read that never ends).
+* :func:`dumps_strict` -- the one way the project writes JSON: strictly valid JSON (never ``NaN``/``Infinity``).
+"""
 
 from __future__ import annotations
 
+import json
+import math
+import os
+import stat
 import tomllib
 from pathlib import Path
 from typing import Any, TypeVar
@@ -16,7 +30,81 @@ M = TypeVar("M", bound=pydantic.BaseModel)
 class StrictModel(pydantic.BaseModel):
     """Base for every file schema: unknown keys are errors, values are frozen."""
 
-    model_config = pydantic.ConfigDict(extra="forbid", frozen=True, strict=False)
+    model_config = pydantic.ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
+
+
+MAX_INPUT_BYTES = 16 * 1024 * 1024
+"""Largest scenario, rig or model file read (bytes): far above any real one (the shipped ones are < 10 kB),
+small enough that reading it is instant."""
+
+
+def check_regular_file(path: str | Path, what: str = "file", max_bytes: int = MAX_INPUT_BYTES) -> Path:
+    """``path`` if it is an existing regular file of at most ``max_bytes`` bytes, else an :class:`InputError`
+    (a device such as ``/dev/zero``, a FIFO or a directory would read forever or fail obscurely)."""
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise InputError(str(path), None, f"{what} not found") from None
+    except OSError as exc:
+        raise InputError(str(path), None, f"cannot read the {what} ({type(exc).__name__})") from None
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file (a device, FIFO or socket)"
+        raise InputError(str(path), None, f"the {what} is {kind}; expected a regular file")
+    if st.st_size > max_bytes:
+        raise InputError(str(path), None, f"the {what} is {st.st_size} bytes, above the limit of {max_bytes} bytes")
+    return path
+
+
+def _first_non_finite(data, field: str = ""):
+    """``(field path, value)`` of the first NaN or infinite float in nested dicts/lists/tuples, or ``None``."""
+    if isinstance(data, float) and not math.isfinite(data):
+        return field or "(top level)", data
+    items = data.items() if isinstance(data, dict) else enumerate(data) if isinstance(data, (list, tuple)) else ()
+    for k, v in items:
+        sub = f"{field}[{k}]" if isinstance(k, int) else (f"{field}.{k}" if field else str(k))
+        found = _first_non_finite(v, sub)
+        if found is not None:
+            return found
+    return None
+
+
+def reject_non_finite(data, where: str | Path, field: str = "") -> None:
+    """An ``InputError`` naming the first NaN or infinite number anywhere in parsed ``data``
+    (nested dicts, lists and tuples)."""
+    found = _first_non_finite(data, field)
+    if found is not None:
+        raise InputError(str(where), found[0], f"expected a finite number, got {found[1]}")
+
+
+def finite_tree(value, name: str = "value"):
+    """``value`` unchanged if no number in it (nested dicts/lists/tuples) is NaN or infinite, else a
+    ``ValueError`` naming the first one -- for free-form ``dict[str, Any]`` schema fields, which pydantic's
+    ``allow_inf_nan=False`` does not reach."""
+    found = _first_non_finite(value, name)
+    if found is not None:
+        raise ValueError(f"{found[0]} must be a finite number, got {found[1]}")
+    return value
+
+
+def _finite_or_none(obj):
+    """``obj`` with every NaN/infinite float (numpy scalars included) replaced by ``None``."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite_or_none(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite_or_none(v) for v in obj]
+    if hasattr(obj, "dtype") and getattr(obj, "shape", None) == () and obj.dtype.kind == "f":
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    return obj
+
+
+def dumps_strict(obj, **kwargs) -> str:
+    """``json.dumps(obj, **kwargs)`` that is always valid JSON: a NaN or infinite number (which JSON cannot
+    hold; Python would write ``NaN``/``Infinity``) becomes ``null``, and ``allow_nan=False`` guards the rest."""
+    return json.dumps(_finite_or_none(obj), allow_nan=False, **kwargs)
 
 
 def _loc_to_field(loc: tuple) -> str:
@@ -42,13 +130,20 @@ def _describe(err: dict) -> str:
     msg = err.get("msg", "invalid value")
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
-    if isinstance(got, (dict, list)) and len(repr(got)) > 60:
+    if isinstance(got, dict) or (isinstance(got, list) and len(repr(got)) > 60):
         return f"{msg}"
     return f"{msg}, got {got!r}"
 
 
 def validate(model: type[M], data: Any, where: str | Path, prefix: str = "") -> M:
-    """Validate ``data`` against ``model``; raise a one-line :class:`InputError`."""
+    """Validate ``data`` against ``model``; raise a one-line :class:`InputError` (also for a NaN or infinite
+    number anywhere in ``data``)."""
+    try:
+        reject_non_finite(data, where)
+    except InputError as exc:
+        if prefix:
+            raise InputError(exc.where, f"{prefix}.{exc.field}", exc.message) from None
+        raise
     try:
         return model.model_validate(data)
     except pydantic.ValidationError as exc:
@@ -183,8 +278,9 @@ def _checked_rows(reader, path: Path, n_columns: int):
 
 
 def read_toml(path: str | Path) -> dict:
-    """Read a TOML file, mapping a missing file or a syntax error to :class:`InputError`."""
-    text = read_text(path)
+    """Read a TOML file, mapping a missing file, a path that is not a regular file (or is larger than
+    :data:`MAX_INPUT_BYTES`), text that is not UTF-8 or a syntax error to :class:`InputError`."""
+    text = read_text(check_regular_file(path))
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -35,6 +35,7 @@ import numpy as np
 
 from sensors.errors import InputError
 from sensors.records import Detection
+from sensors.validation import dumps_strict
 
 
 def square_box(box_xyxy) -> tuple[float, float, float, float]:
@@ -272,7 +273,7 @@ class HOGVehicleDetector:
         self._check_fitted()
         extra = {} if self.box_coef_ is None else {"box_coef": self.box_coef_, "box_intercept": self.box_intercept_}
         np.savez(path if hasattr(path, "write") else Path(path), coef=self.coef_, intercept=np.array([self.intercept_]),
-                 params=np.array(json.dumps(self.get_params())), **extra)
+                 params=np.array(dumps_strict(self.get_params())), **extra)
 
     @classmethod
     def load(cls, path: str | Path) -> "HOGVehicleDetector":

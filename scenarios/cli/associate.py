@@ -7,13 +7,13 @@ methods, parameters and scoring) and prints one line per detection, or the JSON.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from scenarios.cli.common import add_json
 from scenarios.experiments.radar_vision.config import AVERAGE_CAR_REAR_M2, EXTENSION, GP_REFERENCE, HOG_MODEL, METHODS
 from scenarios.experiments.radar_vision.dataset import associate_dataset, load_hog_detector, load_rcs_prior
+from sensors.validation import dumps_strict
 
 ORDER = 35
 
@@ -74,8 +74,7 @@ def _run(args) -> int:
     res = associate_dataset(args.dataset, args.method, size_const=args.size_const, rcs_prior=prior,
                             amp_weight=args.amp_weight, camera=args.camera, radar=args.radar, detector=detector)
     if args.json:
-        json.dump(res, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        sys.stdout.write(dumps_strict(res, indent=2) + "\n")
         return 0
     print("t_s  det  label  box_x0,y0,x1,y1_px  range_m  rig_x_m,rig_y_m,rig_z_m" + ("  correct" if
           res["summary"]["scored_vehicles"] else ""))

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from scenarios.cli.common import add_json, add_out
+from sensors.validation import dumps_strict
 
 ORDER = 95
 
@@ -50,9 +50,9 @@ def _run(args) -> int:
         results[n] = table[n]()
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(args.out / "bench.json", json.dumps(results, indent=2, sort_keys=True) + "\n")
+        atomic_write_text(args.out / "bench.json", dumps_strict(results, indent=2, sort_keys=True) + "\n")
     if args.json:
-        print(json.dumps(results, indent=2, sort_keys=True))
+        print(dumps_strict(results, indent=2, sort_keys=True))
     else:
         print(f"{'benchmark':32s} {'value':>14s} {'unit':18s} {'target':>12s}  met  ratio / note")
         for n, r in results.items():

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import json
-
 from scenarios.cli.common import add_json, add_out, add_quiet
 from scenarios.experiments import experiments
 from scenarios.experiments.base import add_config_arguments, config_from_args
 from sensors.atomic import atomic_write_text
+from sensors.validation import dumps_strict
 
 ORDER = 20
 
@@ -35,10 +34,10 @@ def _run(args) -> int:
     result = mod.run(config, progress=not (args.json or args.quiet))
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(args.out / f"{mod.NAME}.json", json.dumps(result, indent=2, sort_keys=True) + "\n")
+        atomic_write_text(args.out / f"{mod.NAME}.json", dumps_strict(result, indent=2, sort_keys=True) + "\n")
         atomic_write_text(args.out / f"{mod.NAME}.md", mod.report(result, args.out))
     if args.json:
-        print(json.dumps(result, indent=2, sort_keys=True))
+        print(dumps_strict(result, indent=2, sort_keys=True))
     else:
         print(mod.summary(result))
     return 0

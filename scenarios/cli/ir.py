@@ -16,13 +16,13 @@ are picked up when the parser is built.
 from __future__ import annotations
 
 import importlib
-import json
 import math
 import pkgutil
 from pathlib import Path
 
 from scenarios.cli.common import add_json, add_out, add_quiet, add_seed, add_workers
 from sensors.errors import InputError
+from sensors.validation import dumps_strict
 
 ORDER = 30
 
@@ -141,8 +141,8 @@ def _classify(args) -> int:
         rows = [c.to_dict() for c in pipe.classify(log)]
     if args.json:
         key = "events" if args.events else "clusters"
-        print(json.dumps({"log": str(args.log), "readings": len(log), "faults": faults.to_dict(), key: rows},
-                         indent=2, allow_nan=False))
+        print(dumps_strict({"log": str(args.log), "readings": len(log), "faults": faults.to_dict(), key: rows},
+                           indent=2))
         return 0
     windows = f"windows of {pipe.params.window_s:g} s every {pipe.params.hop_s:g} s"
     if args.events:
@@ -223,7 +223,7 @@ def _train(args) -> int:
     info = {"model": str(path), "k": clf.k, "n_instances": int(len(clf.y_)), "n_missed": clf.meta["n_missed"],
             "training_accuracy": clf.score(clf.X_, clf.y_)}
     if args.json:
-        print(json.dumps(info, indent=2))
+        print(dumps_strict(info, indent=2))
     else:
         print(f"wrote {path}: kNN k={clf.k} on {info['n_instances']} instances "
               f"({info['n_missed']} missed), training accuracy {100 * info['training_accuracy']:.1f} %")

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import datetime as _dt
-import json
 import time
 import traceback
 from pathlib import Path
 
 from scenarios.cli.common import add_out, add_quiet, add_seed
+from sensors.validation import dumps_strict
 
 ORDER = 90
 
@@ -48,7 +48,7 @@ def _bench_section(out: Path) -> str:
         except Exception as exc:  # a benchmark that cannot run is reported, not hidden
             results[name] = {"value": float("nan"), "unit": "", "target": "", "meets_target": False,
                              "note": f"failed: {type(exc).__name__}: {exc}"}
-    atomic_write_text(out / "bench.json", json.dumps(results, indent=2, sort_keys=True) + "\n")
+    atomic_write_text(out / "bench.json", dumps_strict(results, indent=2, sort_keys=True) + "\n")
     lines = ["## Speed benchmarks", "",
              "Measured in this run by `depthfusion bench` (2-core shared machine; ratios are measured "
              "within one run, against real time or a reference implementation).", "",
@@ -90,7 +90,7 @@ def _run(args) -> int:
         t0 = time.perf_counter()
         try:
             result = mod.run(mod.Config(seed=args.seed), progress=not args.quiet)
-            atomic_write_text(out / f"{name}.json", json.dumps(result, indent=2, sort_keys=True) + "\n")
+            atomic_write_text(out / f"{name}.json", dumps_strict(result, indent=2, sort_keys=True) + "\n")
             sections.append(mod.report(result, out))
         except Exception as exc:  # the report says so; the exit status too
             failures.append(name)

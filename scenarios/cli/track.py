@@ -9,11 +9,11 @@ The tracker names, their construction, the seed default and the scoring are the 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from scenarios.cli.common import add_json, add_seed
+from sensors.validation import dumps_strict
 
 ORDER = 45
 
@@ -80,7 +80,7 @@ def _run(args) -> int:
                                             f"use one of {', '.join(TRACKERS)}")
     res = track_ptb(args.path, tracker, args.seed, args.max_frames)
     if args.json:
-        print(json.dumps(res, indent=2))
+        print(dumps_strict(res, indent=2))
         return 0
     for k, (box, status) in enumerate(zip(res["boxes"], res["status"]), start=1):
         shown = " ".join(f"{v:.1f}" for v in box) if box is not None else "-"
@@ -107,7 +107,7 @@ def _run_dataset(args) -> int:
     for w in res.get("warnings", []):
         print(f"depthfusion: warning: {w}", file=sys.stderr)
     if args.json:
-        print(json.dumps(res, indent=2))
+        print(dumps_strict(res, indent=2))
         return 0
     k0 = res["start_frame"]
     for i, (box, status, mode) in enumerate(zip(res["boxes"], res["status"], res["modes"])):

@@ -6,6 +6,7 @@ import datetime as _dt
 import warnings
 from pathlib import Path
 
+from scenarios.datasets.budget import MAX_DATASET_GIB, check_budget, estimate_indoor
 from scenarios.datasets.highway import generate_highway_dataset, is_highway_scenario
 from scenarios.datasets.loader import LoadedScenario, load_scenario
 from sensors.atomic import atomic_dir
@@ -34,19 +35,22 @@ def simulate(loaded: LoadedScenario, seed: int, progress: bool = False) -> Datas
 
 
 def generate(scenario_path: str | Path, out: str | Path, seed: int | None = None, *,
-             overwrite: bool = False, progress: bool = False, timestamp: bool = True, workers: int = 1) -> Path:
+             overwrite: bool = False, progress: bool = False, timestamp: bool = True, workers: int = 1,
+             max_gib: float = MAX_DATASET_GIB) -> Path:
     """Simulate ``scenario_path`` with ``seed`` (default: the scenario's own) into ``out``.
 
     A rig with an RGB-D camera renders it (:mod:`scenarios.datasets.rgbd`), else a rig with a colour
     camera renders that (:mod:`scenarios.datasets.ir_camera`), in ``workers`` processes; both add the
     IR readings when the rig has IR sensors. The dataset is written into a temporary directory beside
-    ``out`` and renamed into place only when complete; on any failure ``out`` is left as it was.
-    Returns ``out``.
+    ``out`` and renamed into place only when complete; on any failure ``out`` is left as it was. A dataset
+    whose estimated size (:mod:`scenarios.datasets.budget`) is above ``max_gib`` GiB is an ``InputError``
+    before anything runs. Returns ``out``.
     """
     if is_highway_scenario(scenario_path):
         return generate_highway_dataset(scenario_path, out, seed, overwrite=overwrite, progress=progress,
-                                        timestamp=timestamp)
+                                        timestamp=timestamp, max_gib=max_gib)
     loaded = load_scenario(scenario_path)
+    check_budget(estimate_indoor(loaded.scenario, loaded.rig), str(scenario_path), max_gib)
     seed = loaded.scenario.scenario.seed if seed is None else int(seed)
     out = Path(out)
     if out.exists() and not overwrite:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import datetime as _dt
 from pathlib import Path
 
+from scenarios.datasets.budget import MAX_DATASET_GIB, check_budget, estimate_highway
 from sensors.atomic import atomic_dir
 from sensors.formats.dataset import DatasetContents, write_dataset_files
 
@@ -25,11 +26,13 @@ def is_highway_scenario(path: str | Path) -> bool:
 
 
 def generate_highway_dataset(scenario_path: str | Path, out: str | Path, seed: int | None = None, *,
-                             overwrite: bool = False, progress: bool = False, timestamp: bool = True) -> Path:
+                             overwrite: bool = False, progress: bool = False, timestamp: bool = True,
+                             max_gib: float | None = None) -> Path:
     """One highway-env episode of ``scenario_path`` into a dataset: ``groundtruth.csv`` (every vehicle, with its
     image box, visible fraction and true radar range), the forward camera's rendered frames with the
     ground-truth boxes as detections (``camera/<sensor>/``) and the radar's scans -- range profile plus OS-CFAR
-    returns (``radar/<sensor>/``). Written atomically, like every dataset."""
+    returns (``radar/<sensor>/``). Written atomically, like every dataset; an estimated size above ``max_gib``
+    GiB (default :data:`scenarios.datasets.budget.MAX_DATASET_GIB`) is an ``InputError`` before anything runs."""
     from tqdm import tqdm
 
     from algorithms.detection.cfar import CFARDetector
@@ -40,6 +43,7 @@ def generate_highway_dataset(scenario_path: str | Path, out: str | Path, seed: i
 
     path = Path(scenario_path)
     scenario = load_highway(path)
+    check_budget(estimate_highway(scenario), str(path), MAX_DATASET_GIB if max_gib is None else max_gib)
     seed = scenario.scenario.seed if seed is None else int(seed)
     out = Path(out)
     if out.exists() and not overwrite:

@@ -40,9 +40,9 @@ class ExperimentConfig(pydantic.BaseModel):
     unknown options are errors.
     """
 
-    model_config = pydantic.ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    model_config = pydantic.ConfigDict(extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False)
 
-    seed: int = pydantic.Field(0, description="seed of the run's random generator")
+    seed: int = pydantic.Field(0, ge=0, description="seed of the run's random generator")
 
     @pydantic.model_validator(mode="before")
     @classmethod

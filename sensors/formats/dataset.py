@@ -30,7 +30,6 @@ so a failed or interrupted run leaves no directory that looks complete.
 from __future__ import annotations
 
 import heapq
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
@@ -42,7 +41,7 @@ from sensors.provenance import package_version
 from sensors.records import CameraFrame, GroundTruth, IRReading, RadarScan, RGBDFrame, Record
 from sensors.rig import Rig
 from sensors.source import SourceBase
-from sensors.validation import dataset_path, read_json
+from sensors.validation import dataset_path, dumps_strict, read_json
 
 FORMAT = "depthfusion-dataset"
 FORMAT_VERSION = 1
@@ -123,7 +122,7 @@ def write_dataset_files(directory: Path, contents: DatasetContents) -> None:
         "generator": contents.generator,
     }
     # the manifest is written last: its presence marks a complete dataset
-    (directory / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    (directory / "manifest.json").write_text(dumps_strict(manifest, indent=2, sort_keys=True) + "\n", encoding="utf-8")
 
 
 def _check_streams(manifest: dict, where: str) -> None:

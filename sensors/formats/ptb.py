@@ -56,6 +56,7 @@ from sensors.formats.rgbd import (
     read_depth_raw,
     write_color_png,
 )
+from sensors.validation import dumps_strict
 
 Box = tuple[float, float, float, float]
 
@@ -170,7 +171,7 @@ def write_ptb(
             "depthTimestamp": stamps,
             "depthFrameID": ids,
         }
-        (tmp / "frames.json").write_text(json.dumps(meta) + "\n", encoding="utf-8")
+        (tmp / "frames.json").write_text(dumps_strict(meta) + "\n", encoding="utf-8")
         (tmp / "init.txt").write_text(format_box_line(init_box) + "\n", encoding="utf-8")
         if boxes is not None:
             (tmp / f"{name}.txt").write_text("".join(format_box_line(b) + "\n" for b in boxes), encoding="utf-8")

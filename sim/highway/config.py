@@ -48,7 +48,7 @@ class ScenarioMeta(StrictModel):
 
     name: str = pydantic.Field(min_length=1)
     description: str = ""
-    seed: int = 0
+    seed: int = pydantic.Field(0, ge=0)
 
     @pydantic.model_validator(mode="before")
     @classmethod

@@ -77,6 +77,11 @@ a sliver seen through a gap between an occluder's legs is not a trackable target
 a human annotator (e.g. of the Princeton benchmark) would mark the frame occluded."""
 PARTIAL_OCCLUSION_BELOW = 0.95
 """Visible fraction under which a body counts as partially occluded."""
+MAX_FPS = 240.0
+"""Highest camera frame rate (Hz, ``params.fps``)."""
+MIN_NEAR_M, MAX_FAR_M = 0.01, 1000.0
+"""Closest near and farthest far clip plane (m, ``params.near_m`` / ``params.far_m``): a near plane at 0 leaves
+no depth resolution (every depth reads 0)."""
 
 
 def occlusion_level(visible_fraction: float) -> str:
@@ -152,14 +157,20 @@ class RenderedCamera:
         self.name = spec.name
         self.intrinsics = spec.intrinsics
         self.extrinsics = spec.extrinsics  # optical -> rig
-        self.near = float(self.params["near_m"])
-        self.far = float(self.params["far_m"])
-        if not (0 < self.near < self.far and math.isfinite(self.far)):
+        self.near = self._number("near_m")
+        self.far = self._number("far_m")
+        if not (MIN_NEAR_M <= self.near < self.far <= MAX_FAR_M):
             raise InputError(f"camera {spec.name!r}", "params.near_m",
-                             f"expected 0 < near_m < far_m (finite, m), got {self.near} and {self.far}")
-        fps = float(self.params["fps"])
-        if not (fps > 0 and math.isfinite(fps)):
-            raise InputError(f"camera {spec.name!r}", "params.fps", f"expected a number > 0, got {fps}")
+                             f"expected {MIN_NEAR_M} <= near_m < far_m <= {MAX_FAR_M} (m), got {self.near} and "
+                             f"{self.far}")
+        if spec.kind == "rgbd" and not (spec.min_range_m < self.far and spec.max_range_m > self.near):
+            raise InputError(f"camera {spec.name!r}", "min_range_m",
+                             f"the valid depth range [{spec.min_range_m}, {spec.max_range_m}] m lies outside the "
+                             f"rendered range [near_m, far_m] = [{self.near}, {self.far}] m: every depth pixel "
+                             f"would be invalid")
+        fps = self._number("fps")
+        if not (0 < fps <= MAX_FPS):
+            raise InputError(f"camera {spec.name!r}", "params.fps", f"expected 0 < fps <= {MAX_FPS} (Hz), got {fps}")
         self.period_s = 1.0 / fps
         self.lighting = LightingSchedule.from_params(self.params["lighting"], where=f"camera {spec.name!r}")
         self._proj = _gl(projection_matrix(self.intrinsics, self.near, self.far))
@@ -167,6 +178,13 @@ class RenderedCamera:
         self._objects: dict[str, tuple[int, str]] = {}
         self._last: dict[str, tuple[float, np.ndarray]] = {}
         self._background: set[int] = set()
+
+    def _number(self, name: str) -> float:
+        """``params[name]`` as a finite float, else an :class:`InputError`."""
+        v = self.params[name]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise InputError(f"camera {self.spec.name!r}", f"params.{name}", f"expected a finite number, got {v!r}")
+        return float(v)
 
     def set_rig_pose(self, rig_pose: Pose) -> None:
         """Place the rig (rig -> world) for the next renders and ground truth."""

@@ -62,7 +62,7 @@ class ScenarioMeta(StrictModel):
     name: str = pydantic.Field(min_length=1)
     description: str = ""
     duration_s: float = pydantic.Field(10.0, gt=0, le=3600)
-    seed: int = 0
+    seed: int = pydantic.Field(0, ge=0)
     label: str | None = None           # the motion class, for labelled scenarios
     rig: str | None = None             # path to a rig TOML, relative to the scenario file
     physics_hz: float = pydantic.Field(100.0, gt=0, le=1000)
@@ -184,7 +184,7 @@ class RandomWalk(_TrajBase):
     max_turn_deg: float = pydantic.Field(135.0, gt=0, le=180)
     bounds_m: tuple[Vec2, Vec2] | None = None
     duration_s: float = pydantic.Field(60.0, gt=0, le=3600)
-    seed: int = 0
+    seed: int = pydantic.Field(0, ge=0)
 
     @pydantic.model_validator(mode="after")
     def _ranges(self):

@@ -17,6 +17,7 @@ import numpy as np
 
 from algorithms.classification.ir_direction.constants import FEATURE_NAMES, LABELS
 from sensors.errors import InputError
+from sensors.validation import dumps_strict
 
 MODEL_FORMAT = "depthfusion.ir_direction.knn"
 """The ``format`` tag of a model file."""
@@ -143,10 +144,10 @@ class MotionDirectionClassifier:
             buf = io.BytesIO()
             np.savez(buf, format=np.array(MODEL_FORMAT), version=np.array(MODEL_VERSION), k=np.array(self.k),
                      scale=np.array(self.scale), X=self.X_, y=self.y_.astype(str),
-                     meta=np.array(json.dumps(self.meta, sort_keys=True)))
+                     meta=np.array(dumps_strict(self.meta, sort_keys=True)))
             atomic_write_bytes(path, buf.getvalue())
         else:
-            atomic_write_text(path, json.dumps(d, indent=1, sort_keys=True) + "\n")
+            atomic_write_text(path, dumps_strict(d, indent=1, sort_keys=True) + "\n")
         os.chmod(path, 0o644)          # a data file, readable like any other (mkstemp makes it 0600)
         return path
 

@@ -17,6 +17,7 @@ import numpy as np
 from algorithms.detection.ir_peaks.extraction import Peaks
 from algorithms.detection.ir_peaks.features import FEATURE_NAMES, FEATURE_PARAM_KEYS, peak_features
 from sensors.errors import InputError
+from sensors.validation import dumps_strict
 
 
 class PeakClassifier:
@@ -123,7 +124,7 @@ class PeakClassifier:
             raise RuntimeError("PeakClassifier is not fitted")
         path = Path(path)
         tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, X=self.X_, y=self.y_, params=np.array(json.dumps(self.params())))
+        np.savez(tmp, X=self.X_, y=self.y_, params=np.array(dumps_strict(self.params())))
         tmp.replace(path)
 
     @classmethod

@@ -21,6 +21,7 @@ import numpy as np
 
 from sensors.errors import InputError
 from sensors.records import CameraIntrinsics
+from sensors.validation import dumps_strict
 
 
 class SizeByDepth:
@@ -108,7 +109,7 @@ class SizeByDepth:
         return m
 
     def save(self, path) -> None:
-        Path(path).write_text(json.dumps(self.to_dict(), indent=1) + "\n")
+        Path(path).write_text(dumps_strict(self.to_dict(), indent=1) + "\n")
 
     @classmethod
     def load(cls, path) -> "SizeByDepth":

@@ -109,6 +109,10 @@ def test_bad_camera_specs_are_input_errors():
     with pytest.raises(InputError, match="params.depth_noise"):
         ColorCamera(spec(depth_noise=1))
     with pytest.raises(InputError, match="fps"):
-        ColorCamera(spec(fps=float("nan")))
+        ColorCamera(spec(), fps=float("nan"))
+    with pytest.raises(InputError, match="fps"):
+        ColorCamera(spec(fps=1e9))
+    with pytest.raises(ValueError, match="params.fps must be a finite number"):
+        spec(fps=float("nan"))  # the rig schema itself refuses it
     with pytest.raises(InputError, match="near_m"):
         ColorCamera(spec(near_m=5.0, far_m=1.0))
