@@ -34,6 +34,19 @@ def simulate(loaded: LoadedScenario, seed: int, progress: bool = False) -> Datas
     )
 
 
+def _check_cameras(loaded: LoadedScenario, kinds: list[str], where: str) -> None:
+    """The camera checks of the generator that will run (its ``params``: fps, near/far, lighting), before the
+    size estimate reads the frame rate."""
+    if "rgbd" in kinds:
+        from sim.indoor.rgbd import check_rgbd_scenario
+
+        check_rgbd_scenario(loaded.scenario, loaded.rig, where)
+    elif "rgb" in kinds:
+        from sim.indoor.rgb import check_rgb_scenario
+
+        check_rgb_scenario(loaded.scenario, loaded.rig, where)
+
+
 def generate(scenario_path: str | Path, out: str | Path, seed: int | None = None, *,
              overwrite: bool = False, progress: bool = False, timestamp: bool = True, workers: int = 1,
              max_gib: float = MAX_DATASET_GIB) -> Path:
@@ -50,12 +63,13 @@ def generate(scenario_path: str | Path, out: str | Path, seed: int | None = None
         return generate_highway_dataset(scenario_path, out, seed, overwrite=overwrite, progress=progress,
                                         timestamp=timestamp, max_gib=max_gib)
     loaded = load_scenario(scenario_path)
+    kinds = [c.kind for c in loaded.rig.camera]
+    _check_cameras(loaded, kinds, str(scenario_path))
     check_budget(estimate_indoor(loaded.scenario, loaded.rig), str(scenario_path), max_gib)
     seed = loaded.scenario.scenario.seed if seed is None else int(seed)
     out = Path(out)
     if out.exists() and not overwrite:
         raise FileExistsError(str(out))
-    kinds = [c.kind for c in loaded.rig.camera]
     if "rgbd" in kinds:
         skipped = [c.name for c in loaded.rig.camera if c.kind != "rgbd"]
         if skipped:

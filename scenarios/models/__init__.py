@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from sensors.errors import InputError
+from sensors.validation import check_regular_file
 
 MODELS_DIR = Path(__file__).resolve().parent
 
@@ -122,11 +123,12 @@ def _checked(clf, path):
 
 def load_ir_direction_model(path: str | Path | None = None, progress: bool = False):
     """The model file ``path`` (.json or .npz); by default the shipped model, and without it one
-    trained on first use and cached under :func:`cache_dir`. A bad file is an ``InputError``."""
+    trained on first use and cached under :func:`cache_dir`. A bad file (also one that is not a regular file, or
+    is above :data:`sensors.validation.MAX_INPUT_BYTES`) is an ``InputError``."""
     from algorithms.classification.ir_direction import MotionDirectionClassifier
 
     if path is not None:
-        return _checked(MotionDirectionClassifier.load(path), path)
+        return _checked(MotionDirectionClassifier.load(check_regular_file(path, "model file")), path)
     if IR_DIRECTION_MODEL.is_file():
         return _checked(MotionDirectionClassifier.load(IR_DIRECTION_MODEL), IR_DIRECTION_MODEL)
     cached = cache_dir() / f"{IR_DIRECTION_NAME}-{_ir_direction_code_key()}.json"

@@ -29,6 +29,7 @@ from scenarios.experiments.radar_vision.scoring import extension_kwargs, ground_
 from sensors.errors import InputError
 from sensors.formats.dataset import Dataset
 from sensors.records import CameraFrame, Detection
+from sensors.validation import check_regular_file
 
 
 def load_rcs_prior(path: Path) -> RcsPrior:
@@ -51,9 +52,7 @@ def load_rcs_prior(path: Path) -> RcsPrior:
 
 def load_hog_detector(path: Path) -> HOGVehicleDetector:
     """A HOG vehicle detector model (npz), e.g. the shipped ``config.HOG_MODEL``."""
-    if not Path(path).is_file():
-        raise InputError(str(path), None, "HOG model file not found")
-    return HOGVehicleDetector.load(path)
+    return HOGVehicleDetector.load(check_regular_file(path, "HOG model file"))
 
 
 def associate_boxes(method: str, ranges: np.ndarray, amplitudes: np.ndarray, boxes: np.ndarray, frame: CameraFrame,
