@@ -54,6 +54,6 @@ def load_scenario(path: str | Path) -> LoadedScenario:
         rig = Rig.load(rig_path)
     else:
         raise InputError(str(path), "scenario.rig", "no rig: name a rig file (scenario.rig) or add a [rig] table")
-    check_layout(scenario, str(path))
+    check_layout(scenario, str(path), rig)
     check_platform(scenario, rig, str(path))
     return LoadedScenario(path, path.read_text(encoding="utf-8"), scenario, rig)

@@ -10,7 +10,9 @@ the box):
   ``.position_m`` for ``stationary``, ``.points_m`` for ``waypoints``), or a waypoint outside the room, or a
   ``random_walk`` whose ``bounds_m`` leave the room;
 * a person standing inside an occluder at the start;
-* two people overlapping at the start.
+* two people overlapping at the start;
+* a person standing on a sensor of a static rig (its mount inside the body) or on the robot platform's
+  footprint at its first point (``platform.points_m[0]``, ``platform.radius_m``).
 
 Footprints on the floor (world frame, m): a person is a disc of radius ``torso_depth_m / 2`` about the
 trajectory's position (the body's core: arms and shoulders may brush a wall or a shelf, a torso may not
@@ -137,10 +139,32 @@ def _check_person_clear(sc: config.IndoorScenario, i: int, where: str) -> None:
                                            f"inside each other (their bodies need {need:.3f} m)")
 
 
-def check_layout(sc: config.IndoorScenario, where: str) -> None:
-    """An :class:`InputError` for the first impossible start layout of ``sc`` (see the module docstring)."""
+def _check_people_off_the_rig(sc: config.IndoorScenario, rig, where: str) -> None:
+    if sc.platform is not None:
+        x0, y0 = sc.platform.points_m[0]
+        mounts = [("the robot platform", (x0, y0), sc.platform.radius_m)]
+    else:
+        specs = (*rig.ir_sensor, *rig.camera, *rig.radar)
+        world = rig.pose.apply([s.position_m for s in specs]) if specs else []
+        mounts = [(f"sensor {s.name!r}", (float(w[0]), float(w[1])), 0.0) for s, w in zip(specs, world)]
+    for i, person in enumerate(sc.person):
+        r = person_radius_m(person)
+        name, q = start_field(person)
+        for what, m, radius in mounts:
+            gap = math.hypot(q[0] - m[0], q[1] - m[1])
+            if r + radius - gap > TOLERANCE_M:
+                raise InputError(where, f"person[{i}].trajectory.{name}",
+                                 f"person {person.id!r} starts at {list(q)} m on top of {what} at "
+                                 f"({m[0]:.3f}, {m[1]:.3f}) m (the body, radius {r} m, holds it)")
+
+
+def check_layout(sc: config.IndoorScenario, where: str, rig=None) -> None:
+    """An :class:`InputError` for the first impossible start layout of ``sc`` (see the module docstring);
+    ``rig`` (a :class:`sensors.Rig`) adds the check that nobody stands on a sensor or the platform."""
     _check_occluders(sc, where)
     for i in range(len(sc.person)):
         _check_person_in_room(sc, i, where)
     for i in range(len(sc.person)):
         _check_person_clear(sc, i, where)
+    if rig is not None:
+        _check_people_off_the_rig(sc, rig, where)

@@ -102,6 +102,8 @@ CASES = [
     ("person_outside_room", IR, _sub("start_m = [0.25, 1.2]", "start_m = [5.0, 1.2]"),
      "person[0].trajectory.start_m", "outside the room"),
     ("people_overlap", IR, lambda s: s + P2, "person[1].trajectory.start_m", "inside each other"),
+    ("person_on_a_sensor", IR, _sub("start_m = [0.25, 1.2]", "start_m = [0.3, 0.05]"),
+     "person[0].trajectory.start_m", "on top of sensor 'ir_middle'"),
     ("occluder_outside_room", IR, lambda s: s + BOX.replace("[0.25, 1.2]", "[10.0, 1.2]"),
      "occluder[0].position_m", "outside the room"),
     ("occluder_through_wall", IR, lambda s: s + BOX.replace("[0.25, 1.2]", "[2.9, 1.2]"),

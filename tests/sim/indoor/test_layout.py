@@ -38,3 +38,18 @@ def test_turned_box_and_pillar_footprints():
 def test_pillar_through_a_wall():
     with pytest.raises(InputError, match="occluder\\[0\\].position_m: occluder 'col'"):
         check_layout(_scene([dict(kind="pillar", id="col", position_m=(1.9, 2.0), radius_m=0.2)]), "t")
+
+
+def test_nobody_stands_on_the_rig():
+    from sensors.rig import Rig
+
+    rig = Rig.model_validate(dict(pose_m=(0.5, 0.0, 0.0), ir_sensor=[dict(name="ir0", position_m=(0.0, 0.1, 0.7))]))
+    check_layout(_scene(), "t", rig)
+    with pytest.raises(InputError, match="on top of sensor 'ir0' at \\(0.500, 0.100\\) m"):
+        check_layout(_scene(people=[(0.55, 0.15)]), "t", rig)
+    moving = _scene(people=[(0.0, 0.2)]).model_copy(update={"platform": None})
+    from sim.indoor.config import Platform
+
+    moving = moving.model_copy(update={"platform": Platform(points_m=[(0.0, 0.0), (0.0, 1.0)], speeds_mps=[0.5])})
+    with pytest.raises(InputError, match="on top of the robot platform"):
+        check_layout(moving, "t", rig)
