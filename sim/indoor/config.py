@@ -68,14 +68,18 @@ class ScenarioMeta(StrictModel):
     physics_hz: float = pydantic.Field(100.0, gt=0, le=1000)
 
 
-class Room(StrictModel):
-    """An axis-aligned room; walls are planes at its bounds (m)."""
+ROOM_LIMIT_M = 500.0
+"""Largest room bound (m, in absolute value): an indoor scene, not a landscape."""
 
-    x_min_m: float = -4.0
-    x_max_m: float = 4.0
-    y_min_m: float = -1.0
-    y_max_m: float = 6.0
-    height_m: float = pydantic.Field(2.6, gt=0)
+
+class Room(StrictModel):
+    """An axis-aligned room; walls are planes at its bounds (m, within +-``ROOM_LIMIT_M``; height <= 50 m)."""
+
+    x_min_m: float = pydantic.Field(-4.0, ge=-ROOM_LIMIT_M, le=ROOM_LIMIT_M)
+    x_max_m: float = pydantic.Field(4.0, ge=-ROOM_LIMIT_M, le=ROOM_LIMIT_M)
+    y_min_m: float = pydantic.Field(-1.0, ge=-ROOM_LIMIT_M, le=ROOM_LIMIT_M)
+    y_max_m: float = pydantic.Field(6.0, ge=-ROOM_LIMIT_M, le=ROOM_LIMIT_M)
+    height_m: float = pydantic.Field(2.6, gt=0, le=50)
     walls: bool = True
     wall_color: RGB = (0.85, 0.85, 0.8)
     floor_color: RGB = (0.55, 0.5, 0.45)
@@ -98,14 +102,14 @@ class Occluder(StrictModel):
     id: str | None = None
     position_m: Vec2
     size_m: Annotated[Vec3, pydantic.AfterValidator(lambda v: _positive(v, "size_m"))] = (0.5, 0.5, 1.0)
-    radius_m: float = pydantic.Field(0.2, gt=0)
+    radius_m: float = pydantic.Field(0.2, gt=0, le=50)
     yaw_deg: float = 0.0
     color: RGB = (0.4, 0.3, 0.2)
 
 
 def _positive(v, name):
-    if not all(x > 0 for x in v):
-        raise ValueError(f"every component of {name} must be > 0")
+    if not all(0 < x <= 100 for x in v):
+        raise ValueError(f"every component of {name} must be > 0 and <= 100 (m)")
     return v
 
 

@@ -11,6 +11,7 @@ the box):
   ``random_walk`` whose ``bounds_m`` leave the room;
 * a person standing inside an occluder at the start;
 * two people overlapping at the start;
+* a sensor of a static rig outside the room (field ``room``: it would look at the walls from outside);
 * a person standing on a sensor of a static rig (its mount inside the body) or on the robot platform's
   footprint at its first point (``platform.points_m[0]``, ``platform.radius_m``).
 
@@ -139,6 +140,19 @@ def _check_person_clear(sc: config.IndoorScenario, i: int, where: str) -> None:
                                            f"inside each other (their bodies need {need:.3f} m)")
 
 
+def _check_rig_in_room(sc: config.IndoorScenario, rig, where: str) -> None:
+    if sc.platform is not None:  # a moving rig's sensors are checked along its path (sim.indoor.platform)
+        return
+    specs = (*rig.ir_sensor, *rig.camera, *rig.radar)
+    if not specs:
+        return
+    world = rig.pose.apply([s.position_m for s in specs])
+    for spec, w in zip(specs, world):
+        if _outside_room([(float(w[0]), float(w[1]))], sc.room) > TOLERANCE_M:
+            raise InputError(where, "room", f"sensor {spec.name!r} of rig {rig.name!r} stands at "
+                                            f"({w[0]:.3f}, {w[1]:.3f}) m, outside the room ({_bounds_text(sc.room)})")
+
+
 def _check_people_off_the_rig(sc: config.IndoorScenario, rig, where: str) -> None:
     if sc.platform is not None:
         x0, y0 = sc.platform.points_m[0]
@@ -167,4 +181,5 @@ def check_layout(sc: config.IndoorScenario, where: str, rig=None) -> None:
     for i in range(len(sc.person)):
         _check_person_clear(sc, i, where)
     if rig is not None:
+        _check_rig_in_room(sc, rig, where)
         _check_people_off_the_rig(sc, rig, where)
