@@ -62,6 +62,7 @@ max_range_m = 4.5
 fps = 5.0
 """
 
+STRAIGHT = 'kind = "straight"\nstart_m = [0.25, 1.2]\nheading_deg = 90.0\nspeed_mps = 0.9'
 BOX = '\n[[occluder]]\nkind = "box"\nposition_m = [0.25, 1.2]\nsize_m = [0.5, 0.5, 1.0]\n'
 P2 = ('\n[[person]]\nid = "p2"\n[person.trajectory]\nkind = "straight"\nstart_m = [0.3, 1.25]\n'
       'heading_deg = 90.0\nspeed_mps = 0.5\n')
@@ -113,10 +114,11 @@ CASES = [
     ("occluder_huge", IR, lambda s: s + BOX.replace("[0.25, 1.2]", "[-2.0, 3.0]").replace("[0.5, 0.5, 1.0]",
                                                                                           "[0.5, 0.5, 1e9]"),
      "occluder[0].size_m", "<= 100"),
-    ("waypoint_outside_room", IR, _sub('kind = "straight"\nstart_m = [0.25, 1.2]\nheading_deg = 90.0\nspeed_mps = 0.9',
-                                       'kind = "waypoints"\npoints_m = [[0.25, 1.2], [9.0, 1.2]]\nspeeds_mps = [1.0]'),
+    ("waypoint_outside_room", IR, _sub(STRAIGHT, 'kind = "waypoints"\npoints_m = [[0.25, 1.2], [9.0, 1.2]]\n'
+                                                 'speeds_mps = [1.0]'),
      "person[0].trajectory.points_m[1]", "outside the room"),
-    ("hfov_tiny", CAM, _sub("hfov_deg = 60.0", "hfov_deg = 1e-9"), "rig.camera[0].hfov_deg", "greater than or equal to 1"),
+    ("hfov_tiny", CAM, _sub("hfov_deg = 60.0", "hfov_deg = 1e-9"), "rig.camera[0].hfov_deg",
+     "greater than or equal to 1"),
     ("hfov_almost_180", CAM, _sub("hfov_deg = 60.0", "hfov_deg = 179.99999"), "rig.camera[0].hfov_deg",
      "less than or equal to 150"),
     ("resolution_huge", CAM, _sub("width = 32\nheight = 24", "width = 100000\nheight = 100000"),
@@ -141,8 +143,7 @@ CASES = [
     ("rig_path_dev_zero", IR, _sub(RIG, "/dev/zero"), "scenario.rig", "not a regular file"),
     ("rig_path_directory", IR, _sub(RIG, REPO.as_posix()), "scenario.rig", "directory"),
     ("seed_negative", IR, _sub("seed = 0", "seed = -5"), "scenario.seed", "greater than or equal to 0"),
-    ("random_walk_seed_negative", IR, _sub('kind = "straight"\nstart_m = [0.25, 1.2]\nheading_deg = 90.0\nspeed_mps = 0.9',
-                                           'kind = "random_walk"\nstart_m = [0.25, 1.2]\nseed = -1'),
+    ("random_walk_seed_negative", IR, _sub(STRAIGHT, 'kind = "random_walk"\nstart_m = [0.25, 1.2]\nseed = -1'),
      "person[0].trajectory.random_walk.seed", "greater than or equal to 0"),
     ("size_above_limit", CAM, lambda s: s.replace("duration_s = 0.5", "duration_s = 3600.0").replace(
         "width = 32\nheight = 24", "width = 1920\nheight = 1080").replace("fps = 5.0", "fps = 60.0"),
