@@ -16,20 +16,22 @@ The rig travels with every dataset in its manifest.
 Physical limits (every number must also be finite; the limits are the ``Field`` bounds below):
 
 * IR model: ``min_range_m`` in [0.3, 10] m (Eq. (1) has its pole at 0.244 m), ``max_range_m`` in
-  (``min_range_m``, 20] m, ``max_ray_length_m`` in (0, 100] m, ``sample_rate_hz`` in (0, 1000] Hz,
+  (``min_range_m``, 20] m, ``max_ray_length_m`` in (0, 100] m, ``sample_rate_hz`` in [0.1, 1000] Hz,
   ``voltage_noise_v`` in [0, 1] V, ``adc_vref_v`` in (0, 50] V and at least the sensor's highest output
   voltage (``V(min_range_m)`` of Eq. (1), and ``no_return_voltage_v``), else every reading clips.
 * Camera: ``width``/``height`` 1..:data:`MAX_IMAGE_SIDE_PX` px and at most :data:`MAX_IMAGE_PIXELS`
   pixels, horizontal and vertical field of view (given or implied by the aspect ratio) in
   [:data:`MIN_FOV_DEG`, :data:`MAX_FOV_DEG`] deg (a pinhole image is meaningless beyond), ``min_range_m``
-  < ``max_range_m`` <= 1000 m.
+  < ``max_range_m`` <= 1000 m, ``pitch_deg`` in [-90, 90].
+* Every angle (``yaw_deg``, and a scenario's headings and turns) lies in [-720, 720] deg; booleans are never
+  accepted where a number is expected.
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import pydantic
 
@@ -39,6 +41,7 @@ from sensors.sharp import V0, range_to_voltage_v
 from sensors.validation import StrictModel, finite_tree, read_toml, validate
 
 Vec3 = tuple[float, float, float]
+Angle = Annotated[float, pydantic.Field(ge=-720, le=720, description="deg")]
 
 MAX_IMAGE_SIDE_PX = 4096
 """Largest camera image width or height (px)."""
@@ -63,7 +66,7 @@ class IRSensorModel(StrictModel):
     adc_bits: int = pydantic.Field(10, ge=1, le=24)
     adc_vref_v: float = pydantic.Field(5.0, gt=0, le=50)
     spurious_probability: float = pydantic.Field(0.01, ge=0, le=1)
-    sample_rate_hz: float = pydantic.Field(10.0, gt=0, le=1000)
+    sample_rate_hz: float = pydantic.Field(10.0, ge=0.1, le=1000)
     no_return_voltage_v: float = pydantic.Field(1.25, ge=0, le=50)
 
     @pydantic.model_validator(mode="after")
@@ -87,7 +90,7 @@ class IRSensorSpec(StrictModel):
 
     name: str = pydantic.Field(min_length=1)
     position_m: Vec3
-    yaw_deg: float = 0.0
+    yaw_deg: Angle = 0.0
 
     @property
     def yaw_rad(self) -> float:
@@ -114,8 +117,8 @@ class CameraSpec(StrictModel):
     name: str = pydantic.Field(min_length=1)
     kind: str = pydantic.Field("rgb", pattern="^(rgb|rgbd)$")
     position_m: Vec3
-    yaw_deg: float = 0.0
-    pitch_deg: float = 0.0
+    yaw_deg: Angle = 0.0
+    pitch_deg: float = pydantic.Field(0.0, ge=-90, le=90)
     width: int = pydantic.Field(640, ge=1, le=MAX_IMAGE_SIDE_PX)
     height: int = pydantic.Field(480, ge=1, le=MAX_IMAGE_SIDE_PX)
     hfov_deg: float = pydantic.Field(70.0, ge=MIN_FOV_DEG, le=MAX_FOV_DEG)
@@ -169,7 +172,7 @@ class RadarSpec(StrictModel):
 
     name: str = pydantic.Field(min_length=1)
     position_m: Vec3
-    yaw_deg: float = 0.0
+    yaw_deg: Angle = 0.0
     params: dict[str, Any] = {}
 
     @pydantic.field_validator("params")
@@ -186,7 +189,7 @@ class Rig(StrictModel):
 
     name: str = "rig"
     pose_m: Vec3 = (0.0, 0.0, 0.0)
-    yaw_deg: float = 0.0
+    yaw_deg: Angle = 0.0
     ir_model: IRSensorModel = IRSensorModel()
     ir_sensor: tuple[IRSensorSpec, ...] = ()
     camera: tuple[CameraSpec, ...] = ()

@@ -32,6 +32,24 @@ class StrictModel(pydantic.BaseModel):
 
     model_config = pydantic.ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
 
+    @pydantic.model_validator(mode="before")
+    @classmethod
+    def _no_bool_for_numbers(cls, data):
+        # pydantic's lax mode reads true as 1 and false as 0; a number field must never take a boolean
+        if isinstance(data, dict):
+            for name, value in data.items():
+                field = cls.model_fields.get(name)
+                ann = str(field.annotation) if field is not None else "bool"
+                if "bool" not in ann and "Any" not in ann and _has_bool(value):
+                    raise ValueError(f"{name}: expected a number, not a boolean, got {value!r}")
+        return data
+
+
+def _has_bool(value) -> bool:
+    if isinstance(value, bool):
+        return True
+    return isinstance(value, (list, tuple)) and any(_has_bool(v) for v in value)
+
 
 MAX_INPUT_BYTES = 16 * 1024 * 1024
 """Largest scenario, rig or model file read (bytes): far above any real one (the shipped ones are < 10 kB),

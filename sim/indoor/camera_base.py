@@ -77,8 +77,8 @@ a sliver seen through a gap between an occluder's legs is not a trackable target
 a human annotator (e.g. of the Princeton benchmark) would mark the frame occluded."""
 PARTIAL_OCCLUSION_BELOW = 0.95
 """Visible fraction under which a body counts as partially occluded."""
-MAX_FPS = 240.0
-"""Highest camera frame rate (Hz, ``params.fps``)."""
+MIN_FPS, MAX_FPS = 0.1, 240.0
+"""Range of a camera's frame rate (Hz, ``params.fps``)."""
 MIN_NEAR_M, MAX_FAR_M = 0.01, 1000.0
 """Closest near and farthest far clip plane (m, ``params.near_m`` / ``params.far_m``): a near plane at 0 leaves
 no depth resolution (every depth reads 0)."""
@@ -169,8 +169,9 @@ class RenderedCamera:
                              f"rendered range [near_m, far_m] = [{self.near}, {self.far}] m: every depth pixel "
                              f"would be invalid")
         fps = self._number("fps")
-        if not (0 < fps <= MAX_FPS):
-            raise InputError(f"camera {spec.name!r}", "params.fps", f"expected 0 < fps <= {MAX_FPS} (Hz), got {fps}")
+        if not (MIN_FPS <= fps <= MAX_FPS):
+            raise InputError(f"camera {spec.name!r}", "params.fps",
+                             f"expected {MIN_FPS} <= fps <= {MAX_FPS} (Hz), got {fps}")
         self.period_s = 1.0 / fps
         self.lighting = LightingSchedule.from_params(self.params["lighting"], where=f"camera {spec.name!r}")
         self._proj = _gl(projection_matrix(self.intrinsics, self.near, self.far))

@@ -50,6 +50,7 @@ Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
 RGB = Annotated[tuple[float, float, float], pydantic.AfterValidator(lambda c: _check_rgb(c))]
 Speed = Annotated[float, pydantic.Field(ge=0, le=10, description="m/s")]
+Angle = Annotated[float, pydantic.Field(ge=-720, le=720, description="deg")]
 
 
 def _check_rgb(c):
@@ -103,7 +104,7 @@ class Occluder(StrictModel):
     position_m: Vec2
     size_m: Annotated[Vec3, pydantic.AfterValidator(lambda v: _positive(v, "size_m"))] = (0.5, 0.5, 1.0)
     radius_m: float = pydantic.Field(0.2, gt=0, le=50)
-    yaw_deg: float = 0.0
+    yaw_deg: Angle = 0.0
     color: RGB = (0.4, 0.3, 0.2)
 
 
@@ -120,7 +121,7 @@ class _TrajBase(StrictModel):
 class Stationary(_TrajBase):
     kind: Literal["stationary"]
     position_m: Vec2
-    heading_deg: float = -90.0
+    heading_deg: Angle = -90.0
 
 
 class Straight(_TrajBase):
@@ -128,7 +129,7 @@ class Straight(_TrajBase):
 
     kind: Literal["straight"]
     start_m: Vec2
-    heading_deg: float
+    heading_deg: Angle
     speed_mps: Speed
     distance_m: float | None = pydantic.Field(None, gt=0)
 
@@ -157,7 +158,7 @@ class ZigZag(_TrajBase):
 
     kind: Literal["zigzag"]
     start_m: Vec2
-    heading_deg: float
+    heading_deg: Angle
     speed_mps: Speed
     amplitude_m: float = pydantic.Field(0.5, gt=0)
     wavelength_m: float = pydantic.Field(2.0, gt=0)
@@ -168,7 +169,7 @@ class StopAndGo(_TrajBase):
 
     kind: Literal["stop_and_go"]
     start_m: Vec2
-    heading_deg: float
+    heading_deg: Angle
     speed_mps: Speed
     walk_s: float = pydantic.Field(1.5, gt=0)
     stop_s: float = pydantic.Field(1.0, gt=0)
@@ -182,7 +183,7 @@ class RandomWalk(_TrajBase):
 
     kind: Literal["random_walk"]
     start_m: Vec2
-    heading_deg: float = 90.0
+    heading_deg: Angle = 90.0
     speed_mps: tuple[Speed, Speed] = (0.4, 1.2)
     leg_s: tuple[float, float] = (0.6, 2.0)
     max_turn_deg: float = pydantic.Field(135.0, gt=0, le=180)
@@ -211,10 +212,10 @@ class SuddenTurn(_TrajBase):
 
     kind: Literal["sudden_turn"]
     start_m: Vec2
-    heading_deg: float
+    heading_deg: Angle
     speed_mps: Speed
     turn_after_s: float = pydantic.Field(2.0, gt=0)
-    turn_deg: float = 90.0
+    turn_deg: Angle = 90.0
 
 
 Trajectory = Annotated[
