@@ -35,7 +35,6 @@ carry the identity pose (camera = rig).
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from pathlib import Path

@@ -193,7 +193,7 @@ def test_negative_seed_flag_is_a_usage_error(tmp_path, capsys):
     path = tmp_path / "scenario.toml"
     path.write_text(IR)
     status, _, err = run_cli(["generate", path, "--out", tmp_path / "ds", "--seed", "-1"], capsys)
-    assert status == 2 and "--seed: expected an integer >= 0, got -1" in err
+    assert status == 2 and "--seed: expected a whole number >= 0, got '-1'" in err
     assert not (tmp_path / "ds").exists()
 
 
