@@ -50,6 +50,7 @@ Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
 RGB = Annotated[tuple[float, float, float], pydantic.AfterValidator(lambda c: _check_rgb(c))]
 Speed = Annotated[float, pydantic.Field(ge=0, le=10, description="m/s")]
+Angle = Annotated[float, pydantic.Field(ge=-720, le=720, description="deg")]
 
 
 def _check_rgb(c):
@@ -62,20 +63,24 @@ class ScenarioMeta(StrictModel):
     name: str = pydantic.Field(min_length=1)
     description: str = ""
     duration_s: float = pydantic.Field(10.0, gt=0, le=3600)
-    seed: int = 0
+    seed: int = pydantic.Field(0, ge=0)
     label: str | None = None           # the motion class, for labelled scenarios
     rig: str | None = None             # path to a rig TOML, relative to the scenario file
     physics_hz: float = pydantic.Field(100.0, gt=0, le=1000)
 
 
-class Room(StrictModel):
-    """An axis-aligned room; walls are planes at its bounds (m)."""
+ROOM_LIMIT_M = 500.0
+"""Largest room bound (m, in absolute value): an indoor scene, not a landscape."""
 
-    x_min_m: float = -4.0
-    x_max_m: float = 4.0
-    y_min_m: float = -1.0
-    y_max_m: float = 6.0
-    height_m: float = pydantic.Field(2.6, gt=0)
+
+class Room(StrictModel):
+    """An axis-aligned room; walls are planes at its bounds (m, within +-``ROOM_LIMIT_M``; height <= 50 m)."""
+
+    x_min_m: float = pydantic.Field(-4.0, ge=-ROOM_LIMIT_M, le=ROOM_LIMIT_M)
+    x_max_m: float = pydantic.Field(4.0, ge=-ROOM_LIMIT_M, le=ROOM_LIMIT_M)
+    y_min_m: float = pydantic.Field(-1.0, ge=-ROOM_LIMIT_M, le=ROOM_LIMIT_M)
+    y_max_m: float = pydantic.Field(6.0, ge=-ROOM_LIMIT_M, le=ROOM_LIMIT_M)
+    height_m: float = pydantic.Field(2.6, gt=0, le=50)
     walls: bool = True
     wall_color: RGB = (0.85, 0.85, 0.8)
     floor_color: RGB = (0.55, 0.5, 0.45)
@@ -98,14 +103,14 @@ class Occluder(StrictModel):
     id: str | None = None
     position_m: Vec2
     size_m: Annotated[Vec3, pydantic.AfterValidator(lambda v: _positive(v, "size_m"))] = (0.5, 0.5, 1.0)
-    radius_m: float = pydantic.Field(0.2, gt=0)
-    yaw_deg: float = 0.0
+    radius_m: float = pydantic.Field(0.2, gt=0, le=50)
+    yaw_deg: Angle = 0.0
     color: RGB = (0.4, 0.3, 0.2)
 
 
 def _positive(v, name):
-    if not all(x > 0 for x in v):
-        raise ValueError(f"every component of {name} must be > 0")
+    if not all(0 < x <= 100 for x in v):
+        raise ValueError(f"every component of {name} must be > 0 and <= 100 (m)")
     return v
 
 
@@ -116,7 +121,7 @@ class _TrajBase(StrictModel):
 class Stationary(_TrajBase):
     kind: Literal["stationary"]
     position_m: Vec2
-    heading_deg: float = -90.0
+    heading_deg: Angle = -90.0
 
 
 class Straight(_TrajBase):
@@ -124,7 +129,7 @@ class Straight(_TrajBase):
 
     kind: Literal["straight"]
     start_m: Vec2
-    heading_deg: float
+    heading_deg: Angle
     speed_mps: Speed
     distance_m: float | None = pydantic.Field(None, gt=0)
 
@@ -153,7 +158,7 @@ class ZigZag(_TrajBase):
 
     kind: Literal["zigzag"]
     start_m: Vec2
-    heading_deg: float
+    heading_deg: Angle
     speed_mps: Speed
     amplitude_m: float = pydantic.Field(0.5, gt=0)
     wavelength_m: float = pydantic.Field(2.0, gt=0)
@@ -164,7 +169,7 @@ class StopAndGo(_TrajBase):
 
     kind: Literal["stop_and_go"]
     start_m: Vec2
-    heading_deg: float
+    heading_deg: Angle
     speed_mps: Speed
     walk_s: float = pydantic.Field(1.5, gt=0)
     stop_s: float = pydantic.Field(1.0, gt=0)
@@ -178,13 +183,13 @@ class RandomWalk(_TrajBase):
 
     kind: Literal["random_walk"]
     start_m: Vec2
-    heading_deg: float = 90.0
+    heading_deg: Angle = 90.0
     speed_mps: tuple[Speed, Speed] = (0.4, 1.2)
     leg_s: tuple[float, float] = (0.6, 2.0)
     max_turn_deg: float = pydantic.Field(135.0, gt=0, le=180)
     bounds_m: tuple[Vec2, Vec2] | None = None
     duration_s: float = pydantic.Field(60.0, gt=0, le=3600)
-    seed: int = 0
+    seed: int = pydantic.Field(0, ge=0)
 
     @pydantic.model_validator(mode="after")
     def _ranges(self):
@@ -207,10 +212,10 @@ class SuddenTurn(_TrajBase):
 
     kind: Literal["sudden_turn"]
     start_m: Vec2
-    heading_deg: float
+    heading_deg: Angle
     speed_mps: Speed
     turn_after_s: float = pydantic.Field(2.0, gt=0)
-    turn_deg: float = 90.0
+    turn_deg: Angle = 90.0
 
 
 Trajectory = Annotated[
