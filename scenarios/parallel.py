@@ -12,8 +12,8 @@ function, so there is one policy for worker processes:
   at the moment of the fork. depthfusion starts no thread before a pool
   (tqdm's monitor thread is switched off below; numpy's BLAS threads are
   fork-aware); when the calling process does run other threads -- a Dask
-  client, an application that embeds depthfusion -- the pool starts with
-  ``forkserver`` instead, whose workers fork from a clean single-threaded
+  client, an application that embeds depthfusion, OpenCV's native pool --
+  the pool starts with ``forkserver`` instead, whose workers fork from a clean single-threaded
   server. Either way the function and its arguments must be picklable
   (module-level functions).
 * **Determinism**: every task must draw its randomness from its own
@@ -67,12 +67,19 @@ def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
+def _fork_unsafe() -> bool:
+    """Whether a fork now could copy a lock another thread holds: other Python threads run, or OpenCV is
+    loaded -- its native thread pool (started by its first parallel call, invisible to ``threading``) is
+    not fork-safe, and a forked worker that calls OpenCV then waits forever on the pool's copied lock."""
+    return threading.active_count() > 1 or "cv2" in sys.modules
+
+
 def mp_context():
     """The multiprocessing context of the next pool (see the module docstring)."""
     methods = mp.get_all_start_methods()
     if "fork" not in methods:  # pragma: no cover - Windows
         return mp.get_context("spawn")
-    if threading.active_count() > 1 and "forkserver" in methods:
+    if _fork_unsafe() and "forkserver" in methods:
         ctx = mp.get_context("forkserver")
         ctx.set_forkserver_preload(list(PRELOAD))
         return ctx

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import types
 
 import pytest
 
@@ -55,8 +56,14 @@ def test_weights_must_match_the_items():
 def test_one_policy_fork_unless_other_threads_run(monkeypatch):
     import scenarios.parallel as par
 
+    import sys
+
     monkeypatch.setattr(par.threading, "active_count", lambda: 1)
+    monkeypatch.delitem(sys.modules, "cv2", raising=False)
     assert mp_context().get_start_method() == "fork"
+    monkeypatch.setitem(sys.modules, "cv2", types.ModuleType("cv2"))    # OpenCV's pool is not fork-safe
+    assert mp_context().get_start_method() == "forkserver"
+    monkeypatch.delitem(sys.modules, "cv2")
     monkeypatch.setattr(par.threading, "active_count", lambda: 3)
     assert mp_context().get_start_method() == "forkserver"
     assert [r[0] for r in parallel_map(_square_and_pid, [(2,), (3,)], workers=2)] == [4, 9]

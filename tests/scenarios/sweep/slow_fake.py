@@ -41,8 +41,14 @@ def main(argv: list[str]) -> int:
     import scenarios.experiments as registry
     from scenarios import cli
 
+    import multiprocessing
+
+    import scenarios.parallel
+
     real = registry.experiments
     registry.experiments = lambda: {**real(), "slow": SLOW}
+    # the fake experiment exists only in this process, so its workers must fork from it
+    scenarios.parallel.mp_context = lambda: multiprocessing.get_context("fork")
     sweep_file, out, pids = argv
     os.environ["SLOW_FAKE_PIDS"] = pids
     return cli.main(["sweep", sweep_file, "--out", out, "--workers", "2", "--quiet"])
