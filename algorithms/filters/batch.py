@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from algorithms.filters.base import Likelihood, MotionModel
+from algorithms.filters.particle_filter import _read_only
 from algorithms.filters.resampling import RESAMPLERS
 
 
@@ -222,10 +223,3 @@ def _residual(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     out[~deterministic] = drawn[cols < (n - kept)[:, None]]
     return out
 
-
-def _read_only(a: np.ndarray | None) -> np.ndarray | None:
-    if a is None:
-        return None
-    v = a.view()
-    v.flags.writeable = False
-    return v

@@ -57,3 +57,20 @@ def load_scenario(path: str | Path) -> LoadedScenario:
     check_layout(scenario, str(path), rig)
     check_platform(scenario, rig, str(path))
     return LoadedScenario(path, path.read_text(encoding="utf-8"), scenario, rig)
+
+
+def cached_dataset_matches(ds_dir: Path, text: str, seed: int, stream: str) -> bool:
+    """Whether the dataset in ``ds_dir`` was rendered from scenario text ``text`` at ``seed`` by this
+    simulator and has a ``stream`` stream (``"rgbd"``, ``"camera"``): the experiments' dataset caches."""
+    import json
+
+    try:
+        m = json.loads((Path(ds_dir) / "manifest.json").read_text())
+    except (OSError, ValueError):
+        return False
+    if not isinstance(m, dict):
+        return False
+    from sim import source_fingerprint
+
+    return (m.get("scenario_text") == text and m.get("seed") == seed and bool(m.get("streams", {}).get(stream))
+            and m.get("generator", {}).get("sim_source_sha256") == source_fingerprint())

@@ -9,7 +9,6 @@ used to start them (the "user input" of the dissertation: an initial box and poi
 from __future__ import annotations
 
 import bisect
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,14 +32,10 @@ def scenario_paths(wanted=None) -> list[Path]:
 
 
 def _manifest_matches(ds_dir: Path, text: str, seed: int) -> bool:
-    try:
-        m = json.loads((ds_dir / "manifest.json").read_text())
-    except (OSError, json.JSONDecodeError):
-        return False
-    from sim import source_fingerprint
+    """Whether the cached dataset in ``ds_dir`` is this scenario text's at ``seed``, by this simulator."""
+    from scenarios.datasets.loader import cached_dataset_matches
 
-    return (m.get("scenario_text") == text and m.get("seed") == seed and bool(m.get("streams", {}).get("camera"))
-            and m.get("generator", {}).get("sim_source_sha256") == source_fingerprint())
+    return cached_dataset_matches(ds_dir, text, seed, "camera")
 
 
 def dataset_for(path: Path, seed: int, root: Path = DEFAULT_ROOT, workers: int = 2, progress: bool = False) -> Path:
