@@ -8,6 +8,10 @@
 * :func:`bootstrap_mean` -- the percentile bootstrap interval of a mean over
   independent units (scenes, walks, seeds), for figures that are not counts
   (a mean success, an error in metres);
+* :func:`cluster_bootstrap_ratio` -- the same for a pooled rate ``sum(k) / sum(n)``
+  whose trials come in correlated clusters (the peaks of one walk, the decisions
+  of one scene): whole clusters are resampled, so the interval is not made
+  falsely narrow by counting correlated trials as independent;
 * :func:`spread` -- mean, standard deviation, median, 10th percentile, minimum
   and maximum of per-seed (or per-scene) values, for reporting a figure over
   several seeds;
@@ -76,6 +80,29 @@ def bootstrap_mean(values: Sequence[float], level: float = LEVEL, *, resamples: 
     means = v[rng.integers(0, v.size, size=(resamples, v.size))].mean(axis=1)
     alpha = (1.0 - level) / 2.0
     low, high = np.quantile(means, [alpha, 1.0 - alpha])
+    return (float(low), float(high))
+
+
+def cluster_bootstrap_ratio(numerators: Sequence[float], denominators: Sequence[float], level: float = LEVEL, *,
+                            resamples: int = BOOTSTRAP_RESAMPLES, seed: int = 0) -> tuple[float, float]:
+    """Percentile bootstrap interval ``(low, high)`` of ``sum(numerators) / sum(denominators)``, resampling
+    clusters (index ``i`` = one cluster with ``numerators[i]`` successes of ``denominators[i]`` trials).
+
+    Resamples whose denominator sums to 0 are dropped; ``(nan, nan)`` if no cluster has a trial.
+    """
+    k = np.asarray(numerators, dtype=float)
+    n = np.asarray(denominators, dtype=float)
+    if k.shape != n.shape:
+        raise ValueError(f"numerators and denominators differ in length ({k.size} vs {n.size})")
+    if k.size == 0 or n.sum() <= 0:
+        return (math.nan, math.nan)
+    _z(level)
+    idx = np.random.default_rng(seed).integers(0, k.size, size=(resamples, k.size))
+    num, den = k[idx].sum(axis=1), n[idx].sum(axis=1)
+    ok = den > 0
+    ratio = num[ok] / den[ok]
+    alpha = (1.0 - level) / 2.0
+    low, high = np.quantile(ratio, [alpha, 1.0 - alpha])
     return (float(low), float(high))
 
 

@@ -23,6 +23,8 @@ class Config(ExperimentConfig):
     """Options of ``depthfusion experiment ir-peaks``."""
 
     runs: int = pydantic.Field(120, ge=2, description="simulated walks (half train, half test)")
+    seeds: int = pydantic.Field(5, ge=1, description=(
+        "seeds run (seed, seed+1, ...): the first gives the headline and Fig. 10, all give the spread"))
     max_cv_fpr: float = pydantic.Field(PeakPipeline.max_cv_fpr, ge=0.0, le=1.0, description=(
         "operating point: the highest cross-validated false-positive rate allowed on the training half"))
     source: WalkSource = pydantic.Field(

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from algorithms.metrics.intervals import fmt_interval
 from scenarios.experiments.ir_peaks.config import TARGETS
 
 
@@ -69,6 +70,19 @@ def _selection_text(sel: dict) -> str:
             f"{100 * sel['cv_tpr']:.1f} % / {100 * sel['cv_fpr']:.1f} %.")
 
 
+def _seeds_text(result: dict) -> str:
+    """Over all seeds run: the rates' spread and how many seeds meet the target."""
+    o = result["over_seeds"]
+    if o["tpr"]["n"] < 2:
+        return ""
+    seeds = [p["seed"] for p in o["per_seed"]]
+    return (f"Over seeds {seeds[0]}-{seeds[-1]} ({len(seeds)} independent sets of walks, each with its own "
+            f"training): TPR mean {100 * o['tpr']['mean']:.1f} % (min {100 * o['tpr']['min']:.1f}, max "
+            f"{100 * o['tpr']['max']:.1f}), FPR mean {100 * o['fpr']['mean']:.1f} % (min "
+            f"{100 * o['fpr']['min']:.1f}, max {100 * o['fpr']['max']:.1f}); the target is met at "
+            f"{o['met']} of {len(seeds)} seeds.")
+
+
 def report(result: dict, outdir) -> str:
     """Write the Fig. 10 plot into ``outdir``; return the Markdown section."""
     outdir = Path(outdir)
@@ -79,6 +93,7 @@ def report(result: dict, outdir) -> str:
     met = result["targets"]["met"]
     sel = result["selection"]
     fp = result["feature_params"]
+    iv = result["intervals"]
     lines = [
         "## ir-peaks",
         "",
@@ -86,16 +101,25 @@ def report(result: dict, outdir) -> str:
         "",
         "| | dissertation (Table 4) | testbed |",
         "| --- | --- | --- |",
-        f"| true-positive rate | 92 % | {100 * result['tpr']:.1f} % |",
-        f"| false-positive rate | 15 % | {100 * result['fpr']:.1f} % |",
+        f"| true-positive rate [95 % interval, bootstrap over test walks] | 92 % | "
+        f"{fmt_interval(result['tpr'], iv['tpr_walk_bootstrap'] or (None, None))} |",
+        f"| false-positive rate [95 % interval, bootstrap over test walks] | 15 % | "
+        f"{fmt_interval(result['fpr'], iv['fpr_walk_bootstrap'] or (None, None))} |",
         f"| peaks (all runs / tested) | not stated | {result['n_peaks']} / {result['n_test_peaks']} |",
         "",
         f"Test-half confusion matrix `[[TN, FP], [FN, TP]]` = `{c}`; {result['n_runs']} simulated walks "
         f"({result['source']}, seed {result['seed']}), SVM trained on the first {result['n_train_runs']}. "
         + _selection_text(sel) + " "
         f"Target TPR >= {100 * TARGETS['tpr_min']:.0f} % with FPR <= {100 * TARGETS['fpr_max']:.0f} % "
-        f"at seed {result['seed']}: "
-        + ("**met**." if met else "**not met**."),
+        f"at seed {result['seed']}, by the section 2.4 SVM as trained here: "
+        + ("**met**." if met else "**not met**.") + " " + _seeds_text(result),
+        "",
+        "Where truth enters: the peaks' labels come from the simulator's ground truth -- for training the SVM "
+        "and for scoring it; the classifier itself sees only the range readings at test time. Intervals: "
+        "Wilson over peaks would be "
+        f"{fmt_interval(result['tpr'], iv['tpr_wilson'] or (None, None))} (TPR) and "
+        f"{fmt_interval(result['fpr'], iv['fpr_wilson'] or (None, None))} (FPR), narrower than the table's, but "
+        "the peaks of one walk are correlated, so the table resamples whole walks.",
         "",
         "Features: the text's four (count, range standard deviation, mean spacing, line-fit squared error) over "
         "the neighbouring sensors' peaks, with the neighbourhood refined as documented in "

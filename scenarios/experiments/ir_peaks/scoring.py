@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from algorithms.detection.ir_peaks import FEATURE_NAMES, PeakExtractor, rates, select_and_fit
+from algorithms.metrics.intervals import cluster_bootstrap_ratio, spread, wilson
 from scenarios import load_rig
 from scenarios.experiments.ir_peaks.config import FIG10_SENSORS, FIG10_WALK, PAPER, TARGETS, Config
 from sim.indoor import walks
@@ -67,12 +68,31 @@ def _fig10(classifier, rig, extractor, seed: int, source: str) -> dict:
     return d
 
 
-def evaluate(config: Config, progress: bool = False) -> dict:
-    """Simulate, extract, label, choose and fit on the first half of the walks, score the second half."""
+def _walk_counts(labels, pred) -> list[int]:
+    """``[tp, fn, fp, tn]`` of one walk's peaks."""
+    lab, pr = np.asarray(labels, dtype=int), np.asarray(pred, dtype=int)
+    return [int(((pr == 1) & (lab == 1)).sum()), int(((pr == 0) & (lab == 1)).sum()),
+            int(((pr == 1) & (lab == 0)).sum()), int(((pr == 0) & (lab == 0)).sum())]
+
+
+def rate_intervals(walk_counts) -> dict:
+    """95 % intervals of the pooled TPR and FPR of per-walk ``[tp, fn, fp, tn]`` counts: Wilson over peaks
+    (``tpr_wilson``, ``fpr_wilson``) and a bootstrap over walks (``tpr_walk_bootstrap``, ``fpr_walk_bootstrap``),
+    the honest one because the peaks of one walk are not independent."""
+    c = np.asarray(walk_counts, dtype=int).reshape(-1, 4)
+    tp, fn, fp, tn = c.sum(axis=0)
+    return {"tpr_wilson": list(wilson(tp, tp + fn)) if tp + fn else None,
+            "fpr_wilson": list(wilson(fp, fp + tn)) if fp + tn else None,
+            "tpr_walk_bootstrap": list(cluster_bootstrap_ratio(c[:, 0], c[:, 0] + c[:, 1])) if tp + fn else None,
+            "fpr_walk_bootstrap": list(cluster_bootstrap_ratio(c[:, 2], c[:, 2] + c[:, 3])) if fp + tn else None}
+
+
+def _evaluate_seed(config: Config, seed: int, progress: bool):
+    """One seed's walks: chosen and fitted on the first half, scored on the second."""
     pipeline = config.pipeline()
     rig = load_rig("sec2_4")
     lat = walks.lateral_positions(rig)
-    runs = walks.simulate_walk_set(config.runs, rig, config.seed, config.source, progress)
+    runs = walks.simulate_walk_set(config.runs, rig, seed, config.source, progress)
     extractor = pipeline.make_extractor()
     pl = peaks_and_labels(runs, lat, extractor)
     n_train = max(1, config.runs // 2)
@@ -81,17 +101,39 @@ def evaluate(config: Config, progress: bool = False) -> dict:
     y_test = np.concatenate([lab for _, lab in pl[n_train:]]) if len(pl) > n_train else np.zeros(0, int)
     y_pred = np.concatenate(test_pred) if test_pred else np.zeros(0, int)
     r = rates(y_test, y_pred)
-    fp_near = sum(false_positives_near_body(pk, lab, pred, run, lat)
-                  for (pk, lab), pred, run in zip(pl[n_train:], test_pred, runs[n_train:]))
+    counts = [_walk_counts(lab, pred) for (_, lab), pred in zip(pl[n_train:], test_pred)]
     defined = not (math.isnan(r["tpr"]) or math.isnan(r["fpr"]))
     met = bool(r["tpr"] >= TARGETS["tpr_min"] and r["fpr"] <= TARGETS["fpr_max"]) if defined else False
+    core = {"tpr": r["tpr"], "fpr": r["fpr"], "confusion": r["confusion"],
+            "met": met, "walk_counts": counts, **rate_intervals(counts)}
+    return core, (rig, lat, runs, extractor, pl, n_train, clf, fp, selection, test_pred, y_test, pipeline)
+
+
+def evaluate(config: Config, progress: bool = False) -> dict:
+    """Simulate, extract, label, choose and fit on the first half of the walks, score the second; the same
+    for ``config.seeds - 1`` further seeds (``seed + 1`` ...) for the spread over seeds."""
+    core, (rig, lat, runs, extractor, pl, n_train, clf, fp, selection, test_pred, y_test, pipeline) = \
+        _evaluate_seed(config, config.seed, progress)
+    fp_near = sum(false_positives_near_body(pk, lab, pred, run, lat)
+                  for (pk, lab), pred, run in zip(pl[n_train:], test_pred, runs[n_train:]))
+    per_seed = [{"seed": config.seed, "tpr": core["tpr"], "fpr": core["fpr"], "met": core["met"]}]
+    for extra in range(1, config.seeds):
+        other, _ = _evaluate_seed(config, config.seed + extra, progress)
+        per_seed.append({"seed": config.seed + extra, "tpr": other["tpr"], "fpr": other["fpr"],
+                         "met": other["met"]})
+    over_seeds = {"per_seed": per_seed, "tpr": spread([p["tpr"] for p in per_seed]),
+                  "fpr": spread([p["fpr"] for p in per_seed]),
+                  "met": int(sum(p["met"] for p in per_seed))}
     return {
-        "tpr": r["tpr"], "fpr": r["fpr"], "confusion": r["confusion"], "n_peaks": int(sum(len(pk) for pk, _ in pl)),
+        "tpr": core["tpr"], "fpr": core["fpr"], "confusion": core["confusion"],
+        "intervals": {k: core[k] for k in ("tpr_wilson", "fpr_wilson", "tpr_walk_bootstrap", "fpr_walk_bootstrap")},
+        "walk_counts": core["walk_counts"], "over_seeds": over_seeds,
+        "n_peaks": int(sum(len(pk) for pk, _ in pl)),
         "seed": config.seed, "fp_near_body": int(fp_near), "feature_params": fp,
         "n_true_peaks": int(sum(int(lab.sum()) for _, lab in pl)), "n_test_peaks": int(len(y_test)),
         "n_runs": config.runs, "n_train_runs": n_train, "source": runs[0].source if runs else "none",
         "extractor": dict(pipeline.extractor), "features": list(FEATURE_NAMES),
         "label_tolerance_s": walks.LABEL_TOLERANCE_S, "selection": selection, "paper": PAPER,
-        "targets": {**TARGETS, "met": met},
+        "targets": {**TARGETS, "met": core["met"]},
         "fig10": _fig10(clf, rig, extractor, config.seed, config.source),
     }

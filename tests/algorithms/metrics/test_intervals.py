@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from algorithms.metrics.intervals import bootstrap_mean, fmt_interval, spread, wilson
+from algorithms.metrics.intervals import bootstrap_mean, cluster_bootstrap_ratio, fmt_interval, spread, wilson
 
 
 def test_wilson_matches_the_textbook_value():
@@ -49,3 +49,16 @@ def test_spread_and_format():
     assert fmt_interval(0.964, (0.919, 0.985)) == "96.4 % [91.9, 98.5]"
     assert fmt_interval(0.141, (0.12, 0.166), percent=False, digits=3) == "0.141 [0.120, 0.166]"
     assert fmt_interval(float("nan"), (0, 1)) == "n/a"
+
+
+def test_cluster_bootstrap_is_wider_than_wilson_when_clusters_are_correlated():
+    # 20 clusters of 50 trials each, every cluster all-success or all-failure: 20 effective trials, not 1000.
+    k = np.array([50] * 14 + [0] * 6)
+    n = np.full(20, 50)
+    lo_c, hi_c = cluster_bootstrap_ratio(k, n)
+    lo_w, hi_w = wilson(int(k.sum()), int(n.sum()))
+    assert lo_c < 0.7 < hi_c
+    assert (hi_c - lo_c) > 3 * (hi_w - lo_w)
+    assert all(math.isnan(x) for x in cluster_bootstrap_ratio([0, 0], [0, 0]))
+    with pytest.raises(ValueError):
+        cluster_bootstrap_ratio([1], [1, 2])
