@@ -52,6 +52,10 @@ TARGET_SHARE_BETTER = 0.9
 """Target: the fused error is below both single-sensor trackers' on at least this share of the sequences."""
 TARGET_RATIO_CAMERA = 0.6
 """Target: the fused error is on average at most this times the camera-only error."""
+SEED_TRACKERS = ("fused", "camera_only")
+"""The trackers rerun at the extra tracker seeds (their comparison is the headline; each rerun costs ~3 s
+per sequence)."""
+
 PAPER = {
     "fused_beats_both": "Fig. 17: the combined tracker performs better overall than either tracker alone",
     "occlusion_recovery": "Fig. 16(b): the IR-camera tracker recovers the person immediately after the "
@@ -72,8 +76,11 @@ class Config(ExperimentConfig):
     tune: bool = pydantic.Field(True, description=(
         "choose the trackers' settings (TUNING_STAGES) on tuning-seed renderings of the tuning scenarios "
         "(off: the trackers' defaults)"))
+    tracker_seeds: int = pydantic.Field(5, ge=1, description=(
+        "tracker seeds (seed, seed+1, ...) for the spread of the fused and camera-only trackers over their "
+        "random draws; the first seed gives the per-sequence tables"))
     datasets: Path = pydantic.Field(DEFAULT_ROOT, description="where rendered datasets are cached")
-    workers: int = pydantic.Field(2, ge=1, description="render processes for datasets not cached yet")
+    workers: int = pydantic.Field(2, ge=1, description="render (and extra-seed tracking) processes")
 
 
 def make_tracker(name: str, rig, params=None, seed: int = 0, camera: str = CAMERA):

@@ -22,6 +22,52 @@ def _pct(v) -> str:
     return "-" if v is None else f"{100 * v:.1f} %"
 
 
+def _iv(v, iv, pct: bool = True, nd: int = 1) -> str:
+    """``v [low, high]`` (percent or plain with ``nd`` decimals); ``-`` when ``v`` is missing."""
+    from algorithms.metrics.intervals import fmt_interval
+
+    if v is None:
+        return "-"
+    return fmt_interval(v, iv or (None, None), percent=pct, digits=nd)
+
+
+def _headline(result: dict) -> list[str]:
+    """Per tracker over the sequences: mean error and success with bootstrap intervals over sequences."""
+    s = result["summary"]
+    ei, si = s.get("mean_track_error_px_interval", {}), s.get("success_interval", {})
+    lines = ["| tracker | mean track error (px) [95 % interval] | success [95 % interval] |",
+             "| --- | --- | --- |"]
+    for t in result["trackers"]:
+        lines.append(f"| `{t}` | {_iv(s['mean_track_error_px'].get(t), ei.get(t), pct=False)} | "
+                     f"{_iv(s['success'].get(t), si.get(t))} |")
+    lines += ["", "Intervals: percentile bootstrap over the sequences (the sequences are the independent units)."]
+    u = result.get("summary_not_tuned_on")
+    if u:
+        lines += ["", f"The {s['sequences'] - u['sequences']} tuning scenarios are also among the reported ones "
+                  f"(rendered at another seed for tuning); on the {u['sequences']} sequences never tuned on: " + "; ".join(
+                      f"`{t}` {_iv(u['mean_track_error_px'].get(t), u['mean_track_error_px_interval'].get(t), pct=False)}"
+                      f" px, success {_iv(u['success'].get(t), u['success_interval'].get(t))}"
+                      for t in result["trackers"]) + "."]
+    o = result.get("over_tracker_seeds")
+    if o:
+        sp = o["spread"]
+        parts = []
+        for key, label, pct in (("fused_mean_track_error_px", "fused error (px)", False),
+                                ("camera_only_mean_track_error_px", "camera-only error (px)", False),
+                                ("fused_success", "fused success", True),
+                                ("camera_only_success", "camera-only success", True),
+                                ("fused_better_than_camera_only_share", "sequences where fused beats camera-only",
+                                 True)):
+            if key in sp and sp[key]["n"]:
+                m, lo, hi = sp[key]["mean"], sp[key]["min"], sp[key]["max"]
+                parts.append(f"{label} {_pct(m) if pct else _f(m)} (min {_pct(lo) if pct else _f(lo)}, "
+                             f"max {_pct(hi) if pct else _f(hi)})")
+        lines += ["", f"Over {len(o['seeds'])} tracker seeds ({o['seeds'][0]}-{o['seeds'][-1]}; the particle "
+                  "filters' random draws, same datasets), mean over sequences per seed, then across seeds: "
+                  + "; ".join(parts) + "."]
+    return lines + [""]
+
+
 def summary(result: dict) -> str:
     s = result["summary"]
     lines = [f"ir-camera-fusion: {s['sequences']} sequences, seed {result['seed']}",
@@ -57,13 +103,16 @@ def _verdicts(result: dict) -> list[str]:
     seqs = result["sequences"]
     out = []
     if "fused_better_than_both_share" in s:
+        k, n = s.get("fused_better_than_both_count", (None, None))
         out.append(f"- Fused (the dissertation's IR-guided camera tracker, Eqs. 8-19 with failure detection and "
                    f"restart) better than both IR-only and camera-only on >= {100 * TARGET_SHARE_BETTER:.0f} % of "
                    f"the sequences: **{'met' if t['fused_better_than_both_on_90pct'] else 'missed'}** "
-                   f"({_pct(s['fused_better_than_both_share'])}).")
-        out.append(f"- Fused error on average <= {TARGET_RATIO_CAMERA} x camera-only's: "
+                   f"({k} of {n}, {_iv(s['fused_better_than_both_share'], s.get('fused_better_than_both_interval'))}"
+                   ", Wilson 95 % interval).")
+        out.append(f"- Fused error on average <= {TARGET_RATIO_CAMERA} x camera-only's (same method): "
                    f"**{'met' if t['fused_at_most_0.6_of_camera_only'] else 'missed'}** (mean ratio "
-                   f"{_f(s['fused_over_camera_only_ratio'], 2)}).")
+                   f"{_iv(s['fused_over_camera_only_ratio'], s.get('fused_over_camera_only_ratio_interval'), pct=False, nd=2)}"
+                   ", bootstrap over sequences).")
     if "fused_back_within_1s_after_every_occlusion" in t:
         rec = s.get("fused_recoveries", [])
         worst = [r["seconds"] for r in rec]
@@ -103,9 +152,9 @@ def report(result: dict, outdir) -> str:
         f"(the section 2.5 rig), {len(result['sequences'])} simulated sequences of `scenarios/ir_camera/` like "
         "the dissertation's 15 and Fig. 16 (a)-(f): hallway and cluttered lab, sudden turns, zig-zag, random "
         "walk, stop-and-go, occlusions by look-alike and different people, a lighting change, and the platform "
-        "driving. Every tracker starts on the target's box and rig-frame point in its first fully visible frame "
-        "(the dissertation's user input, taken from the ground truth) and sees only the camera frames and the IR "
-        "readings afterwards. Trackers: `fused` (the algorithm box: Eq. 18 when the IR point lies in the "
+        "driving. Where truth enters: every tracker starts on the target's box and rig-frame point in its first "
+        "fully visible frame (the dissertation's user input, taken from the ground truth) and sees only the "
+        "camera frames and the IR readings afterwards; truth is otherwise used only for scoring. Trackers: `fused` (the algorithm box: Eq. 18 when the IR point lies in the "
         "particles' patches and they match the reference, Eq. 19 when the sensors disagree, the lost state with "
         "the search around the IR estimate and the restart), `camera_only` (Eq. 19 always, no restart), "
         "`ir_only` (the IR estimate projected by Eqs. 8-11 as the box centre) and OpenCV's MIL.",
@@ -124,6 +173,7 @@ def report(result: dict, outdir) -> str:
                   "on the tracker made of it alone and inherited by the fused tracker (every tracker gets its "
                   f"own settings searched by the same procedure on the same runs): {stages}. Every other "
                   "setting is the trackers' default; OpenCV's MIL keeps OpenCV's.", ""]
+    lines += _headline(result)
     lines += _table(result) + ["", "**Targets and the dissertation's claims** (each verdict names the method "
                                    "it judges).", ""]
     lines += _verdicts(result)

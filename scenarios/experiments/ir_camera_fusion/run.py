@@ -12,6 +12,7 @@ import numpy as np
 from scenarios.experiments.ir_camera_fusion.config import (
     NAME,
     OCCLUSION_RECOVERY_S,
+    SEED_TRACKERS,
     TARGET_RATIO_CAMERA,
     TARGET_SHARE_BETTER,
     TUNING_SCENARIOS,
@@ -125,7 +126,58 @@ def run(config: Config, progress: bool = True) -> dict:
     finally:
         bar.close()
     out["summary"] = summarise(out["sequences"])
+    unseen = {n: r for n, r in out["sequences"].items() if n not in TUNING_SCENARIOS}
+    if tuning and unseen and len(unseen) < len(out["sequences"]):
+        out["summary_not_tuned_on"] = {**summarise(unseen), "names": sorted(unseen)}
+    trackers = [t for t in SEED_TRACKERS if t in config.trackers]
+    if config.tracker_seeds > 1 and trackers:
+        out["over_tracker_seeds"] = over_tracker_seeds(
+            {p.stem: dataset_for(p, config.seed, root, config.workers) for p in paths}, trackers, params,
+            [config.seed + j for j in range(config.tracker_seeds)], out["sequences"], config.workers, progress)
     return out
+
+
+def _seed_scores(ds_dir: str, name: str, trackers: tuple, params, seeds: tuple) -> dict:
+    """``{tracker: {seed: (mean track error px, success)}}`` of one sequence (a worker's task)."""
+    seq = load_sequence(Path(ds_dir), name)
+    out = {}
+    for t in trackers:
+        out[t] = {}
+        for s in seeds:
+            ev = run_tracker(t, seq, params, s)
+            out[t][s] = (ev["mean_track_error_px"], ev["success"])
+    return out
+
+
+def over_tracker_seeds(datasets: dict, trackers, params, seeds: list, first: dict, workers: int,
+                       progress: bool) -> dict:
+    """The headline figures at every tracker seed (the first seed's runs are reused from ``first``): per seed,
+    the trackers' mean error and success over sequences and the share of sequences where fused beats
+    camera-only; their spread over seeds."""
+    from algorithms.metrics.intervals import spread
+    from scenarios.parallel import parallel_map
+
+    names = list(datasets)
+    extra = tuple(seeds[1:])
+    runs = parallel_map(_seed_scores, [(str(datasets[n]), n, tuple(trackers), params, extra) for n in names],
+                        workers=workers, progress=progress, desc=f"{NAME} tracker seeds", unit="sequence")
+    per_seed = []
+    for s in seeds:
+        row = {"seed": s}
+        table = {n: ({t: (first[n][t]["mean_track_error_px"], first[n][t]["success"]) for t in trackers}
+                     if s == seeds[0] else {t: r[t][s] for t in trackers}) for n, r in zip(names, runs)}
+        for t in trackers:
+            row[f"{t}_mean_track_error_px"] = _mean([table[n][t][0] for n in names])
+            row[f"{t}_success"] = _mean([table[n][t][1] for n in names])
+        if {"fused", "camera_only"} <= set(trackers):
+            pairs = [(table[n]["fused"][0], table[n]["camera_only"][0]) for n in names
+                     if table[n]["fused"][0] is not None and table[n]["camera_only"][0] is not None]
+            row["fused_better_than_camera_only_share"] = _round(float(np.mean([a < b for a, b in pairs]))) \
+                if pairs else None
+        per_seed.append(row)
+    keys = [k for k in per_seed[0] if k != "seed"]
+    return {"seeds": list(seeds), "per_seed": per_seed,
+            "spread": {k: spread([math.nan if r[k] is None else r[k] for r in per_seed]) for k in keys}}
 
 
 def _params_dict(params) -> dict:
@@ -140,7 +192,14 @@ def summarise(sequences: dict) -> dict:
     names = sorted({t for r in sequences.values() for t in r})
     err = {t: [r[t]["mean_track_error_px"] for r in sequences.values() if t in r] for t in names}
     mean_err = {t: _mean(v) for t, v in err.items()}
+    from algorithms.metrics.intervals import bootstrap_mean, wilson
+
     out = {"sequences": len(sequences), "mean_track_error_px": mean_err,
+           "mean_track_error_px_interval": {t: _interval(bootstrap_mean([x for x in v if x is not None]))
+                                            for t, v in err.items()},
+           "success_interval": {t: _interval(bootstrap_mean([r[t]["success"] for r in sequences.values()
+                                                             if t in r and r[t]["success"] is not None]))
+                                for t in names},
            "success": {t: _mean([r[t]["success"] for r in sequences.values() if t in r]) for t in names},
            "restarts": {t: sum(len(r[t]["restarts"]) for r in sequences.values() if t in r) for t in names},
            "lost_while_visible": {t: sum(r[t]["lost_while_visible"] for r in sequences.values() if t in r)
@@ -154,7 +213,10 @@ def summarise(sequences: dict) -> dict:
                   and r["camera_only"]["mean_track_error_px"] > 0]
         share = float(np.mean(better)) if better else math.nan
         ratio = _mean(ratios)
-        out.update(fused_better_than_both_share=_round(share), fused_over_camera_only_ratio=ratio)
+        out.update(fused_better_than_both_share=_round(share), fused_over_camera_only_ratio=ratio,
+                   fused_better_than_both_count=[int(sum(better)), len(better)],
+                   fused_better_than_both_interval=_interval(wilson(int(sum(better)), len(better))),
+                   fused_over_camera_only_ratio_interval=_interval(bootstrap_mean(ratios)))
         out["targets"] = {"fused_better_than_both_on_90pct": bool(share >= TARGET_SHARE_BETTER),
                           "fused_at_most_0.6_of_camera_only": bool(ratio is not None and ratio <= TARGET_RATIO_CAMERA)}
     if {"fused", "camera_only"} <= set(names):
@@ -170,6 +232,12 @@ def summarise(sequences: dict) -> dict:
         out.setdefault("targets", {})["fused_back_within_1s_after_every_occlusion"] = bool(
             rec and all(s is not None and s <= OCCLUSION_RECOVERY_S for _, s in rec))
     return out
+
+
+def _interval(iv) -> list | None:
+    """A ``(low, high)`` interval rounded for the JSON (``None`` when undefined)."""
+    lo, hi = iv
+    return None if not (math.isfinite(lo) and math.isfinite(hi)) else [round(lo, 4), round(hi, 4)]
 
 
 def _finite(*rs) -> bool:

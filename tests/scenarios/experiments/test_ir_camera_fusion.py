@@ -282,3 +282,30 @@ def test_a_partial_start_is_warned_about():
     (w,) = _init_warnings(4, 0.49, True)
     assert "frame 4" in w and "49%" in w
     assert _init_warnings(0, 1.0, True) == []
+
+
+def test_summary_intervals_bracket_the_means():
+    seqs = {}
+    for k, (f, c, i) in enumerate([(2.0, 10.0, 8.0), (4.0, 3.0, 9.0), (6.0, 12.0, 5.0)]):
+        seqs[f"s{k}"] = {n: {"mean_track_error_px": e, "success": 1.0 / (1 + e), "restarts": [],
+                             "lost_while_visible": 0, "recovery_s": [], "off_target_spells_s": [], "failures": []}
+                         for n, e in (("fused", f), ("camera_only", c), ("ir_only", i))}
+    s = summarise(seqs)
+    lo, hi = s["mean_track_error_px_interval"]["fused"]
+    assert lo <= s["mean_track_error_px"]["fused"] == 4.0 <= hi and lo >= 2.0 and hi <= 6.0
+    assert s["fused_better_than_both_count"] == [1, 3]          # only s0: fused below both
+    wlo, whi = s["fused_better_than_both_interval"]
+    assert wlo < 1 / 3 < whi
+
+
+def test_extra_tracker_seeds_reuse_the_first_and_differ_after(dataset, results):
+    seq, res = results
+    from scenarios.experiments.ir_camera_fusion.run import over_tracker_seeds
+
+    first = {"tiny": {t: {k: res[t][k] for k in ("mean_track_error_px", "success")} for t in ("fused", "camera_only")}}
+    o = over_tracker_seeds({"tiny": dataset}, ("fused", "camera_only"), None, [0, 1], first, 1, False)
+    row0, row1 = o["per_seed"]
+    assert row0["fused_mean_track_error_px"] == pytest.approx(res["fused"]["mean_track_error_px"], abs=1e-3)
+    again = icf.run_tracker("fused", seq, None, 1)["mean_track_error_px"]
+    assert row1["fused_mean_track_error_px"] == pytest.approx(again, abs=1e-3)
+    assert o["spread"]["fused_mean_track_error_px"]["n"] == 2
