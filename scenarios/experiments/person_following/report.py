@@ -50,7 +50,8 @@ def report(result: dict, outdir: Path) -> str:
              "no contact (a scripted person, who never gives way, walked into the robot) and the target never "
              "out of the camera's view for 1 s; the failures are counted in brackets. Distance error = mean "
              "|robot-target distance - 1.5 m| over the episode; out of view = mean time the target was not "
-             "visible (s). "
+             "visible (s). Truth enters only at reset (the tracker is initialised on the target's box and rig-frame point, the user's "
+             "input) and in the scoring. "
              "`depthfusion experiment person-following --episodes 50` runs the full 50 per kind.", "",
              "| kind | " + " | ".join(f"{f}: success / dist. err. (m) / out of view (s)" for f in followers) + " |",
              "| --- |" + " --- |" * len(followers)]
@@ -62,11 +63,19 @@ def report(result: dict, outdir: Path) -> str:
     lines += ["", f"![success and distance error per kind]({figure})", ""]
     t = s.get("targets", {})
     if "fused_success_unoccluded_>=90pct" in t:
-        lines.append(f"- Fused follower succeeds in >= {100 * TARGET_SUCCESS:.0f} % of the unoccluded episodes: "
-                     f"measured {_pct(s.get('fused_success_unoccluded'))} -- "
-                     f"**{'met' if t['fused_success_unoccluded_>=90pct'] else 'missed'}**.")
+        k, n = s.get("fused_success_unoccluded_count", (None, None))
+        iv = s.get("fused_success_unoccluded_interval")
+        lines.append(f"- Fused follower (section 2.5 tracker + our proportional follower) succeeds in >= "
+                     f"{100 * TARGET_SUCCESS:.0f} % of the unoccluded episodes: measured "
+                     f"{_pct(s.get('fused_success_unoccluded'))} ({k} of {n}"
+                     + (f"; Wilson 95 % interval {100 * iv[0]:.0f}-{100 * iv[1]:.0f} %" if iv else "") + ") -- "
+                     f"**{'met' if t['fused_success_unoccluded_>=90pct'] else 'missed'}**"
+                     + (" on the point estimate; the interval's lower end is below the target, so this run "
+                        "cannot confirm it" if iv and iv[0] < TARGET_SUCCESS <= (s.get('fused_success_unoccluded') or 0)
+                        else "") + ".")
     if "fused_beats_both_on_occlusion_kinds" in t:
         per = ", ".join(f"{k}: {'yes' if v else 'no'}" for k, v in s["fused_beats_single_sensor_on"].items())
         lines.append(f"- Fused follower beats both single-sensor followers (success, then distance error) on the "
-                     f"occlusion kinds ({per}) -- **{'met' if t['fused_beats_both_on_occlusion_kinds'] else 'missed'}**.")
+                     f"occlusion kinds ({per}) -- **{'met' if t['fused_beats_both_on_occlusion_kinds'] else 'missed'}**"
+                     f" (on {result['episodes']} episodes per kind: a comparison of point estimates, without a test).")
     return "\n".join(lines) + "\n"
