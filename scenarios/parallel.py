@@ -191,3 +191,62 @@ def _pool_pass(fn, items, todo, results, workers, on_result, advance) -> None:
                 for proc in list(getattr(ex, "_processes", {}).values()):
                     proc.terminate()
             raise
+
+
+DASK_CONNECT_TIMEOUT = "10s"
+"""How long to try to reach a remote Dask scheduler before giving up."""
+
+
+def dask_map(fn: Callable[..., R], items: Iterable[Sequence], *, scheduler: str, workers: int = 1,
+             progress: bool = False, desc: str | None = None, unit: str = "task",
+             on_result: Callable[[int, R], None] | None = None) -> tuple[list[R], dict]:
+    """``[fn(*item) for item in items]`` on a Dask cluster: ``scheduler`` is a scheduler address, or
+    ``"local"`` for a ``LocalCluster`` of ``workers`` single-threaded worker processes on this machine.
+
+    ``on_result(index, result)`` is called as each item finishes (completion order); an exception it raises
+    cancels the rest. Returns the results in item order and ``{"kind": "dask", "scheduler", "workers"}``.
+    A scheduler that cannot be reached is an :class:`sensors.errors.InputError` naming ``--scheduler``.
+    """
+    from sensors.errors import InputError
+
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
+        raise InputError("--scheduler", None, f"Dask distributed is not installed ({exc})") from None
+    from tqdm import tqdm
+
+    items = [tuple(i) for i in items]
+    results: list = [None] * len(items)
+    cluster = None
+    if scheduler == "local":
+        cluster = LocalCluster(n_workers=max(1, int(workers)), threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        address = cluster.scheduler_address
+    else:
+        address = scheduler
+    try:
+        try:
+            client = Client(cluster if cluster is not None else address, timeout=DASK_CONNECT_TIMEOUT)
+        except (OSError, TimeoutError) as exc:
+            raise InputError("--scheduler", None, f"cannot connect to a Dask scheduler at {address!r}: {exc}") from None
+        try:
+            n_workers = len(client.scheduler_info().get("workers", {}))
+            futs = [client.submit(fn, *item, pure=False) for item in items]
+            index = {f.key: k for k, f in enumerate(futs)}
+            try:
+                for fut in tqdm(as_completed(futs), total=len(futs), desc=desc, unit=unit, disable=not progress,
+                                leave=False, dynamic_ncols=True):
+                    k = index[fut.key]
+                    results[k] = fut.result()
+                    if on_result is not None:
+                        on_result(k, results[k])
+            except BaseException:
+                client.cancel(futs)
+                raise
+        finally:
+            client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
+    return results, {"kind": "dask", "scheduler": "local" if cluster is not None else scheduler,
+                     "workers": n_workers}

@@ -1,4 +1,4 @@
-"""``depthfusion generate SCENARIO.toml --out DIR [--seed N]``."""
+"""``depthfusion generate SCENARIO.toml --out DIR [--seed N]`` and ``depthfusion generate --batch FILE --out DIR``."""
 
 from __future__ import annotations
 
@@ -32,15 +32,29 @@ def register(sub) -> None:
             "created_utc differs). The directory appears only once it is complete. Every number of the "
             "scenario and rig is checked before anything runs (finite, physically sensible, people and occluders "
             "inside the room and apart, the dataset's estimated size below --max-gib); a bad one is one line "
-            "naming the file and field, exit status 2."
+            "naming the file and field, exit status 2.\n\n"
+            "With --batch FILE instead of a scenario, every (scenario file, seed) of a batch file becomes one "
+            "dataset DIR/<name> (see scenarios/batches/ for an example and scenarios.datasets.batch for the "
+            "format), made in --workers processes here or on a Dask cluster (--scheduler ADDRESS, or "
+            "--scheduler local); datasets already made from the same scenario text, seed and simulator are "
+            "kept, so rerunning an interrupted batch resumes it. DIR/batch.json indexes the datasets."
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file (see scenarios/ir/, scenarios/xz/ and scenarios/highway/ for examples)")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="dataset directory to create")
-    add_seed(p, default=None, what="random seed ([scenario] seed in the file)")
+    p.add_argument("scenario", type=Path, nargs="?", metavar="SCENARIO.toml",
+                   help="scenario file (see scenarios/ir/, scenarios/xz/ and scenarios/highway/ for examples)")
+    p.add_argument("--batch", type=Path, default=None, metavar="FILE",
+                   help="a batch file (TOML: scenario files or glob patterns x seeds) instead of one scenario")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="dataset directory to create (with --batch: the directory the datasets go under)")
+    add_seed(p, default=None, what="random seed ([scenario] seed in the file; not with --batch)")
     add_overwrite(p)
-    add_workers(p, default=1, what="worker processes rendering camera frames (the files are the same for any N)")
+    add_workers(p, default=None, what="worker processes: rendering one scenario's camera frames (default 1), "
+                                      "or a batch's datasets (default one per core; with --scheduler local, the "
+                                      "number of Dask workers); the files are the same for any N")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="with --batch: make the datasets on a Dask cluster at ADDRESS (its workers need "
+                        "depthfusion installed and must see --out), or 'local' for a LocalCluster here")
     p.add_argument("--max-gib", type=_positive_gib, default=MAX_DATASET_GIB, metavar="GIB",
                    help="refuse, before simulating, a dataset whose estimated size (duration x rate x frame size) "
                         f"is above GIB gibibytes (default: {MAX_DATASET_GIB:g})")
@@ -61,16 +75,45 @@ def _positive_gib(text: str) -> float:
 def _run(args) -> int:
     import warnings
 
+    from sensors.errors import InputError
+
+    if (args.scenario is None) == (args.batch is None):
+        raise InputError("generate", None, "give either a SCENARIO.toml or --batch FILE")
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", None, f"expected at least 1 worker, got {args.workers}")
+    if args.batch is not None:
+        return _run_batch(args)
+    if args.scheduler is not None:
+        raise InputError("--scheduler", None, "only with --batch (one dataset runs here)")
+
     from scenarios.datasets.generate import DatasetWarning, generate
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DatasetWarning)
         out = generate(args.scenario, args.out, args.seed, overwrite=args.overwrite, progress=not args.quiet,
-                       workers=args.workers, max_gib=args.max_gib)
+                       workers=args.workers or 1, max_gib=args.max_gib)
     for w in caught:
         if issubclass(w.category, DatasetWarning):
             print(f"depthfusion: warning: {w.message}", file=sys.stderr)
         else:
             warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     print(f"wrote {out}")
+    return 0
+
+
+def _run_batch(args) -> int:
+    from scenarios.datasets.batch import check_scenarios, load_batch, run_batch
+    from scenarios.parallel import default_workers
+    from sensors.errors import InputError
+
+    if args.seed is not None:
+        raise InputError("--seed", None, "not with --batch: the batch file gives each scenario's seeds")
+    tasks = load_batch(args.batch)
+    check_scenarios(tasks)
+    index = run_batch(tasks, args.out, workers=args.workers or default_workers(), scheduler=args.scheduler,
+                      overwrite=args.overwrite, progress=not args.quiet, max_gib=args.max_gib)
+    made = sum(d["status"] == "made" for d in index["datasets"])
+    kept = len(index["datasets"]) - made
+    print(f"wrote {args.out} ({made} datasets made, {kept} kept from an earlier run; "
+          f"{index['wall_seconds']:.1f} s, {index['executor']['kind']} x {index['executor']['workers']})")
     return 0

@@ -17,12 +17,11 @@ import math
 import time
 from dataclasses import dataclass
 
-from scenarios.parallel import default_workers, mp_context, parallel_map
+from scenarios.parallel import DASK_CONNECT_TIMEOUT as CONNECT_TIMEOUT
+from scenarios.parallel import dask_map, default_workers, mp_context, parallel_map
 from scenarios.sweep.spec import Sweep, experiment_modules, make_config
 from sensors.errors import InputError
 
-CONNECT_TIMEOUT = "10s"
-"""How long to try to reach a remote Dask scheduler before giving up."""
 WORKER_RETRIES = 2
 """How many more times a task runs after the local worker process running it died (Dask: its own
 ``distributed.scheduler.allowed-failures``)."""
@@ -136,7 +135,8 @@ def run_sweep(sweep: Sweep, *, workers: int | None = None, scheduler: str | None
     payload = [(sweep.experiment, sweep.options(tasks[k][0]), tasks[k][1], list(sweep.metrics)) for k in todo]
     n = min(workers, max(len(todo), 1))
     if scheduler:
-        executor = _run_dask(payload, accept, scheduler, workers, progress, sweep.experiment)
+        _, executor = dask_map(run_task, payload, scheduler=scheduler, workers=workers, progress=progress,
+                               desc=f"sweep {sweep.experiment}", on_result=accept)
     else:
         parallel_map(run_task, payload, workers=n, progress=progress, desc=f"sweep {sweep.experiment}",
                      on_result=accept, retries=WORKER_RETRIES)
@@ -145,40 +145,3 @@ def run_sweep(sweep: Sweep, *, workers: int | None = None, scheduler: str | None
     wall = time.perf_counter() - t0
     return SweepResult(tasks=tasks, values=[r["values"] for r in results], executor=executor, wall_seconds=wall,
                        task_seconds=[r["seconds"] for r in results], skipped=len(tasks) - len(todo))
-
-
-def _run_dask(payload, accept, scheduler: str, workers: int, progress: bool, name: str) -> dict:
-    try:
-        from dask.distributed import Client, LocalCluster, as_completed
-    except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
-        raise InputError("--scheduler", None, f"Dask distributed is not installed ({exc})") from None
-    cluster = None
-    if scheduler == "local":
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
-        address = cluster.scheduler_address
-    else:
-        address = scheduler
-    try:
-        try:
-            client = Client(cluster if cluster is not None else address, timeout=CONNECT_TIMEOUT)
-        except (OSError, TimeoutError) as exc:
-            raise InputError("--scheduler", None, f"cannot connect to a Dask scheduler at {address!r}: {exc}") from None
-        try:
-            n_workers = len(client.scheduler_info().get("workers", {}))
-            futs = [client.submit(run_task, *p, pure=False) for p in payload]
-            index = {f.key: k for k, f in enumerate(futs)}
-            from tqdm import tqdm
-
-            try:
-                for fut in tqdm(as_completed(futs), total=len(futs), desc=f"sweep {name}", unit="task",
-                                disable=not progress, leave=False, dynamic_ncols=True):
-                    accept(index[fut.key], fut.result())
-            except BaseException:
-                client.cancel(futs)
-                raise
-        finally:
-            client.close()
-    finally:
-        if cluster is not None:
-            cluster.close()
-    return {"kind": "dask", "scheduler": scheduler if cluster is None else "local", "workers": n_workers}

@@ -35,6 +35,28 @@ from sensors.validation import StrictModel, read_toml, validate
 RESERVED = {"seed": "set the seeds in [sweep].seeds"}
 
 
+def seeds_from(v) -> tuple[int, ...]:
+    """Seeds from a list of distinct integers >= 0 or ``{start = S, count = N}`` (a pydantic "before"
+    validator body: a bad value is a ``ValueError`` naming the expected form)."""
+    bad = ValueError("expected a list of integer seeds or {start = S, count = N}")
+    if isinstance(v, dict):
+        if set(v) - {"start", "count"} or "count" not in v:
+            raise bad
+        start, count = v.get("start", 0), v["count"]
+        if not all(isinstance(x, int) and not isinstance(x, bool) for x in (start, count)) or count < 1 or start < 0:
+            raise ValueError("expected {start = S, count = N} with integers S >= 0 and N >= 1")
+        return tuple(range(start, start + count))
+    if not isinstance(v, (list, tuple)) or not v:
+        raise bad
+    if not all(isinstance(x, int) and not isinstance(x, bool) for x in v):
+        raise ValueError("expected integer seeds")
+    if len(set(v)) != len(v):
+        raise ValueError("expected distinct seeds")
+    if any(x < 0 for x in v):
+        raise ValueError("expected seeds >= 0")
+    return tuple(v)
+
+
 class _SweepSection(StrictModel):
     experiment: str
     seeds: tuple[int, ...]
@@ -43,23 +65,7 @@ class _SweepSection(StrictModel):
     @pydantic.field_validator("seeds", mode="before")
     @classmethod
     def _seeds(cls, v):
-        bad = ValueError("expected a list of integer seeds or {start = S, count = N}")
-        if isinstance(v, dict):
-            if set(v) - {"start", "count"} or "count" not in v:
-                raise bad
-            start, count = v.get("start", 0), v["count"]
-            if not all(isinstance(x, int) and not isinstance(x, bool) for x in (start, count)) or count < 1:
-                raise ValueError("expected {start = S, count = N} with integers S and N >= 1")
-            return tuple(range(start, start + count))
-        if not isinstance(v, (list, tuple)) or not v:
-            raise bad
-        if not all(isinstance(x, int) and not isinstance(x, bool) for x in v):
-            raise ValueError("expected integer seeds")
-        if len(set(v)) != len(v):
-            raise ValueError("expected distinct seeds")
-        if any(x < 0 for x in v):
-            raise ValueError("expected seeds >= 0")
-        return tuple(v)
+        return seeds_from(v)
 
     @pydantic.field_validator("metrics")
     @classmethod

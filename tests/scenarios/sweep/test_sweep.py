@@ -280,9 +280,9 @@ def test_dask_local_cluster_matches_serial_and_resumes_from_a_journal(pf_serial,
 
 def test_bad_scheduler_address_is_input_error(pf_serial, monkeypatch):
     spec, _ = pf_serial
-    from scenarios.sweep import execute
+    import scenarios.parallel
 
-    monkeypatch.setattr(execute, "CONNECT_TIMEOUT", "1s")
+    monkeypatch.setattr(scenarios.parallel, "DASK_CONNECT_TIMEOUT", "1s")
     with pytest.raises(InputError, match=r"--scheduler: cannot connect to a Dask scheduler at 'tcp://127\.0\.0\.1:9'"):
         sw.run_sweep(spec, scheduler="tcp://127.0.0.1:9", progress=False)
 
