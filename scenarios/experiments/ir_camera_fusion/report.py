@@ -64,7 +64,9 @@ def _headline(result: dict) -> list[str]:
                              f"max {_pct(hi) if pct else _f(hi)})")
         lines += ["", f"Over {len(o['seeds'])} tracker seeds ({o['seeds'][0]}-{o['seeds'][-1]}; the particle "
                   "filters' random draws, same datasets), mean over sequences per seed, then across seeds: "
-                  + "; ".join(parts) + "."]
+                  + "; ".join(parts) + ". The scenes are rendered at one scene seed only: rendering the "
+                  "sequences takes most of this experiment's time, so scene-seed spread is left to "
+                  "`depthfusion experiment ir-camera-fusion --seed N` (one run per scene seed)."]
     return lines + [""]
 
 
