@@ -28,9 +28,12 @@ in front of it), a robust point likelihood, and one of two motion models:
   velocity plus fresh random velocity noise each step, and the same position
   diffusion; the velocity is never corrected.
 
-Initialisation (section 2.4.3): from the first true-motion detection, with
-the velocity from the first two true detections; 500 particles drawn around
-that point from a normal distribution.
+Initialisation (section 2.4.3: "from the first true-motion detection, with
+the velocity from the first two"): a tracker cannot know which detections are
+true, so :func:`initial_pair` picks the pair from the observations alone --
+the first two consecutive detections (on different sensors) whose implied
+speed is a walking one; 500 particles drawn around the second from a normal
+distribution.
 
 Units: seconds, metres, metres per second.
 """
@@ -46,6 +49,12 @@ from algorithms.filters.motion import FeedbackVelocityModel, FixedLinearModel
 from algorithms.filters.particle_filter import ParticleFilter
 
 STATE = ("x", "vx", "y", "vy")
+
+INIT_MAX_SPEED_MPS = 2.5
+"""The fastest speed (m/s) :func:`initial_pair` accepts between its two detections: fixed a priori, not tuned --
+the text's fastest walker (3 ft/s = 0.91 m/s) plus the scatter two detections a few tenths of a second apart
+give a velocity (10 cm range noise over 0.15-0.5 s is up to ~1 m/s); a noise peak (a range jump of a metre or
+more in that time) is usually faster."""
 
 
 @dataclass(frozen=True)
@@ -113,7 +122,7 @@ class IRArrayTracker:
         """Track a whole stream: ``t`` (K,) s, ``observations`` (K, 2) m.
 
         ``init = (i, j)``: start at observation ``j`` with the velocity from
-        observations ``i`` and ``j`` (the first two true detections). Returns
+        observations ``i`` and ``j`` (e.g. :func:`initial_pair`). Returns
         ``(K, 4)`` estimates, NaN before ``j``.
         """
         t = np.asarray(t, dtype=float)
@@ -127,6 +136,29 @@ class IRArrayTracker:
         for k in range(j + 1, len(t)):
             out[k] = self.step(t[k], z[k])
         return out
+
+
+def initial_pair(t, observations, sensor=None, max_speed_mps: float = INIT_MAX_SPEED_MPS):
+    """``(i, j)`` to start a tracker from (:meth:`IRArrayTracker.run`), chosen from the observations alone.
+
+    ``t`` (K,) s in time order, ``observations`` (K, 2) m, ``sensor`` (K,) the
+    detecting sensor (``None``: every observation its own). For each ``i`` in
+    order, ``j`` is the next later observation on another sensor; the first
+    pair whose implied speed ``|z_j - z_i| / (t_j - t_i)`` is at most
+    ``max_speed_mps`` is returned, ``None`` if there is none. No truth (noise
+    flags, labels) is read: the same rule for every motion model.
+    """
+    t = np.asarray(t, dtype=float)
+    z = np.asarray(observations, dtype=float)
+    s = np.arange(len(t)) if sensor is None else np.asarray(sensor)
+    for i in range(len(t) - 1):
+        later = np.flatnonzero((t[i + 1:] > t[i]) & (s[i + 1:] != s[i]))
+        if not len(later):
+            continue
+        j = i + 1 + int(later[0])
+        if np.hypot(*(z[j] - z[i])) <= max_speed_mps * (t[j] - t[i]):
+            return i, j
+    return None
 
 
 def make_tracker(kind: str, params: IRArrayParams = IRArrayParams(), *, coeff: float | None = None,

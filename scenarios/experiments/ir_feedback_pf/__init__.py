@@ -1,59 +1,120 @@
 """Experiment ``ir-feedback-pf``: the feedback-corrected particle filter vs the fixed linear model (Figs. 11-14).
 
 (a) The dissertation's synthetic set-up
-(:func:`sim.synthetic.line_run.synthetic_line_run`): ``runs`` (30) runs of 100
-observations of a point walking a straight line across a 100-sensor line,
-white noise (5 cm lateral, 10 cm range) and 10 % noise peaks (uniform range).
-(b) ``walks`` simulated walks across the 10-sensor array: the section 2.4 SVM
-peak classifier is trained on the first half, the trackers run on the
-SVM-accepted peaks of the other half (:mod:`.scoring`).
+(:func:`sim.synthetic.line_run.synthetic_line_run`): ``runs`` (30) test runs of
+100 observations of a point walking a straight line across a 100-sensor line,
+white noise (5 cm lateral, 10 cm range) and 10 % noise peaks (uniform range),
+and ``tuning_runs`` (30) more drawn with the tuning seed. (b) ``walks``
+simulated walks across the 10-sensor array: the section 2.4 SVM peak
+classifier is trained on the first half, the trackers run on the SVM-accepted
+peaks of the other half (:mod:`.scoring`).
 
 Both trackers are :func:`algorithms.tracking.ir_array.make_tracker` with the
-same particles, likelihood and position diffusion (:data:`.config.FILTER`,
-fixed before looking at the results), the feedback one at every coefficient
-of ``coefficients`` and at :data:`.config.DEFAULT_COEFFICIENT`. :mod:`.report`
-writes the plots and the section.
+same particles, likelihood and position diffusion (:data:`.config.FILTER`),
+started by :func:`algorithms.tracking.ir_array.initial_pair` from the
+observations alone. Each model's own hyper-parameter (the feedback coefficient,
+the fixed model's velocity noise) is selected on the tuning runs by the same
+rule (:mod:`.selection`; ``--select`` runs that stage alone), then both are
+reported on the test runs over ``filter_seeds`` filter seeds (:mod:`.headline`),
+the array walks with the values selected on the synthetic tuning runs.
+:mod:`.report` writes the plots and the section.
 
-JSON: the synthetic metrics at the top level (``fixed_model_error_m``,
-``feedback_error_m`` and in ft, medians, ``error_vs_coefficient``,
-``best_coefficient``, lost runs, ``baseline_sensitivity``, an ``example``
-track), the same for the array walks under ``pybullet`` (with ``source``),
-``config``, ``paper`` and ``targets``.
+JSON: the synthetic test figures at the top level (``fixed_model_error_m`` is
+the *tuned* fixed model, ``untuned_fixed_model_error_m`` the a-priori one,
+``feedback_error_m`` the tuned feedback filter; intervals, medians, lost-track
+rates, seed spreads), ``selection`` (grids, tuning errors, selected values,
+tuning seed and runs, the command), ``error_vs_coefficient`` and
+``baseline_sensitivity`` (the tuning curves), the array walks under
+``pybullet`` (with ``source``), ``truth_use``, ``config``, ``paper`` and
+``targets``. With ``--select``: ``selection`` and ``truth_use`` only.
 """
 
 from __future__ import annotations
 
 import dataclasses
 
-from scenarios.experiments.ir_feedback_pf.config import DEFAULT_COEFFICIENT, PAPER, Config
+from algorithms.tracking.ir_array import INIT_MAX_SPEED_MPS
+from scenarios.experiments.ir_feedback_pf.config import (DEFAULT_COEFFICIENT, DEFAULT_COEFFICIENTS,
+                                                         DEFAULT_VELOCITY_STDS, PAPER, Config)
+from scenarios.experiments.ir_feedback_pf.headline import evaluate
 from scenarios.experiments.ir_feedback_pf.report import report, summary
-from scenarios.experiments.ir_feedback_pf.scoring import array_tracks, evaluate, synthetic_tracks
+from scenarios.experiments.ir_feedback_pf.scoring import _bar, array_tracks, synthetic_tracks
+from scenarios.experiments.ir_feedback_pf.selection import select
 from sim.synthetic.line_run import LineRunConfig
 
 NAME = "ir-feedback-pf"
-HELP = ("section 2.4: feedback-corrected particle filter vs fixed linear model "
+HELP = ("section 2.4: feedback-corrected particle filter vs fixed linear model, both tuned on separate runs "
         "(synthetic 100-sensor line + PyBullet array)")
 ORDER = 30
 
 __all__ = ["NAME", "HELP", "ORDER", "Config", "run", "report", "summary"]
 
+TRUTH_USE = {
+    "not_used": ("no method reads truth: both filters start from initial_pair on the observations alone (every "
+                 "synthetic observation; the SVM-accepted peaks of a tracked walk) -- the synthetic noise flags and "
+                 "the tracked walks' peak labels are never read"),
+    "used": ("the SVM is trained on the training walks' peak labels; the true positions score the estimates; the "
+             "tuning runs' true positions select each model's hyper-parameter (tuning runs are never reported)"),
+}
+
+
+def _select_command(config: Config, tuning_seed: int) -> str:
+    """The exact command that re-derives this run's selection."""
+    parts = ["depthfusion experiment ir-feedback-pf --select", f"--seed {config.seed}",
+             f"--tuning-seed {tuning_seed}", f"--tuning-runs {config.tuning_runs}"]
+    if tuple(config.coefficients) != DEFAULT_COEFFICIENTS:
+        parts.append("--coefficients " + ",".join(f"{c:g}" for c in config.coefficients))
+    if tuple(config.velocity_stds) != DEFAULT_VELOCITY_STDS:
+        parts.append("--velocity-stds " + ",".join(f"{v:g}" for v in config.velocity_stds))
+    if config.particles != Config().particles:
+        parts.append(f"--particles {config.particles}")
+    return " ".join(parts + ["--json"])
+
+
+def _tune(config: Config, params, cfg, progress) -> dict:
+    tuning_seed = config.tuning_seed_value()
+    tuning = synthetic_tracks(config.tuning_runs, tuning_seed, cfg)
+    with _bar(len(tuning) * (len(config.coefficients) + len(config.velocity_stds)), progress, "tuning") as bar:
+        sel = select(tuning, config.coefficients, config.velocity_stds, params, tuning_seed, bar)
+    sel["command"] = _select_command(config, tuning_seed)
+    return sel
+
 
 def run(config: Config, progress: bool = True) -> dict:
-    """Both filters on the synthetic runs, then on the array walks (unless ``walks`` is 0); see above."""
+    """Tune both filters, then report them on the synthetic test runs and the array walks; see above."""
     params = config.filter_params()
     cfg = LineRunConfig()
+    sel = _tune(config, params, cfg, progress)
+    if config.select:
+        return {"selection": sel, "truth_use": TRUTH_USE}
+    coeff, vstd = sel["coefficient"]["selected"], sel["velocity_std_mps"]["selected"]
     tracks = synthetic_tracks(config.runs, config.seed, cfg)
-    result = evaluate(tracks, config.coefficients, config.seed, 1, params, progress, "synthetic", sensitivity=True)
+    result = evaluate(tracks, coeff, vstd, params, config.seed, 1, config.filter_seeds, progress, "test runs")
+    curve = sel["coefficient"]
+    result.update(
+        selection=sel,
+        error_vs_coefficient=[{"coefficient": c, "error_m": e} for c, e in zip(curve["grid"], curve["mean_error_m"])],
+        best_coefficient=coeff, best_error_m=curve["selected_mean_error_m"],
+        interior_optimum=bool(len(curve["grid"]) >= 3 and coeff not in (min(curve["grid"]), max(curve["grid"]))),
+        baseline_sensitivity=[{"velocity_std_mps": v, "fixed_model_error_m": e, "fixed_model_median_error_m": m}
+                              for v, e, m in zip(sel["velocity_std_mps"]["grid"], sel["velocity_std_mps"]["mean_error_m"],
+                                                 sel["velocity_std_mps"]["median_error_m"])],
+        truth_use=TRUTH_USE,
+        init={"rule": "initial_pair: the first two consecutive observations on different sensors whose implied speed "
+                      f"is at most {INIT_MAX_SPEED_MPS} m/s (fixed a priori), the same for both filters",
+              "max_speed_mps": INIT_MAX_SPEED_MPS})
     result["config"] = {"synthetic": dataclasses.asdict(cfg), "filter": dataclasses.asdict(params),
                         "default_coefficient": DEFAULT_COEFFICIENT}
     if config.walks:
         wt, skipped, source = array_tracks(config.walks, config.seed, config.source, progress)
-        pb = evaluate(wt, config.coefficients, config.seed, 2, params, progress, "array walks")
+        pb = evaluate(wt, coeff, vstd, params, config.seed, 2, config.filter_seeds, progress, "array walks")
         pb.update(source=source, walks_simulated=config.walks, walks_skipped=skipped)
         result["pybullet"] = pb
     result["paper"] = PAPER
     result["targets"] = {
         "feedback_le_half_fixed": bool(result["feedback_error_m"] <= 0.5 * result["fixed_model_error_m"]),
+        "feedback_le_half_untuned_fixed": bool(result["feedback_error_m"] <= 0.5 *
+                                               result["untuned_fixed_model_error_m"]),
         "interior_optimum": result["interior_optimum"],
     }
     return result

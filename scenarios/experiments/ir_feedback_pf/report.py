@@ -6,25 +6,37 @@ from pathlib import Path
 
 import numpy as np
 
-from scenarios.experiments.ir_feedback_pf.config import DEFAULT_COEFFICIENT, LOST_M
+from algorithms.metrics.intervals import fmt_interval
+from scenarios.experiments.ir_feedback_pf.config import LOST_M
 
 
 def summary(result: dict) -> str:
-    """The console text: both filters' errors beside the paper's, and the error-vs-coefficient curve."""
-    lines = [f"ir-feedback-pf, synthetic ({result['runs']} runs): fixed {result['fixed_model_error_m']:.3f} m "
-             f"({result['fixed_model_error_ft']:.2f} ft) vs feedback@{DEFAULT_COEFFICIENT} "
-             f"{result['feedback_error_m']:.3f} m "
-             f"({result['feedback_error_ft']:.2f} ft) [paper 0.90 ft -> 0.35-0.40 ft]; best coefficient "
-             f"{result['best_coefficient']} ({result['best_error_m']:.3f} m)"]
-    pb = result.get("pybullet")
-    if pb and pb["runs"]:
-        lines.append(f"ir-feedback-pf, array walks ({pb['source']}, {pb['runs']} tracked): fixed "
-                     f"{pb['fixed_model_error_m']:.3f} m ({pb['fixed_model_error_ft']:.2f} ft) vs feedback "
-                     f"{pb['feedback_error_m']:.3f} m ({pb['feedback_error_ft']:.2f} ft) "
-                     "[paper real data 0.64 -> 0.34 ft]")
-    lines.append("error vs coefficient: " + ", ".join(f"{d['coefficient']:g}: {d['error_m']:.3f}"
-                                                      for d in result["error_vs_coefficient"]))
+    """The console text: the selection, then both tuned filters' test errors beside the paper's."""
+    sel = result["selection"]
+    lines = [f"ir-feedback-pf, selected on {sel['tuning_runs']} tuning runs (seed {sel['tuning_seed']}): "
+             f"coefficient {sel['coefficient']['selected']:g} 1/s, fixed-model velocity noise "
+             f"{sel['velocity_std_mps']['selected']:g} m/s  [{sel['command']}]"]
+    if "runs" not in result:                                   # --select: the tuning stage only
+        lines.append("tuning errors (m): feedback " + ", ".join(
+            f"{c:g}: {e:.3f}" for c, e in zip(sel["coefficient"]["grid"], sel["coefficient"]["mean_error_m"])))
+        lines.append("tuning errors (m): fixed " + ", ".join(
+            f"{v:g}: {e:.3f}" for v, e in zip(sel["velocity_std_mps"]["grid"], sel["velocity_std_mps"]["mean_error_m"])))
+        return "\n".join(lines)
+    for label, res in (("synthetic", result), ("array walks", result.get("pybullet"))):
+        if not res or not res.get("runs"):
+            continue
+        lines.append(f"ir-feedback-pf, {label} ({res['runs']} test runs x {res['filter_seeds']} filter seeds): "
+                     f"fixed (tuned) {_m(res, 'fixed_model')} vs feedback (tuned) {_m(res, 'feedback')}; "
+                     f"ratio {res['ratio_feedback_to_fixed']:.2f}; untuned fixed "
+                     f"{res['untuned_fixed_model_error_m']:.3f} m")
+    lines.append("[paper: fixed 0.90 ft -> feedback 0.35-0.40 ft synthetic; 0.64 -> 0.34 ft real]")
     return "\n".join(lines)
+
+
+def _m(res: dict, name: str) -> str:
+    """``0.141 m [0.120, 0.166] (median 0.111)``."""
+    return (fmt_interval(res[f"{name}_error_m"], res[f"{name}_error_ci_m"], percent=False, digits=3) + " m "
+            f"(median {res[f'{name}_median_error_m']:.3f})")
 
 
 # --- plots and report ------------------------------------------------------------
@@ -38,8 +50,8 @@ def _plt():
     return plt
 
 
-def plot_tracks(example: dict | None, path: Path, title: str) -> bool:
-    """Figs. 11-13 analogue: one run's track and error over time, fixed model vs feedback."""
+def plot_tracks(example: dict | None, path: Path, title: str, coeff: float, vstd: float) -> bool:
+    """Figs. 11-13 analogue: one test run's track and error over time, both tuned filters (filter seed 0)."""
     if not example:
         return False
     plt = _plt()
@@ -50,16 +62,16 @@ def plot_tracks(example: dict | None, path: Path, title: str) -> bool:
     ax = axes[0]
     ax.plot(obs[:, 0], obs[:, 1], "k.", ms=4, label="observations (peaks)")
     ax.plot(truth[:, 0], truth[:, 1], "g-", lw=2, label="true position")
-    ax.plot(fixed[:, 0], fixed[:, 1], "r-", lw=1.2, label="fixed linear model")
-    ax.plot(fb[:, 0], fb[:, 1], "b-", lw=1.2, label=f"feedback, coeff {DEFAULT_COEFFICIENT}")
+    ax.plot(fixed[:, 0], fixed[:, 1], "r-", lw=1.2, label=f"fixed linear model, tuned ({vstd:g} m/s)")
+    ax.plot(fb[:, 0], fb[:, 1], "b-", lw=1.2, label=f"feedback, tuned (coeff {coeff:g})")
     ax.set_xlabel("lateral position x (m)")
     ax.set_ylabel("range y (m)")
     ax.legend(fontsize=7)
     ax.set_title(title + ": track")
     ax = axes[1]
     s = example["start"] + 1
-    ax.plot(t[s:], np.hypot(*(fixed[s:] - truth[s:]).T), "r-", label="fixed linear model")
-    ax.plot(t[s:], np.hypot(*(fb[s:] - truth[s:]).T), "b-", label="feedback")
+    ax.plot(t[s:], np.hypot(*(fixed[s:] - truth[s:]).T), "r-", label="fixed linear model, tuned")
+    ax.plot(t[s:], np.hypot(*(fb[s:] - truth[s:]).T), "b-", label="feedback, tuned")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("position error (m)")
     ax.set_yscale("log")
@@ -72,25 +84,56 @@ def plot_tracks(example: dict | None, path: Path, title: str) -> bool:
 
 
 def plot_curve(result: dict, path: Path) -> None:
-    """Fig. 14 analogue: mean error vs controller coefficient, the fixed model as a flat line."""
+    """Fig. 14 analogue on the tuning runs: mean error vs the feedback coefficient, and vs the fixed model's
+    velocity noise (its tuning curve), the selected values marked."""
     plt = _plt()
-    f, ax = plt.subplots(figsize=(6, 4))
-    for res, style, label in ((result, "bo-", "synthetic 100-sensor line"),
-                              (result.get("pybullet"), "ms--", "simulated 10-sensor array")):
-        if not res or not res.get("runs"):
-            continue
-        c = [d["coefficient"] for d in res["error_vs_coefficient"]]
-        e = [d["error_m"] for d in res["error_vs_coefficient"]]
-        ax.plot(c, e, style, label=f"feedback, {label}")
-        ax.axhline(res["fixed_model_error_m"], color=style[0], ls=":", lw=1, label=f"fixed model, {label}")
-    ax.set_xlabel("controller coefficient (1/s)")
-    ax.set_ylabel("mean position error (m)")
-    ax.set_yscale("log")
-    ax.legend(fontsize=7)
-    ax.set_title("Error vs coefficient (cf. Fig. 14)")
+    sel = result["selection"]
+    f, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, key, style, xlabel in ((axes[0], "coefficient", "bo-", "controller coefficient (1/s)"),
+                                   (axes[1], "velocity_std_mps", "rs-", "fixed model's velocity noise (m/s)")):
+        g = sel[key]
+        ax.plot(g["grid"], g["mean_error_m"], style, label="mean over tuning runs")
+        ax.plot(g["grid"], g["median_error_m"], style[0] + ":", label="median over tuning runs")
+        ax.axvline(g["selected"], color="k", ls="--", lw=1, label=f"selected {g['selected']:g}")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("position error (m)")
+        ax.set_yscale("log")
+        ax.legend(fontsize=7)
+    axes[0].set_title("feedback filter (cf. Fig. 14), tuning runs")
+    axes[1].set_title("fixed linear model, tuning runs")
     f.tight_layout()
     f.savefig(path, dpi=110)
     plt.close(f)
+
+
+def _row(label: str, paper: str, res: dict, name: str) -> str:
+    lost = res[f"{name}_lost_runs"]
+    sp = res[f"{name}_seed_spread_m"]
+    return (f"| {label} | {paper} | {_m(res, name)} | {lost} / {res['runs']} = "
+            f"{fmt_interval(res[f'{name}_lost_rate'], res[f'{name}_lost_rate_ci'])} | "
+            f"{sp['mean']:.3f} (sd {sp['std']:.3f}, {sp['min']:.3f}-{sp['max']:.3f}) |")
+
+
+def _verdict(res: dict, where: str) -> str:
+    """The verdict on one data set, naming both methods."""
+    r, sp = res["ratio_feedback_to_fixed"], res["ratio_seed_spread"]
+    met = r <= 0.5
+    d = fmt_interval(res["difference_feedback_minus_fixed_m"], res["difference_ci_m"], percent=False, digits=3)
+    text = (f"{where}: the dissertation's feedback PF (Eqs. 5-7, coefficient {res['coefficient']:g} 1/s selected on "
+            f"the tuning runs) vs the fixed linear model, tuned (velocity noise {res['velocity_std_mps']:g} m/s "
+            f"selected the same way): ratio of mean errors {r:.2f} (over {sp['n']} filter seeds "
+            f"{sp['min']:.2f}-{sp['max']:.2f}); paired difference feedback - fixed {d} m, feedback better on "
+            f"{res['feedback_wins_runs']} of {res['runs']} runs. ")
+    if met:
+        return text + "The target \"feedback <= 50 % of the fixed model\" is **met** against the tuned baseline."
+    lo, hi = res["difference_ci_m"]
+    better = ("better than" if hi < 0 else "worse than" if lo > 0 else
+              "not distinguishable (the paired interval contains 0) from")
+    return (text + "The target \"feedback <= 50 % of the fixed model\" is **not met** against the tuned baseline: "
+            f"the dissertation's advantage is not reproduced (feedback is {better} the tuned fixed model on "
+            f"these runs); against the untuned fixed model ({res['untuned_velocity_std_mps']:g} m/s: "
+            f"{res['untuned_fixed_model_error_m']:.3f} m) the ratio would be "
+            f"{res['feedback_error_m'] / res['untuned_fixed_model_error_m']:.2f}.")
 
 
 def report(result: dict, outdir) -> str:
@@ -99,40 +142,69 @@ def report(result: dict, outdir) -> str:
     outdir.mkdir(parents=True, exist_ok=True)
     syn_png, pb_png, curve_png = (outdir / "ir_feedback_pf_synthetic.png", outdir / "ir_feedback_pf_array.png",
                                   outdir / "ir_feedback_pf_coefficient.png")
-    plot_tracks(result["example"], syn_png, "synthetic 100-sensor line")
+    sel = result["selection"]
+    coeff, vstd = sel["coefficient"]["selected"], sel["velocity_std_mps"]["selected"]
+    plot_tracks(result["example"], syn_png, "synthetic 100-sensor line", coeff, vstd)
     pb = result.get("pybullet") or {}
-    have_pb = plot_tracks(pb.get("example"), pb_png, "simulated 10-sensor array") if pb.get("runs") else False
+    have_pb = plot_tracks(pb.get("example"), pb_png, "simulated 10-sensor array", coeff, vstd) if pb.get("runs") \
+        else False
     plot_curve(result, curve_png)
-    met = result["targets"]
+    grid = lambda g: ", ".join(f"{v:g}" for v in g)  # noqa: E731
     lines = [
         "## ir-feedback-pf",
         "",
         f"Section 2.4: particle filter ({result['config']['filter']['n_particles']} particles) whose velocity is "
-        "corrected by the proportional controller of Eqs. 5-7, against the same filter with a fixed linear model.",
+        "corrected by the proportional controller of Eqs. 5-7 (the dissertation's feedback PF), against the same "
+        "filter with a fixed linear model (velocity noise drawn afresh each step, never corrected).",
         "",
-        "| mean position error | dissertation | testbed |",
-        "| --- | --- | --- |",
-        f"| synthetic, fixed model | 0.90 ft | {result['fixed_model_error_m']:.3f} m = "
-        f"{result['fixed_model_error_ft']:.2f} ft "
-        f"(median over runs {result['fixed_model_median_error_m']:.3f} m) |",
-        f"| synthetic, feedback (coeff {DEFAULT_COEFFICIENT}) | 0.35-0.40 ft | {result['feedback_error_m']:.3f} m = "
-        f"{result['feedback_error_ft']:.2f} ft (median {result['feedback_median_error_m']:.3f} m) |",
-        f"| synthetic, best coefficient | ~0.6 | {result['best_coefficient']} ({result['best_error_m']:.3f} m) |",
+        "**Where truth is and is not used.** No method reads truth at test time: both filters start from the "
+        "first two consecutive observations (on different sensors) whose implied speed is at most "
+        f"{result['init']['max_speed_mps']:g} m/s (`initial_pair`, fixed a priori), taken from every synthetic "
+        "observation and, on the array, from the SVM-accepted peaks (the section 2.4 pipeline) -- the synthetic "
+        "noise flags and the tracked walks' peak labels are never read. Truth enters only to train the SVM (the "
+        "training walks' labels), to select the hyper-parameters (tuning runs, never reported) and to score.",
+        "",
+        f"**Hyper-parameters, one procedure for both models.** On {sel['tuning_runs']} synthetic tuning runs "
+        f"(seed {sel['tuning_seed']}, not the reported seed), {sel['criterion']}: the feedback coefficient "
+        f"**{coeff:g} 1/s** from {{{grid(sel['coefficient']['grid'])}}}, the fixed model's velocity noise "
+        f"**{vstd:g} m/s** from {{{grid(sel['velocity_std_mps']['grid'])}}}. Re-derive both: "
+        f"`{sel['command']}`. The array walks use the same selected values (no array tuning).",
+        "",
+        f"Test figures: mean over runs [95 % bootstrap interval over runs] (median), each run's error "
+        f"averaged over {result['filter_seeds']} filter seeds; lost runs (mean error > {LOST_M:g} m) at filter seed "
+        "0 with a Wilson interval; seed spread = the mean error at each filter seed.",
+        "",
+        "| mean position error (test runs) | dissertation | testbed, m | lost runs | per filter seed, m |",
+        "| --- | --- | --- | --- | --- |",
+        _row(f"synthetic ({result['runs']} runs), fixed linear model, tuned ({vstd:g} m/s)", "0.90 ft = 0.27 m",
+             result, "fixed_model"),
+        _row(f"synthetic, dissertation's feedback PF, tuned (coeff {coeff:g})", "0.35-0.40 ft = 0.11-0.12 m",
+             result, "feedback"),
     ]
     if pb.get("runs"):
         lines += [
-            f"| array ({pb['source']}), fixed model | 0.64 ft (real data) | {pb['fixed_model_error_m']:.3f} m = "
-            f"{pb['fixed_model_error_ft']:.2f} ft |",
-            f"| array ({pb['source']}), feedback | 0.34 ft (real data) | {pb['feedback_error_m']:.3f} m = "
-            f"{pb['feedback_error_ft']:.2f} ft |",
-            f"| array, best coefficient | - | {pb['best_coefficient']} ({pb['best_error_m']:.3f} m) |",
+            _row(f"array ({pb['source']}, {pb['runs']} walks), fixed linear model, tuned", "0.64 ft (real data)",
+                 pb, "fixed_model"),
+            _row("array, dissertation's feedback PF, tuned", "0.34 ft (real data)", pb, "feedback"),
         ]
     lines += [
         "",
-        f"Runs: {result['runs']} synthetic" + (f", {pb['runs']} tracked array walks" if pb.get("runs") else "") + ". "
-        f"Targets: feedback <= 50 % of fixed -- {'met' if met['feedback_le_half_fixed'] else 'not met'} "
-        f"(ratio {result['ratio_feedback_to_fixed']:.2f}); interior optimum coefficient -- "
-        f"{'yes' if met['interior_optimum'] else 'no'}.",
+        f"Secondary rows (synthetic test runs, filter seed 0): the fixed model with the a-priori "
+        f"{result['untuned_velocity_std_mps']:g} m/s (untuned, the earlier baseline) "
+        f"{fmt_interval(result['untuned_fixed_model_error_m'], result['untuned_fixed_model_error_ci_m'], percent=False, digits=3)}"
+        f" m (median {result['untuned_fixed_model_median_error_m']:.3f}, {result['untuned_fixed_model_lost_runs']} "
+        f"lost); the feedback PF at the dissertation's coefficient {result['dissertation_coefficient']:g} "
+        f"{result['feedback_at_dissertation_coefficient_error_m']:.3f} m (median "
+        f"{result['feedback_at_dissertation_coefficient_median_error_m']:.3f}).",
+        "",
+        "**Verdict.** " + _verdict(result, "Synthetic set-up"),
+    ]
+    if pb.get("runs"):
+        lines += ["", _verdict(pb, f"Simulated array ({pb['source']})")]
+    lines += [
+        "",
+        f"Interior optimum of the coefficient on the tuning runs (Fig. 14's U shape): "
+        f"{'yes' if result['interior_optimum'] else 'no'} (dissertation ~0.6, here {coeff:g}).",
         "",
         "| dissertation | testbed |",
         "| --- | --- |",
@@ -140,51 +212,28 @@ def report(result: dict, outdir) -> str:
     ]
     if have_pb:
         lines.append(f"| Fig. 13: the same on the real 10-sensor array | ![array]({pb_png.name}) |")
-    lines += [f"| Fig. 14: error vs coefficient, U-shaped, best ~0.6 | ![coefficient]({curve_png.name}) |", ""]
-    sens = result["baseline_sensitivity"]
-    if sens:
-        lines += ["Fixed-model sensitivity to its velocity noise (synthetic): " +
-                  ", ".join(f"{d['velocity_std_mps']} m/s -> {d['fixed_model_error_m']:.3f} m (median "
-                            f"{d['fixed_model_median_error_m']:.3f})" for d in sens) + ".", ""]
+    lines += [f"| Fig. 14: error vs coefficient, U-shaped, best ~0.6 (here with the fixed model's tuning curve) | "
+              f"![coefficient]({curve_png.name}) |", ""]
+    lines += ["Tuning curves (mean error over the tuning runs, m): feedback " +
+              ", ".join(f"{c:g} -> {e:.3f}" for c, e in zip(sel["coefficient"]["grid"],
+                                                             sel["coefficient"]["mean_error_m"])) +
+              "; fixed model " + ", ".join(f"{v:g} m/s -> {e:.3f}" for v, e in zip(
+                  sel["velocity_std_mps"]["grid"], sel["velocity_std_mps"]["mean_error_m"])) + ".", ""]
     lines += [_comment(result), ""]
     return "\n".join(lines)
 
 
 def _comment(result: dict) -> str:
-    """The closing comment: how the set-up is read, why the fixed model's mean error is what it is."""
-    fixed_better = result["fixed_model_median_error_m"] < result["feedback_median_error_m"]
+    """The closing comment: how the set-up is read, what the tuning changed."""
     return (
         "Comment: the synthetic set-up is our reading of the text (100 sensors 0.15 m apart, 1-3 ft/s, 5 cm / 10 cm "
-        "white noise, 10 % uniform noise peaks; filter settings fixed in advance, see "
-        "`scenarios/experiments/ir_feedback_pf/config.py`); our "
-        "array runs are simulated, where the dissertation's Fig. 13 used real recordings. "
-        f"The fixed model's mean error is dominated by the runs it loses ({result['fixed_model_lost_runs']} of "
-        f"{result['runs']} synthetic runs with a mean error above {LOST_M:g} m, against "
-        f"{result['feedback_lost_runs']} for the feedback filter): initialised with a velocity from two noisy "
-        "detections and never corrected, it drifts away from the observations. "
-        + ("On the runs it keeps, the fixed model is the more accurate one (compare the medians): the controller "
-           "changes the velocity by coeff x the full 2-D difference at every step, noise peaks included, which "
-           "adds jitter -- the feedback filter wins on the mean by not losing tracks, not by tracking closer. "
-           if fixed_better else "The feedback filter is also better on the median run. ")
-        + f"The best coefficient here is {result['best_coefficient']} (dissertation ~0.6). How bad the baseline is "
-        "depends strongly on its velocity noise (table above): with noise large enough to make it a random walk it "
-        "tracks about as well as the best feedback filter. Eqs. 6-7 compare a position error (m) with half the "
-        "initial speed (m/s); we read the bound as the distance covered at the initial speed in 0.5 s."
-        + _array_comment(result.get("pybullet")))
-
-
-def _array_comment(pb) -> str:
-    """What the simulated-array runs say, measured: in particular whether feedback helped there at all."""
-    if not pb or not pb.get("runs"):
-        return ""
-    fb, fx = pb["feedback_error_m"], pb["fixed_model_error_m"]
-    if fb < fx:
-        return (f" On the simulated 10-sensor array the feedback filter is better too ({fb:.3f} m vs {fx:.3f} m "
-                f"over {pb['runs']} tracked walks; the dissertation: 0.34 ft vs 0.64 ft on real data).")
-    return (f" On the simulated 10-sensor array the feedback filter is **worse** than the fixed model ({fb:.3f} m vs "
-            f"{fx:.3f} m over {pb['runs']} tracked walks, best coefficient {pb['best_coefficient']}), unlike the "
-            "dissertation's real-data result (0.34 ft vs 0.64 ft). A likely reason (not isolated here): these walks "
-            "are near-straight at constant speed "
-            "with few lost detections, so the fixed model never drifts far, and the controller's per-step velocity "
-            "corrections only add jitter. The target (feedback <= 50 % of fixed) is judged on the synthetic set-up "
-            "the dissertation states it for; on the array it is not met.")
+        "white noise, 10 % uniform noise peaks; the shared filter settings fixed in advance, see "
+        "`scenarios/experiments/ir_feedback_pf/config.py`); our array runs are simulated, where the dissertation's "
+        "Fig. 13 used real recordings. The fixed model's error depends strongly on its velocity noise (its tuning "
+        "curve): with too little it cannot follow a velocity started from two noisy detections and loses the "
+        f"track ({result['untuned_fixed_model_lost_runs']} of {result['runs']} test runs lost at "
+        f"{result['untuned_velocity_std_mps']:g} m/s), with enough it behaves like a random walk that follows the "
+        "observations. The dissertation does not say how its baseline's noise was set; a baseline tuned by the same "
+        "procedure as the feedback coefficient is the fair comparison, and the verdict above is against it. "
+        "Eqs. 6-7 compare a position error (m) with half the initial speed (m/s); we read the bound as the distance "
+        "covered at the initial speed in 0.5 s.")
