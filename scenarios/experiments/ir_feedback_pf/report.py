@@ -55,9 +55,8 @@ def plot_tracks(example: dict | None, path: Path, title: str, coeff: float, vstd
     if not example:
         return False
     plt = _plt()
-    t = np.asarray(example["t"])
-    obs, truth = np.asarray(example["obs"]), np.asarray(example["truth"])
-    fixed, fb = np.asarray(example["fixed"]), np.asarray(example["feedback"])
+    t, obs, truth, fixed, fb = (np.asarray(example[k], dtype=float)          # a JSON round trip made NaN None
+                                for k in ("t", "obs", "truth", "fixed", "feedback"))
     f, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     ax = axes[0]
     ax.plot(obs[:, 0], obs[:, 1], "k.", ms=4, label="observations (peaks)")
@@ -111,7 +110,14 @@ def _row(label: str, paper: str, res: dict, name: str) -> str:
     sp = res[f"{name}_seed_spread_m"]
     return (f"| {label} | {paper} | {_m(res, name)} | {lost} / {res['runs']} = "
             f"{fmt_interval(res[f'{name}_lost_rate'], res[f'{name}_lost_rate_ci'])} | "
-            f"{sp['mean']:.3f} (sd {sp['std']:.3f}, {sp['min']:.3f}-{sp['max']:.3f}) |")
+            f"{_spread(sp)} |")
+
+
+def _spread(sp: dict) -> str:
+    """``0.159 (sd 0.004, 0.152-0.162)`` over the filter seeds; ``0.159 (one seed)``."""
+    if sp["n"] < 2 or sp["std"] is None:
+        return f"{sp['mean']:.3f} (one seed)"
+    return f"{sp['mean']:.3f} (sd {sp['std']:.3f}, {sp['min']:.3f}-{sp['max']:.3f})"
 
 
 def _verdict(res: dict, where: str) -> str:
@@ -121,8 +127,9 @@ def _verdict(res: dict, where: str) -> str:
     d = fmt_interval(res["difference_feedback_minus_fixed_m"], res["difference_ci_m"], percent=False, digits=3)
     text = (f"{where}: the dissertation's feedback PF (Eqs. 5-7, coefficient {res['coefficient']:g} 1/s selected on "
             f"the tuning runs) vs the fixed linear model, tuned (velocity noise {res['velocity_std_mps']:g} m/s "
-            f"selected the same way): ratio of mean errors {r:.2f} (over {sp['n']} filter seeds "
-            f"{sp['min']:.2f}-{sp['max']:.2f}); paired difference feedback - fixed {d} m, feedback better on "
+            f"selected the same way): ratio of mean errors {r:.2f}"
+            + (f" (over {sp['n']} filter seeds {sp['min']:.2f}-{sp['max']:.2f})" if sp["n"] > 1 else "") +
+            f"; paired difference feedback - fixed {d} m, feedback better on "
             f"{res['feedback_wins_runs']} of {res['runs']} runs. ")
     if met:
         return text + "The target \"feedback <= 50 % of the fixed model\" is **met** against the tuned baseline."

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from algorithms.filters.motion import FeedbackVelocityModel, FixedLinearModel
-from algorithms.tracking.ir_array import IRArrayParams, IRArrayTracker, make_tracker
+from algorithms.tracking.ir_array import IRArrayParams, IRArrayTracker, initial_pair, make_tracker
 from sim.synthetic.line_run import LineRunConfig, synthetic_line_run
 
 
@@ -29,8 +29,7 @@ def test_feedback_catches_up_a_wrong_initial_velocity():
 def test_tracker_run_on_a_synthetic_line_is_deterministic_and_finite():
     run = synthetic_line_run(np.random.default_rng(4), LineRunConfig())
     assert len(run.t) == 100 and np.all(np.diff(run.t) > 0)
-    i, j = run.init_indices()
-    assert not run.noise[i] and not run.noise[j]
+    i, j = initial_pair(run.t, run.obs)
     outs = []
     for _ in range(2):
         tr = make_tracker("feedback", coeff=0.6, rng=np.random.default_rng(9))
@@ -58,3 +57,17 @@ def test_make_tracker_builds_the_models_from_the_params():
     fixed = make_tracker("fixed", params, coeff=0.7)
     assert isinstance(fixed.model, FixedLinearModel)
     assert fixed.model.velocity_std_mps == 0.4 and fixed.model.position_std_m == 0.2
+
+
+def test_initial_pair_skips_an_implausible_jump_without_reading_truth():
+    """Walker at 0.6 m/s, 0.25 s between detections; detection 1 is a noise peak 2 m off in range."""
+    t = np.arange(6) * 0.25
+    obs = np.column_stack([0.15 * np.arange(6), np.full(6, 2.5)])
+    assert initial_pair(t, obs) == (0, 1)
+    obs[1, 1] = 4.5                                     # 8 m/s from 0 to 1 and from 1 to 2
+    assert initial_pair(t, obs) == (2, 3)
+    # j is the next detection on *another* sensor, later in time
+    assert initial_pair(t, obs, sensor=[0, 0, 0, 1, 1, 2]) == (0, 3)
+    assert initial_pair(t, obs, sensor=[0, 1, 1, 1, 1, 1]) is None        # 0->1 too fast, then one sensor
+    assert initial_pair(t[:1], obs[:1]) is None
+    assert initial_pair(t, obs, max_speed_mps=10.0) == (0, 1)

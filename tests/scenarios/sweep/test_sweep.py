@@ -232,6 +232,9 @@ PF_SWEEP = """\
     metrics = ["error_vs_coefficient.0.error_m", "fixed_model_error_m"]
     [fixed]
     runs = 2
+    tuning_runs = 2
+    filter_seeds = 1
+    velocity_stds = [0.3, 1.0]
     walks = 0
     [grid]
     coefficients = ["0.3", 0.9]
