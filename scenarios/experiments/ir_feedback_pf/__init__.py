@@ -90,15 +90,14 @@ def run(config: Config, progress: bool = True) -> dict:
     coeff, vstd = sel["coefficient"]["selected"], sel["velocity_std_mps"]["selected"]
     tracks = synthetic_tracks(config.runs, config.seed, cfg)
     result = evaluate(tracks, coeff, vstd, params, config.seed, 1, config.filter_seeds, progress, "test runs")
-    curve = sel["coefficient"]
+    curve, vgrid = sel["coefficient"], sel["velocity_std_mps"]
     result.update(
         selection=sel,
         error_vs_coefficient=[{"coefficient": c, "error_m": e} for c, e in zip(curve["grid"], curve["mean_error_m"])],
         best_coefficient=coeff, best_error_m=curve["selected_mean_error_m"],
         interior_optimum=bool(len(curve["grid"]) >= 3 and coeff not in (min(curve["grid"]), max(curve["grid"]))),
         baseline_sensitivity=[{"velocity_std_mps": v, "fixed_model_error_m": e, "fixed_model_median_error_m": m}
-                              for v, e, m in zip(sel["velocity_std_mps"]["grid"], sel["velocity_std_mps"]["mean_error_m"],
-                                                 sel["velocity_std_mps"]["median_error_m"])],
+                              for v, e, m in zip(vgrid["grid"], vgrid["mean_error_m"], vgrid["median_error_m"])],
         truth_use=TRUTH_USE,
         init={"rule": "initial_pair: the first two consecutive observations on different sensors whose implied speed "
                       f"is at most {INIT_MAX_SPEED_MPS} m/s (fixed a priori), the same for both filters",

@@ -17,10 +17,10 @@ def summary(result: dict) -> str:
              f"coefficient {sel['coefficient']['selected']:g} 1/s, fixed-model velocity noise "
              f"{sel['velocity_std_mps']['selected']:g} m/s  [{sel['command']}]"]
     if "runs" not in result:                                   # --select: the tuning stage only
-        lines.append("tuning errors (m): feedback " + ", ".join(
-            f"{c:g}: {e:.3f}" for c, e in zip(sel["coefficient"]["grid"], sel["coefficient"]["mean_error_m"])))
-        lines.append("tuning errors (m): fixed " + ", ".join(
-            f"{v:g}: {e:.3f}" for v, e in zip(sel["velocity_std_mps"]["grid"], sel["velocity_std_mps"]["mean_error_m"])))
+        for label, key in (("feedback", "coefficient"), ("fixed", "velocity_std_mps")):
+            g = sel[key]
+            lines.append(f"tuning errors (m): {label} " + ", ".join(
+                f"{v:g}: {e:.3f}" for v, e in zip(g["grid"], g["mean_error_m"])))
         return "\n".join(lines)
     for label, res in (("synthetic", result), ("array walks", result.get("pybullet"))):
         if not res or not res.get("runs"):
@@ -143,21 +143,10 @@ def _verdict(res: dict, where: str) -> str:
             f"{res['feedback_error_m'] / res['untuned_fixed_model_error_m']:.2f}.")
 
 
-def report(result: dict, outdir) -> str:
-    """Write the plots into ``outdir``; return the Markdown section."""
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    syn_png, pb_png, curve_png = (outdir / "ir_feedback_pf_synthetic.png", outdir / "ir_feedback_pf_array.png",
-                                  outdir / "ir_feedback_pf_coefficient.png")
-    sel = result["selection"]
-    coeff, vstd = sel["coefficient"]["selected"], sel["velocity_std_mps"]["selected"]
-    plot_tracks(result["example"], syn_png, "synthetic 100-sensor line", coeff, vstd)
-    pb = result.get("pybullet") or {}
-    have_pb = plot_tracks(pb.get("example"), pb_png, "simulated 10-sensor array", coeff, vstd) if pb.get("runs") \
-        else False
-    plot_curve(result, curve_png)
+def _method_text(result: dict, sel: dict, coeff: float, vstd: float) -> list[str]:
+    """The section's opening: the method, where truth is used, how both models were tuned."""
     grid = lambda g: ", ".join(f"{v:g}" for v in g)  # noqa: E731
-    lines = [
+    return [
         "## ir-feedback-pf",
         "",
         f"Section 2.4: particle filter ({result['config']['filter']['n_particles']} particles) whose velocity is "
@@ -175,12 +164,30 @@ def report(result: dict, outdir) -> str:
         f"(seed {sel['tuning_seed']}, not the reported seed), {sel['criterion']}: the feedback coefficient "
         f"**{coeff:g} 1/s** from {{{grid(sel['coefficient']['grid'])}}}, the fixed model's velocity noise "
         f"**{vstd:g} m/s** from {{{grid(sel['velocity_std_mps']['grid'])}}}. Re-derive both: "
-        f"`{sel['command']}`. The array walks use the same selected values (no array tuning).",
+        f"`{sel['command']}`. The array walks use the same selected values (no array tuning). How stable the "
+        "selection is over five independent tuning sets: `depthfusion sweep scenarios/sweeps/feedback_pf_select.toml`.",
         "",
         f"Test figures: mean over runs [95 % bootstrap interval over runs] (median), each run's error "
         f"averaged over {result['filter_seeds']} filter seeds; lost runs (mean error > {LOST_M:g} m) at filter seed "
         "0 with a Wilson interval; seed spread = the mean error at each filter seed.",
         "",
+    ]
+
+
+def report(result: dict, outdir) -> str:
+    """Write the plots into ``outdir``; return the Markdown section."""
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    syn_png, pb_png, curve_png = (outdir / "ir_feedback_pf_synthetic.png", outdir / "ir_feedback_pf_array.png",
+                                  outdir / "ir_feedback_pf_coefficient.png")
+    sel = result["selection"]
+    coeff, vstd = sel["coefficient"]["selected"], sel["velocity_std_mps"]["selected"]
+    plot_tracks(result["example"], syn_png, "synthetic 100-sensor line", coeff, vstd)
+    pb = result.get("pybullet") or {}
+    have_pb = plot_tracks(pb.get("example"), pb_png, "simulated 10-sensor array", coeff, vstd) if pb.get("runs") \
+        else False
+    plot_curve(result, curve_png)
+    lines = _method_text(result, sel, coeff, vstd) + [
         "| mean position error (test runs) | dissertation | testbed, m | lost runs | per filter seed, m |",
         "| --- | --- | --- | --- | --- |",
         _row(f"synthetic ({result['runs']} runs), fixed linear model, tuned ({vstd:g} m/s)", "0.90 ft = 0.27 m",
@@ -198,7 +205,8 @@ def report(result: dict, outdir) -> str:
         "",
         f"Secondary rows (synthetic test runs, filter seed 0): the fixed model with the a-priori "
         f"{result['untuned_velocity_std_mps']:g} m/s (untuned, the earlier baseline) "
-        f"{fmt_interval(result['untuned_fixed_model_error_m'], result['untuned_fixed_model_error_ci_m'], percent=False, digits=3)}"
+        + fmt_interval(result['untuned_fixed_model_error_m'], result['untuned_fixed_model_error_ci_m'],
+                       percent=False, digits=3) +
         f" m (median {result['untuned_fixed_model_median_error_m']:.3f}, {result['untuned_fixed_model_lost_runs']} "
         f"lost); the feedback PF at the dissertation's coefficient {result['dissertation_coefficient']:g} "
         f"{result['feedback_at_dissertation_coefficient_error_m']:.3f} m (median "
