@@ -36,7 +36,7 @@ import dataclasses
 from algorithms.tracking.ir_array import INIT_MAX_SPEED_MPS
 from scenarios.experiments.ir_feedback_pf.config import (DEFAULT_COEFFICIENT, DEFAULT_COEFFICIENTS,
                                                          DEFAULT_VELOCITY_STDS, PAPER, Config)
-from scenarios.experiments.ir_feedback_pf.headline import evaluate
+from scenarios.experiments.ir_feedback_pf.headline import evaluate, over_seeds, seed_row
 from scenarios.experiments.ir_feedback_pf.report import report, summary
 from scenarios.experiments.ir_feedback_pf.scoring import _bar, array_tracks, synthetic_tracks
 from scenarios.experiments.ir_feedback_pf.selection import select
@@ -71,13 +71,28 @@ def _select_command(config: Config, tuning_seed: int) -> str:
     return " ".join(parts + ["--json"])
 
 
-def _tune(config: Config, params, cfg, progress) -> dict:
-    tuning_seed = config.tuning_seed_value()
+def _tune(config: Config, params, cfg, progress, offset: int = 0) -> dict:
+    """The tuning stage of data seed ``config.seed + offset`` (tuning seed likewise offset)."""
+    tuning_seed = config.tuning_seed_value() + offset
+    config = config.model_copy(update={"seed": config.seed + offset, "tuning_seed": tuning_seed})
     tuning = synthetic_tracks(config.tuning_runs, tuning_seed, cfg)
     with _bar(len(tuning) * (len(config.coefficients) + len(config.velocity_stds)), progress, "tuning") as bar:
         sel = select(tuning, config.coefficients, config.velocity_stds, params, tuning_seed, bar)
     sel["command"] = _select_command(config, tuning_seed)
     return sel
+
+
+def _data_seeds(config: Config, params, cfg, first: dict, progress) -> dict:
+    """Tuning + synthetic test repeated on data seeds ``seed + 1 ...`` (one filter seed each): the verdict's
+    spread over independent tuning and test sets (:func:`.headline.seed_row`, :func:`.headline.over_seeds`)."""
+    rows = [seed_row(first, config.seed, first["selection"]["tuning_seed"])]
+    for k in range(1, config.data_seeds):
+        sel = _tune(config, params, cfg, progress, k)
+        tracks = synthetic_tracks(config.runs, config.seed + k, cfg)
+        res = evaluate(tracks, sel["coefficient"]["selected"], sel["velocity_std_mps"]["selected"], params,
+                       config.seed + k, 1, 1, progress, f"test runs, seed {config.seed + k}", secondary=False)
+        rows.append(seed_row(res, config.seed + k, sel["tuning_seed"], sel["command"]))
+    return over_seeds(rows)
 
 
 def run(config: Config, progress: bool = True) -> dict:
@@ -109,6 +124,8 @@ def run(config: Config, progress: bool = True) -> dict:
         pb = evaluate(wt, coeff, vstd, params, config.seed, 2, config.filter_seeds, progress, "array walks")
         pb.update(source=source, walks_simulated=config.walks, walks_skipped=skipped)
         result["pybullet"] = pb
+    if config.data_seeds > 1:
+        result["data_seeds"] = _data_seeds(config, params, cfg, result, progress)
     result["paper"] = PAPER
     result["targets"] = {
         "feedback_le_half_fixed": bool(result["feedback_error_m"] <= 0.5 * result["fixed_model_error_m"]),

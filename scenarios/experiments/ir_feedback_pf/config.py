@@ -63,6 +63,10 @@ class Config(ExperimentConfig):
     filter_seeds: int = pydantic.Field(5, ge=1, description="particle-filter seeds per test run for the headline "
                                                             "(tuned) figures and their seed spread")
     select: bool = pydantic.Field(False, description="run the tuning stage only and print what it selects")
+    data_seeds: int = pydantic.Field(
+        1, ge=1, description="repeat tuning + synthetic test on this many data seeds (seed, seed+1, ...; tuning "
+                             "seeds likewise) for the verdict's spread over data sets; the extra seeds use one "
+                             "filter seed")
     walks: int = pydantic.Field(20, ge=0, description="simulated array walks: half train the SVM, half are "
                                                       "tracked (0 = skip, else at least 2)")
     source: WalkSource = pydantic.Field(
@@ -82,9 +86,11 @@ class Config(ExperimentConfig):
 
     @pydantic.model_validator(mode="after")
     def _tuning_seed(self):
-        if self.tuning_seed is not None and self.tuning_seed == self.seed:
-            raise ValueError(f"the tuning seed must differ from the test seed ({self.seed}): the tuning runs are "
-                             "never reported")
+        tests = set(range(self.seed, self.seed + self.data_seeds))
+        tuning = {self.tuning_seed_value() + k for k in range(self.data_seeds)}
+        if tests & tuning:
+            raise ValueError(f"the tuning seed(s) {sorted(tuning)} must differ from the test seed(s) {sorted(tests)}: "
+                             "the tuning runs are never reported")
         return self
 
     def tuning_seed_value(self) -> int:

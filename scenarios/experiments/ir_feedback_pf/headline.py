@@ -50,6 +50,44 @@ def _block(name: str, e: np.ndarray) -> dict:
     }
 
 
+def _paired(fixed: np.ndarray, fb: np.ndarray) -> dict:
+    """Feedback vs fixed on the same runs: the ratio of mean errors, the paired difference (m) and its interval."""
+    fx, fe = float(fixed.mean()) if fixed.size else math.nan, float(fb.mean()) if fb.size else math.nan
+    diff = fb.mean(axis=0) - fixed.mean(axis=0)
+    return {
+        "ratio_feedback_to_fixed": fe / fx if fx > 0 else math.nan,
+        "ratio_seed_spread": spread(fb.mean(axis=1) / np.maximum(fixed.mean(axis=1), 1e-12)),
+        "difference_feedback_minus_fixed_m": float(diff.mean()) if diff.size else math.nan,
+        "difference_ci_m": list(bootstrap_mean(diff)),
+        "feedback_wins_runs": int(np.sum(diff < 0)),
+    }
+
+
+def seed_row(res: dict, seed: int, tuning_seed: int, command: str | None = None) -> dict:
+    """One data seed's line of the ``data_seeds`` block."""
+    row = {"seed": int(seed), "tuning_seed": int(tuning_seed), "coefficient": res["coefficient"],
+           "velocity_std_mps": res["velocity_std_mps"]}
+    for k in ("fixed_model_error_m", "feedback_error_m", "fixed_model_median_error_m", "feedback_median_error_m",
+              "fixed_model_lost_runs", "feedback_lost_runs", "ratio_feedback_to_fixed", "difference_ci_m"):
+        row[k] = res[k]
+    row["feedback_le_half_fixed"] = bool(res["feedback_error_m"] <= 0.5 * res["fixed_model_error_m"])
+    row["median_feedback_better"] = bool(res["feedback_median_error_m"] < res["fixed_model_median_error_m"])
+    if command:
+        row["select_command"] = command
+    return row
+
+
+def over_seeds(rows: list[dict]) -> dict:
+    """The ``data_seeds`` block: the rows, the spread of each figure over them, how often the target is met."""
+    n, met = len(rows), sum(r["feedback_le_half_fixed"] for r in rows)
+    return {"seeds": [r["seed"] for r in rows], "per_seed": rows,
+            **{f"{k}_spread": spread([r[k] for r in rows]) for k in
+               ("fixed_model_error_m", "feedback_error_m", "fixed_model_median_error_m", "feedback_median_error_m",
+                "ratio_feedback_to_fixed")},
+            "target_met_seeds": int(met), "target_met_rate_ci": list(wilson(met, n)),
+            "median_feedback_better_seeds": int(sum(r["median_feedback_better"] for r in rows))}
+
+
 def _example(tracks, coeff, vstd, params, seed, tag) -> dict | None:
     """Run 0's track under both tuned filters (filter seed 0), for the plot."""
     if not tracks:
@@ -63,26 +101,22 @@ def _example(tracks, coeff, vstd, params, seed, tag) -> dict | None:
 
 
 def evaluate(tracks, coeff: float, vstd: float, params: IRArrayParams, seed: int, tag: int, filter_seeds: int,
-             progress=False, desc="test runs") -> dict:
-    """The tuned filters (``coeff`` 1/s, ``vstd`` m/s) and the secondary rows on the test ``tracks``."""
+             progress=False, desc="test runs", secondary=True) -> dict:
+    """The tuned filters (``coeff`` 1/s, ``vstd`` m/s) and (``secondary``) the secondary rows on the test
+    ``tracks``."""
     untuned_v = float(params.velocity_std_mps)
-    with _bar(len(tracks) * (2 * filter_seeds + 2), progress, desc) as bar:
+    with _bar(len(tracks) * (2 * filter_seeds + 2 * secondary), progress, desc) as bar:
         fixed = _per_seed(tracks, "fixed", vstd, params, seed, tag, filter_seeds, bar)
         fb = _per_seed(tracks, "feedback", coeff, params, seed, tag, filter_seeds, bar)
+        out = {"runs": len(tracks), "filter_seeds": int(filter_seeds), "coefficient": float(coeff),
+               "velocity_std_mps": float(vstd), "lost_threshold_m": LOST_M,
+               **_block("fixed_model", fixed), **_block("feedback", fb), **_paired(fixed, fb)}
+        if not secondary:
+            return out
         untuned = fixed[0] if untuned_v == vstd else run_errors(tracks, "fixed", untuned_v, params, seed, tag, 0, bar)
         at06 = fb[0] if coeff == DEFAULT_COEFFICIENT else run_errors(tracks, "feedback", DEFAULT_COEFFICIENT, params,
                                                                     seed, tag, 0, bar)
-    out = {"runs": len(tracks), "filter_seeds": int(filter_seeds), "coefficient": float(coeff),
-           "velocity_std_mps": float(vstd), "lost_threshold_m": LOST_M,
-           **_block("fixed_model", fixed), **_block("feedback", fb)}
-    fx, fe = out["fixed_model_error_m"], out["feedback_error_m"]
-    diff = fb.mean(axis=0) - fixed.mean(axis=0)
     out.update({
-        "ratio_feedback_to_fixed": fe / fx if fx > 0 else math.nan,
-        "ratio_seed_spread": spread(fb.mean(axis=1) / np.maximum(fixed.mean(axis=1), 1e-12)),
-        "difference_feedback_minus_fixed_m": float(diff.mean()) if diff.size else math.nan,
-        "difference_ci_m": list(bootstrap_mean(diff)),
-        "feedback_wins_runs": int(np.sum(diff < 0)),
         "untuned_velocity_std_mps": untuned_v,
         "untuned_fixed_model_error_m": float(untuned.mean()) if untuned.size else math.nan,
         "untuned_fixed_model_error_ci_m": list(bootstrap_mean(untuned)),

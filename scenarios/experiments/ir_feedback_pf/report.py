@@ -131,6 +131,9 @@ def _verdict(res: dict, where: str) -> str:
             + (f" (over {sp['n']} filter seeds {sp['min']:.2f}-{sp['max']:.2f})" if sp["n"] > 1 else "") +
             f"; paired difference feedback - fixed {d} m, feedback better on "
             f"{res['feedback_wins_runs']} of {res['runs']} runs. ")
+    fm, xm = res["feedback_median_error_m"], res["fixed_model_median_error_m"]
+    text += (f"On the median run feedback {fm:.3f} m vs fixed {xm:.3f} m "
+             f"({'feedback' if fm < xm else 'the fixed model'} better). ")
     if met:
         return text + "The target \"feedback <= 50 % of the fixed model\" is **met** against the tuned baseline."
     lo, hi = res["difference_ci_m"]
@@ -141,6 +144,26 @@ def _verdict(res: dict, where: str) -> str:
             f"these runs); against the untuned fixed model ({res['untuned_velocity_std_mps']:g} m/s: "
             f"{res['untuned_fixed_model_error_m']:.3f} m) the ratio would be "
             f"{res['feedback_error_m'] / res['untuned_fixed_model_error_m']:.2f}.")
+
+
+def _data_seed_text(block: dict | None) -> list[str]:
+    """The verdict's spread over independent data seeds (``--data-seeds``), if it was run."""
+    if not block:
+        return []
+    n, r = len(block["per_seed"]), block["ratio_feedback_to_fixed_spread"]
+    rows = "; ".join(
+        f"seed {d['seed']} (tuning {d['tuning_seed']}): coeff {d['coefficient']:g}, {d['velocity_std_mps']:g} m/s, "
+        f"fixed {d['fixed_model_error_m']:.3f} m ({d['fixed_model_lost_runs']} lost) vs feedback "
+        f"{d['feedback_error_m']:.3f} m ({d['feedback_lost_runs']} lost), ratio {d['ratio_feedback_to_fixed']:.2f}"
+        for d in block["per_seed"])
+    return ["", f"**Over {n} data seeds** (each its own tuning and test runs; one filter seed beyond the first): "
+                f"ratio of mean errors {r['mean']:.2f} (median {r['median']:.2f}, {r['min']:.2f}-{r['max']:.2f}); "
+                f"the 50 % target met on {block['target_met_seeds']} of {n} "
+                f"({fmt_interval(block['target_met_seeds'] / n, block['target_met_rate_ci'])}); feedback better on "
+                f"the median run on {block['median_feedback_better_seeds']} of {n}. Per seed: {rows}."
+                + (" **The mean-error verdict differs between data seeds**: it turns on whether the fixed model's "
+                   "selected velocity noise loses a test run (a lost run costs metres)."
+                   if 0 < block["target_met_seeds"] < n else "")]
 
 
 def _method_text(result: dict, sel: dict, coeff: float, vstd: float) -> list[str]:
@@ -216,6 +239,7 @@ def report(result: dict, outdir) -> str:
     ]
     if pb.get("runs"):
         lines += ["", _verdict(pb, f"Simulated array ({pb['source']})")]
+    lines += _data_seed_text(result.get("data_seeds"))
     lines += [
         "",
         f"Interior optimum of the coefficient on the tuning runs (Fig. 14's U shape): "

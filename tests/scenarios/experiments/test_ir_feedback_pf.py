@@ -45,6 +45,8 @@ def test_rejects_bad_options():
         ir_feedback_pf.Config.from_options({"walks": 1})
     with pytest.raises(InputError, match="tuning seed"):
         ir_feedback_pf.Config.from_options({"seed": 4, "tuning_seed": 4})
+    with pytest.raises(InputError, match="tuning seed"):                  # tuning 1, 2 vs test 0, 1
+        ir_feedback_pf.Config.from_options({"seed": 0, "tuning_seed": 1, "data_seeds": 2})
 
 
 def test_synthetic_start_reads_no_noise_flag(monkeypatch):
@@ -158,3 +160,22 @@ def test_array_walks_on_the_geometric_simulator():
     assert pb["runs"] + pb["walks_skipped"] == 3                      # the test half
     assert pb["coefficient"] == 0.6 and pb["velocity_std_mps"] == 1.0   # the values selected on synthetic runs
     json.loads(dumps_strict(r))
+
+
+def test_data_seeds_repeat_tuning_and_test_on_independent_sets(tmp_path):
+    cfg = dict(seed=5, tuning_runs=4, runs=4, filter_seeds=2, coefficients=(0.2, 0.6), velocity_stds=(0.5, 2.0),
+               walks=0)
+    one = ir_feedback_pf.run(ir_feedback_pf.Config(**cfg), progress=False)
+    r = ir_feedback_pf.run(ir_feedback_pf.Config(data_seeds=3, **cfg), progress=False)
+    block = r["data_seeds"]
+    assert block["seeds"] == [5, 6, 7] and [d["tuning_seed"] for d in block["per_seed"]] == [1005, 1006, 1007]
+    first = block["per_seed"][0]
+    assert first["fixed_model_error_m"] == one["fixed_model_error_m"] == r["fixed_model_error_m"]
+    assert first["feedback_error_m"] == one["feedback_error_m"]
+    assert len({d["fixed_model_error_m"] for d in block["per_seed"]}) == 3          # independent data sets
+    met = [d["feedback_le_half_fixed"] for d in block["per_seed"]]
+    assert block["target_met_seeds"] == sum(met)
+    assert block["ratio_feedback_to_fixed_spread"]["n"] == 3
+    assert "--seed 6 --tuning-seed 1006" in block["per_seed"][1]["select_command"]
+    md = ir_feedback_pf.report(json.loads(dumps_strict(r)), tmp_path)
+    assert "**Over 3 data seeds**" in md
