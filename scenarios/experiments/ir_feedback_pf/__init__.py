@@ -40,6 +40,7 @@ from scenarios.experiments.ir_feedback_pf.headline import evaluate, over_seeds, 
 from scenarios.experiments.ir_feedback_pf.report import report, summary
 from scenarios.experiments.ir_feedback_pf.scoring import _bar, array_tracks, synthetic_tracks
 from scenarios.experiments.ir_feedback_pf.selection import select
+from scenarios.parallel import parallel_map
 from sim.synthetic.line_run import LineRunConfig
 
 NAME = "ir-feedback-pf"
@@ -82,29 +83,30 @@ def _tune(config: Config, params, cfg, progress, offset: int = 0) -> dict:
     return sel
 
 
-def _data_seeds(config: Config, params, cfg, first: dict, progress) -> dict:
-    """Tuning + synthetic test repeated on data seeds ``seed + 1 ...`` (one filter seed each): the verdict's
-    spread over independent tuning and test sets (:func:`.headline.seed_row`, :func:`.headline.over_seeds`)."""
-    rows = [seed_row(first, config.seed, first["selection"]["tuning_seed"])]
-    for k in range(1, config.data_seeds):
-        sel = _tune(config, params, cfg, progress, k)
-        tracks = synthetic_tracks(config.runs, config.seed + k, cfg)
-        res = evaluate(tracks, sel["coefficient"]["selected"], sel["velocity_std_mps"]["selected"], params,
-                       config.seed + k, 1, 1, progress, f"test runs, seed {config.seed + k}", secondary=False)
-        rows.append(seed_row(res, config.seed + k, sel["tuning_seed"], sel["command"]))
-    return over_seeds(rows)
+def _data_seed(config: Config, k: int, progress: bool = False):
+    """Tuning + synthetic test of data seed ``config.seed + k``: ``(selection, test figures)``. The first
+    data seed is the headline (``filter_seeds`` filter seeds, the secondary rows); the others use one
+    filter seed, for the verdict's spread over data sets."""
+    params, cfg = config.filter_params(), LineRunConfig()
+    sel = _tune(config, params, cfg, progress, k)
+    tracks = synthetic_tracks(config.runs, config.seed + k, cfg)
+    res = evaluate(tracks, sel["coefficient"]["selected"], sel["velocity_std_mps"]["selected"], params,
+                   config.seed + k, 1, config.filter_seeds if k == 0 else 1, progress,
+                   f"test runs, seed {config.seed + k}", secondary=k == 0)
+    return sel, res
 
 
 def run(config: Config, progress: bool = True) -> dict:
     """Tune both filters, then report them on the synthetic test runs and the array walks; see above."""
     params = config.filter_params()
     cfg = LineRunConfig()
-    sel = _tune(config, params, cfg, progress)
     if config.select:
-        return {"selection": sel, "truth_use": TRUTH_USE}
+        return {"selection": _tune(config, params, cfg, progress), "truth_use": TRUTH_USE}
+    workers = min(config.workers, config.data_seeds)
+    per_seed = parallel_map(_data_seed, [(config, k, progress and workers == 1) for k in range(config.data_seeds)],
+                            workers=workers, progress=progress and workers > 1, desc="data seeds", unit="seed")
+    sel, result = per_seed[0]
     coeff, vstd = sel["coefficient"]["selected"], sel["velocity_std_mps"]["selected"]
-    tracks = synthetic_tracks(config.runs, config.seed, cfg)
-    result = evaluate(tracks, coeff, vstd, params, config.seed, 1, config.filter_seeds, progress, "test runs")
     curve, vgrid = sel["coefficient"], sel["velocity_std_mps"]
     result.update(
         selection=sel,
@@ -125,7 +127,8 @@ def run(config: Config, progress: bool = True) -> dict:
         pb.update(source=source, walks_simulated=config.walks, walks_skipped=skipped)
         result["pybullet"] = pb
     if config.data_seeds > 1:
-        result["data_seeds"] = _data_seeds(config, params, cfg, result, progress)
+        result["data_seeds"] = over_seeds([seed_row(res, config.seed + k, sl["tuning_seed"], sl["command"])
+                                           for k, (sl, res) in enumerate(per_seed)])
     result["paper"] = PAPER
     result["targets"] = {
         "feedback_le_half_fixed": bool(result["feedback_error_m"] <= 0.5 * result["fixed_model_error_m"]),

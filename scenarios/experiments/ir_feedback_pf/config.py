@@ -63,6 +63,8 @@ class Config(ExperimentConfig):
     filter_seeds: int = pydantic.Field(5, ge=1, description="particle-filter seeds per test run for the headline "
                                                             "(tuned) figures and their seed spread")
     select: bool = pydantic.Field(False, description="run the tuning stage only and print what it selects")
+    workers: int = pydantic.Field(2, ge=1, description="processes for the data seeds (the results do not "
+                                                       "depend on it)")
     data_seeds: int = pydantic.Field(
         1, ge=1, description="repeat tuning + synthetic test on this many data seeds (seed, seed+1, ...; tuning "
                              "seeds likewise) for the verdict's spread over data sets; the extra seeds use one "

@@ -149,7 +149,9 @@ def _verdict(res: dict, where: str) -> str:
 def _data_seed_text(block: dict | None) -> list[str]:
     """The verdict's spread over independent data seeds (``--data-seeds``), if it was run."""
     if not block:
-        return []
+        return ["", "This verdict is on one data set (one set of tuning runs, one of test runs). Its spread over "
+                    "independent data sets (each with its own tuning): `depthfusion experiment ir-feedback-pf "
+                    "--data-seeds 5` (about 3x this experiment's CPU time)."]
     n, r = len(block["per_seed"]), block["ratio_feedback_to_fixed_spread"]
     rows = "; ".join(
         f"seed {d['seed']} (tuning {d['tuning_seed']}): coeff {d['coefficient']:g}, {d['velocity_std_mps']:g} m/s, "
