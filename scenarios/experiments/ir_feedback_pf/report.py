@@ -151,7 +151,7 @@ def _data_seed_text(block: dict | None) -> list[str]:
     if not block:
         return ["", "This verdict is on one data set (one set of tuning runs, one of test runs). Its spread over "
                     "independent data sets (each with its own tuning): `depthfusion experiment ir-feedback-pf "
-                    "--data-seeds 5` (about 3x this experiment's CPU time)."]
+                    "--data-seeds 5` (four more tuning and test stages)."]
     n, r = len(block["per_seed"]), block["ratio_feedback_to_fixed_spread"]
     rows = "; ".join(
         f"seed {d['seed']} (tuning {d['tuning_seed']}): coeff {d['coefficient']:g}, {d['velocity_std_mps']:g} m/s, "
