@@ -66,7 +66,7 @@ class Config(ExperimentConfig):
     workers: int = pydantic.Field(2, ge=1, description="processes for the data seeds (the results do not "
                                                        "depend on it)")
     data_seeds: int = pydantic.Field(
-        1, ge=1, description="repeat tuning + synthetic test on this many data seeds (seed, seed+1, ...; tuning "
+        5, ge=1, description="repeat tuning + synthetic test on this many data seeds (seed, seed+1, ...; tuning "
                              "seeds likewise) for the verdict's spread over data sets; the extra seeds use one "
                              "filter seed")
     walks: int = pydantic.Field(20, ge=0, description="simulated array walks: half train the SVM, half are "

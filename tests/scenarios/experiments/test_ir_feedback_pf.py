@@ -19,7 +19,7 @@ from scenarios.experiments.ir_feedback_pf import scoring
 from sensors.validation import dumps_strict
 
 SMALL = dict(tuning_runs=20, runs=20, filter_seeds=1, coefficients=(0.2, 0.6), velocity_stds=(0.3, 1.0, 2.0),
-             walks=0)
+             walks=0, data_seeds=1)
 
 
 @pytest.fixture(scope="module")
@@ -139,7 +139,7 @@ def test_feedback_is_worse_than_the_tuned_fixed_model_and_the_report_says_so(sma
 
 def test_filter_seeds_spread_and_stream_independence():
     def run(**kw):
-        cfg = dict(seed=2, tuning_runs=3, runs=3, filter_seeds=2, velocity_stds=(1.0,), walks=0) | kw
+        cfg = dict(seed=2, tuning_runs=3, runs=3, filter_seeds=2, velocity_stds=(1.0,), walks=0, data_seeds=1) | kw
         return ir_feedback_pf.run(ir_feedback_pf.Config(**cfg), progress=False)
 
     a, b = run(coefficients=(0.6,)), run(coefficients=(0.2, 0.6, 1.0))
@@ -153,7 +153,8 @@ def test_filter_seeds_spread_and_stream_independence():
 
 def test_array_walks_on_the_geometric_simulator():
     r = ir_feedback_pf.run(ir_feedback_pf.Config(seed=0, coefficients=(0.6,), velocity_stds=(1.0,), runs=1,
-                                                 tuning_runs=1, filter_seeds=1, walks=6, source="geometric"),
+                                                 tuning_runs=1, filter_seeds=1, walks=6, source="geometric",
+                                                 data_seeds=1),
                            progress=False)
     pb = r["pybullet"]
     assert pb["source"] == "geometric" and pb["walks_simulated"] == 6
@@ -164,9 +165,9 @@ def test_array_walks_on_the_geometric_simulator():
 
 def test_data_seeds_repeat_tuning_and_test_on_independent_sets(tmp_path):
     cfg = dict(seed=5, tuning_runs=4, runs=4, filter_seeds=2, coefficients=(0.2, 0.6), velocity_stds=(0.5, 2.0),
-               walks=0)
+               walks=0, data_seeds=1)
     one = ir_feedback_pf.run(ir_feedback_pf.Config(**cfg), progress=False)
-    r = ir_feedback_pf.run(ir_feedback_pf.Config(data_seeds=3, **cfg), progress=False)
+    r = ir_feedback_pf.run(ir_feedback_pf.Config(**(cfg | {"data_seeds": 3})), progress=False)
     block = r["data_seeds"]
     assert block["seeds"] == [5, 6, 7] and [d["tuning_seed"] for d in block["per_seed"]] == [1005, 1006, 1007]
     first = block["per_seed"][0]

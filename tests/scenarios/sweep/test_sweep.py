@@ -234,6 +234,7 @@ PF_SWEEP = """\
     runs = 2
     tuning_runs = 2
     filter_seeds = 1
+    data_seeds = 1
     velocity_stds = [0.3, 1.0]
     walks = 0
     [grid]
