@@ -8,7 +8,7 @@ from scenarios.authoring.preview import preview
 from tests.conftest import REPO
 
 SHIPPED = sorted((REPO / "scenarios").glob("*/*.toml"))
-SHIPPED = [p for p in SHIPPED if p.parent.name not in ("rigs", "sweeps")]
+SHIPPED = [p for p in SHIPPED if p.parent.name not in ("rigs", "sweeps", "batches")]
 KNOWN = {
     # the people walk on past the room's side walls at the end of the walk (the IR array does not mind)
     "two_people_crossing": ("leaves the room", "leaves the room"),
