@@ -35,7 +35,9 @@ module per step:
    one-window streaming path).
 8. :mod:`.events` -- :func:`group_events`: one :class:`Event` per motion,
    from the clusters of overlapping / adjacent windows that one object could
-   have produced (:meth:`DirectionPipeline.events` runs it on a log).
+   have produced (:meth:`DirectionPipeline.events` runs it on a log);
+   :func:`motion_event` picks the motion of a one-person recording from them
+   (no truth: the moving event with the most readings).
 
 :mod:`.constants` holds the seven classes (:data:`LABELS`), the feature
 names and the dissertation's constants. Frames and units: the rig frame
@@ -72,6 +74,7 @@ from algorithms.classification.ir_direction.events import (
     EVENT_LABEL_METHODS,
     Event,
     group_events,
+    motion_event,
     within_reach,
 )
 from algorithms.classification.ir_direction.features import cluster_features
@@ -116,6 +119,7 @@ __all__ = [
     "inlier_mask",
     "line_slope",
     "merge_clusters",
+    "motion_event",
     "prune",
     "robust_line",
     "should_merge",

@@ -283,3 +283,20 @@ def group_events(clusters: Sequence[Cluster], classifier: "MotionDirectionClassi
             e.label = _vote(e)
     events.sort(key=lambda e: (e.t_start, e.t_end))
     return events
+
+
+def motion_event(events: Sequence[Event], still_label: str = "stationary") -> Event | None:
+    """The motion of a recording of one person, found without truth: of its labelled ``events``, the one
+    with the most readings among those not labelled ``still_label``; if none moves, the event with the
+    most readings (a person who only stood); ``None`` for no event (nothing in the beams).
+
+    Why not simply the biggest event: a walker who stands in the beams before and after the walk
+    (``away`` / ``towards``) gives three events, and the two standing ones hold more readings than the
+    walk. Ties go to the earlier event.
+    """
+    if not events:
+        return None
+    moving = [e for e in events if e.label != still_label]
+    pool = moving or list(events)
+    best = max(e.n_readings for e in pool)
+    return next(e for e in pool if e.n_readings == best)

@@ -14,7 +14,21 @@ JSON: ``accuracy`` and ``cv_accuracy`` (objects keyed ``"1"``, ``"3"``,
 columns = predicted), ``n_train``, ``n_test``, ``n_missed`` (test instances
 without any cluster, counted as errors), ``opposite_confusions`` (test
 instances of a class predicted as its opposite), ``samples`` (every feature
-vector with its label and split), ``per_class``, ``seed``, ``elapsed_s``.
+vector with its label and split), ``per_class``, ``seed``, ``elapsed_s``;
+``accuracy_interval`` / ``accuracy_unscaled_interval`` (Wilson 95 %,
+``[low, high]`` per k). All of these are the *oracle-window* figures.
+
+``end_to_end`` -- the headline, no truth at test time
+(:mod:`.end_to_end`): every test instance's whole 10 s recording is
+segmented into events (``ir classify --events``), the motion event is
+picked and classified; ``accuracy``, ``interval``, ``correct`` keyed like
+``accuracy``, ``n``, ``missed`` (no event found), ``localised`` (the event
+overlaps the true motion window; scoring only), ``confusion``,
+``oracle_trained`` (the same test features, kNN fitted on motion windows),
+``unscaled`` (the whole end-to-end pipeline on raw slopes).
+
+``--select`` runs :mod:`.select` instead (the tuning choices re-derived on
+``tuning_seeds``); its JSON is ``{"select": ...}``.
 """
 
 from __future__ import annotations
@@ -34,10 +48,26 @@ __all__ = ["NAME", "HELP", "ORDER", "Config", "run", "report", "summary"]
 
 def run(config: Config, progress: bool = True) -> dict:
     """Simulate the instances, featurise them and score kNN; the metrics (see the module docstring)."""
-    from scenarios.experiments.ir_direction.data import make_dataset
+    from algorithms.classification.ir_direction import PipelineParams
+    from scenarios.experiments.ir_direction.data import load_rig, make_dataset
+    from scenarios.experiments.ir_direction.end_to_end import evaluate_end_to_end
+    from scenarios.experiments.ir_direction.scoring import split
 
     t0 = time.perf_counter()
-    X, y, _specs = make_dataset(config.per_class, seed=config.seed, progress=progress, workers=config.workers)
+    if config.select:
+        from scenarios.experiments.ir_direction.select import select
+
+        out = {"select": select(config, progress=progress)}
+        out.update(per_class=config.per_class, seed=config.seed, elapsed_s=round(time.perf_counter() - t0, 2))
+        return out
+    rig, params = load_rig(), PipelineParams()
+    X, y, specs, logs = make_dataset(config.per_class, seed=config.seed, rig=rig, params=params, progress=progress,
+                                     workers=config.workers, keep_logs=True)
     out = evaluate(X, y, config.seed)
+    tr, te = split(y, config.seed)
+    e2e = evaluate_end_to_end(X, logs, specs, y, tr, te, rig, params)
+    raw = evaluate_end_to_end(X, logs, specs, y, tr, te, rig, params, scale=False)
+    e2e["unscaled"] = {f: raw[f] for f in ("accuracy", "interval", "correct", "missed")}
+    out["end_to_end"] = e2e
     out.update(per_class=config.per_class, seed=config.seed, elapsed_s=round(time.perf_counter() - t0, 2))
     return out

@@ -34,3 +34,22 @@ class Config(ExperimentConfig):
 
     per_class: int = pydantic.Field(40, ge=4, description="simulated instances per motion class (7 classes)")
     workers: int = pydantic.Field(1, ge=1, description="simulation processes (the results do not depend on it)")
+    select: bool = pydantic.Field(False, description=(
+        "instead of the experiment: re-derive the tuning choices (pruning tolerance, standardisation) on the "
+        "data sets of --tuning-seeds, never on --seed"))
+    tuning_seeds: list[int] = pydantic.Field([7, 11], min_length=1, description=(
+        "with --select: the data-set seeds the choices are made on (the pruning tolerance on the first, "
+        "the standardisation on all); must not include --seed"))
+
+
+TOLERANCES_M = (None, 0.25, 0.5, 0.75, 1.0)
+"""The pruning tolerances (m; ``None`` = no pruning, the dissertation's plain method) ``--select`` compares."""
+
+SELECT_FOLDS = 10
+"""Folds of the cross-validation ``--select`` chooses by."""
+
+SELECT_K = 5
+"""The neighbour count ``--select`` chooses at (the dissertation's best)."""
+
+SELECT_COMMAND = "depthfusion experiment ir-direction --select"
+"""The committed command that re-derives the tuning choices (named in the report)."""

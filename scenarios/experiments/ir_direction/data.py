@@ -179,32 +179,53 @@ def motion_feature(log: IRLog, motion_mid_s: float, pipeline: DirectionPipeline)
     return max(cs, key=lambda c: (len(c), -c.mean_range_m))
 
 
-def _simulate_one(spec: InstanceSpec, rig_dict: dict, params_dict: dict):
-    """Simulate one instance and featurise it: its ``[x-t, y-t]`` slopes (m/s), or ``None`` if missed."""
+def _simulate_one(spec: InstanceSpec, rig_dict: dict, params_dict: dict, keep_log: bool = False):
+    """Simulate one instance and featurise its motion window: its ``[x-t, y-t]`` slopes (m/s), or ``None``
+    if missed; with ``keep_log`` the pair ``(slopes, IRLog)`` (the whole recording, for the end-to-end path)."""
     rig = Rig.from_dict(rig_dict)
     log = simulate(spec, rig)
     pipe = DirectionPipeline(rig, PipelineParams(**params_dict))
     c = motion_feature(log, spec.motion_mid_s, pipe)
-    return None if c is None else c.features.tolist()
+    feat = None if c is None else c.features.tolist()
+    return (feat, log) if keep_log else feat
+
+
+def oracle_features(logs, specs, rig: Rig, params: PipelineParams | None = None) -> np.ndarray:
+    """The motion-window slopes (``(n, 2)``, m/s; NaN rows = missed) of recorded ``logs`` -- the
+    truth-centred window of :func:`motion_feature` -- under ``params`` (to re-featurise without re-simulating)."""
+    pipe = DirectionPipeline(rig, params or PipelineParams())
+    out = np.full((len(logs), 2), math.nan)
+    for i, (log, spec) in enumerate(zip(logs, specs)):
+        c = motion_feature(log, spec.motion_mid_s, pipe)
+        if c is not None:
+            out[i] = c.features
+    return out
+
+
+def _to_array(feats) -> np.ndarray:
+    return np.array([[math.nan, math.nan] if f is None else f for f in feats], dtype=float).reshape(-1, 2)
 
 
 def make_dataset(per_class: int, seed: int, rig: Rig | None = None, params: PipelineParams | None = None,
-                 progress: bool = False, workers: int = 1):
+                 progress: bool = False, workers: int = 1, keep_logs: bool = False):
     """Simulate and featurise ``7 * per_class`` instances drawn from ``seed``.
 
     Returns ``(X, y, specs)``: ``X`` an ``(n, 2)`` float array of slopes
     (m/s; NaN rows for missed instances), ``y`` the labels, ``specs`` the
-    :class:`InstanceSpec` list. ``rig`` defaults to the section 2.3 rig,
-    ``params`` to :class:`PipelineParams`. ``workers > 1`` simulates in that
-    many processes (:func:`scenarios.parallel.parallel_map`; results are
-    identical: every instance has its own seed).
+    :class:`InstanceSpec` list; with ``keep_logs`` also a fourth item, the
+    whole 10 s ``IRLog`` of every instance (what the end-to-end path sees).
+    ``rig`` defaults to the section 2.3 rig, ``params`` to
+    :class:`PipelineParams`. ``workers > 1`` simulates in that many processes
+    (:func:`scenarios.parallel.parallel_map`; results are identical: every
+    instance has its own seed).
     """
     rig = rig or load_rig()
     params = params or PipelineParams()
     specs = make_instances(per_class, seed)
-    jobs = [(s, rig.to_dict(), params.to_dict()) for s in specs]
-    feats = parallel_map(_simulate_one, jobs, workers=workers, progress=progress,
-                         desc="ir-direction: simulating", unit="run")
-    X = np.array([[math.nan, math.nan] if f is None else f for f in feats], dtype=float).reshape(-1, 2)
+    jobs = [(s, rig.to_dict(), params.to_dict(), keep_logs) for s in specs]
+    out = parallel_map(_simulate_one, jobs, workers=workers, progress=progress,
+                       desc="ir-direction: simulating", unit="run")
     y = np.array([s.label for s in specs])
-    return X, y, specs
+    if keep_logs:
+        return _to_array([f for f, _ in out]), y, specs, [log for _, log in out]
+    return _to_array(out), y, specs
