@@ -39,7 +39,8 @@ CLASSIFY_DESCRIPTION = (
     "the object's motion changes for at least --window seconds, e.g. standing / walking away / "
     "standing) and gives one answer per event, by refitting the slopes on all of the event's "
     "readings (--event-label refit) or by a vote of its windows weighted by readings "
-    "(--event-label vote)."
+    "(--event-label vote). --events --motion keeps only the recording's motion (the moving event with the "
+    "most readings), the end-to-end answer 'depthfusion experiment ir-direction' scores."
 )
 
 CLASSIFY_EPILOG = (
@@ -82,6 +83,11 @@ def register_classify(isub) -> None:
                    help=("with --events, how an event is labelled: 'refit' classifies the slopes refitted on "
                          "the union of its readings, 'vote' takes the window label with the most readings "
                          f"(default: {DEFAULT_EVENT_LABEL})"))
+    p.add_argument("--motion", action="store_true",
+                   help=("with --events, only the recording's motion: the event with the most readings among "
+                         "those not labelled stationary, or the biggest event if none moves (for a recording of "
+                         "one person making one move, e.g. standing, walking away, standing again; no event: "
+                         "nothing printed, an empty list with --json)"))
     add_json(p, "print a JSON list of clusters (t_start, t_end, range_m, lateral_m, label, ...), "
                 "or of events with --events")
     add_quiet(p)
@@ -116,7 +122,7 @@ def _warn_faults(faults, where) -> None:
 
 
 def _classify(args) -> int:
-    from algorithms.classification.ir_direction import BackgroundFilter, DirectionPipeline
+    from algorithms.classification.ir_direction import BackgroundFilter, DirectionPipeline, motion_event
     from scenarios.models import load_ir_direction_model
     from sensors.formats.irlog import read_ir_csv_checked
     from sensors.rig import Rig
@@ -124,6 +130,8 @@ def _classify(args) -> int:
     _check_positive(args.window, "--window")
     _check_positive(args.hop, "--hop")
     _check_positive(args.learn_background, "--learn-background")
+    if args.motion and not args.events:
+        raise InputError("--motion", None, "needs --events (the motion is one of the events)")
     rig = Rig.load(args.rig)
     if not rig.ir_sensor:
         raise InputError(str(args.rig), "ir_sensor", "the rig has no IR sensor")
@@ -136,7 +144,11 @@ def _classify(args) -> int:
     pipe = DirectionPipeline.from_classifier(rig, clf, background, window_s=args.window, hop_s=args.hop)
     _check_windows(log, pipe.params, args.log)
     if args.events:
-        rows = [e.to_dict() for e in pipe.events(log, label_method=args.event_label)]
+        events = pipe.events(log, label_method=args.event_label)
+        if args.motion:
+            m = motion_event(events)
+            events = [] if m is None else [m]
+        rows = [e.to_dict() for e in events]
     else:
         rows = [c.to_dict() for c in pipe.classify(log)]
     if args.json:
@@ -146,8 +158,9 @@ def _classify(args) -> int:
         return 0
     windows = f"windows of {pipe.params.window_s:g} s every {pipe.params.hop_s:g} s"
     if args.events:
-        print(f"{args.log}: {len(log)} readings, {len(rows)} event{'' if len(rows) == 1 else 's'} "
-              f"({windows}, labelled by {args.event_label})")
+        what = ("the motion event" if rows else "no motion event") if args.motion else \
+            f"{len(rows)} event{'' if len(rows) == 1 else 's'}"
+        print(f"{args.log}: {len(log)} readings, {what} ({windows}, labelled by {args.event_label})")
         _print_events(rows)
     else:
         print(f"{args.log}: {len(log)} readings, {len(rows)} clusters ({windows})")

@@ -6,6 +6,7 @@ import json
 
 import pytest
 
+from algorithms.classification.ir_direction import LABELS
 from scenarios import DATA_DIR
 from scenarios.cli import main
 from scenarios.experiments.ir_direction.data import ARRAY_CENTRE_X_M, RIG_PATH, WALL_Y_M, load_rig
@@ -139,11 +140,60 @@ def test_train_writes_the_model_into_the_directory(trained_dir):
     assert d["k"] == 3 and d["meta"]["seed"] == 2 and d["meta"]["per_class"] == 3
 
 
-def test_train_then_classify_with_the_model(walk_log, trained_dir, capsys):
+def test_train_then_classify_with_the_model(r2l_dataset, trained_dir, capsys):
+    # the tiny model (3 walks per class, seed 2) still names the shipped right-to-left crossing, and its
+    # stored pipeline parameters are the ones classify runs with
     model = trained_dir[0] / "ir_direction_knn.json"
-    rows = _classify_json(capsys, str(walk_log), "--rig", RIG, "--model", str(model))
-    assert rows and all(r["label"] in ("away", "towards", "left_to_right", "right_to_left", "diagonal_left_to_right",
-                                       "diagonal_right_to_left", "stationary") for r in rows)
+    events = _classify_json(capsys, str(r2l_dataset / "ir.csv"), "--rig", RIG, "--model", str(model), "--events",
+                            "--motion")
+    assert len(events) == 1 and events[0]["label"] == "right_to_left"
+    assert json.loads(model.read_text())["meta"]["pipeline"]["outlier_tol_m"] == 0.5
+
+
+SHIPPED_SEEDS = (0, 1)
+"""Noise seeds of the shipped-scenario test: the scenarios' own seed and the next one, fixed before looking.
+Measured over seeds 0-9 with the shipped model: 69 of the 70 (scenario, seed) pairs right by
+``--events --motion``; the one miss, left_to_right at seed 3, is the test below."""
+
+
+@pytest.mark.parametrize("label", LABELS)
+def test_classify_names_each_clean_shipped_scenario(label, tmp_path, capsys):
+    from scenarios.datasets.generate import generate
+
+    for seed in SHIPPED_SEEDS:
+        out = generate(DATA_DIR / "ir" / f"{label}.toml", tmp_path / f"s{seed}", seed=seed, progress=False)
+        events = _classify_json(capsys, str(out / "ir.csv"), "--rig", RIG, "--events", "--motion")
+        assert len(events) == 1, (seed, events)
+        assert events[0]["label"] == label, (seed, events)
+
+
+def test_left_to_right_at_seed_3_is_tilted_by_one_spurious_reading(tmp_path, capsys):
+    """The shipped left-to-right walk at noise seed 3 is classified `away`. Not a pipeline bug: the
+    simulated sensor's spurious readings (1 %, by design) put a 1.40 m reading on ir_right at 3.502 s,
+    0.3 s before the body reaches any beam (ground truth: its right edge is at x <= 0.004 m then, the
+    right beam at x = 0.457 m). Eq. 3 lets a 2.44 m/s walker cover that range change in 0.4 s and the
+    reading is 0.46 m off the event's robust y-t line -- inside the 0.5 m pruning tolerance -- so it
+    joins the crossing and tilts its slopes to (0.07, 0.65) m/s. Without that one row the crossing is
+    `left_to_right`."""
+    from scenarios.datasets.generate import generate
+
+    out = generate(DATA_DIR / "ir" / "left_to_right.toml", tmp_path / "s3", seed=3, progress=False)
+    log = out / "ir.csv"
+    rows = log.read_text().splitlines()
+    spurious = [r for r in rows if r.startswith("3.502,ir_right,")]
+    assert len(spurious) == 1 and abs(float(spurious[0].split(",")[3]) - 1.40) < 0.01
+    with_it = _classify_json(capsys, str(log), "--rig", RIG, "--events", "--motion")
+    assert len(with_it) == 1 and with_it[0]["t_start"] == pytest.approx(3.502)      # the event starts there
+    clean = tmp_path / "without.csv"
+    clean.write_text("\n".join(r for r in rows if r != spurious[0]) + "\n")
+    without = _classify_json(capsys, str(clean), "--rig", RIG, "--events", "--motion")
+    assert len(without) == 1 and without[0]["label"] == "left_to_right" and without[0]["t_start"] >= 3.8
+
+
+def test_motion_needs_events(r2l_dataset, capsys):
+    assert main(["ir", "classify", str(r2l_dataset / "ir.csv"), "--rig", RIG, "--motion"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--motion" in err
 
 
 def test_train_npz_format_and_text_output(tmp_path, capsys):
