@@ -242,12 +242,16 @@ def group_events(clusters: Sequence[Cluster], classifier: "MotionDirectionClassi
        refitted on the union of the event's distinct readings -- pruned of
        readings off its robust y-t line like a window's super-cluster -- and
        classified, the event being "the cluster of the motion" of section
-       2.3 -- the more faithful choice. Measured on simulated runs (the 7
-       scenarios of ``scenarios/ir`` at noise seeds 0-9 and 2 x 140 random
-       ``ir-direction`` experiment instances, seeds 4242/4243), the event covering
-       the motion was right 327/350 times with refit, 324/350 with vote --
-       a tie within noise; refit 69/70 and vote 67/70 on the shipped
-       scenarios. ``label_method="vote"``: the per-window label with the
+       2.3 -- the more faithful choice. ``depthfusion experiment
+       ir-direction --select`` compares refit and vote end to end on the
+       tuning seeds' data sets (default 7 and 11); an earlier hand-run
+       comparison, with no committed command behind it, found them tied
+       within noise (327/350 vs 324/350 motions right on the shipped
+       scenarios at noise seeds 0-9 plus 280 random instances), and on the
+       shipped scenarios alone ``scenarios/cli`` tests pin every class at
+       seeds 0 and 1 (69/70 right over seeds 0-9 with the shipped model and
+       :func:`motion_event`; the miss is left_to_right at seed 3, a spurious
+       reading). ``label_method="vote"``: the per-window label with the
        most readings (the refitted features are still reported). Without a
        classifier the refit labels nothing (``label`` None) and "vote" uses
        the clusters' labels.

@@ -35,7 +35,10 @@ walk; the middle of the run for ``stationary``), known from the scenario. The
 pipeline (background filter, Eq. 2, Eq. 3) runs on that window and the
 super-cluster with the most readings (ties: the nearest) is the instance's cluster; its two
 slopes are the feature vector. An instance whose window holds no cluster is
-*missed* (counted as an error when testing).
+*missed* (counted as an error when testing). This is an oracle (the
+experiment's secondary row); the headline end-to-end path
+(:mod:`.end_to_end`) gets the whole 10 s recording of every instance
+(``make_dataset(..., keep_logs=True)``) and finds the motion without truth.
 
 All randomness comes from one ``numpy.random.Generator`` seeded by the caller;
 each instance also gets its own simulator seed drawn from it, so the data set

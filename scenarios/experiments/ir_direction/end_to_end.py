@@ -37,13 +37,14 @@ SEGMENTER_K = 5
 """Neighbours of the segmenter (the per-window labels that cut events): the dissertation's best k."""
 
 
-def motion_events(logs, rig, params, segmenter) -> list:
+def motion_events(logs, rig, params, segmenter, label_method: str = "refit") -> list:
     """The motion event (:func:`motion_event`) of every recording in ``logs``, or ``None`` if it has none;
-    ``segmenter`` labels the windows (no truth is used)."""
+    ``segmenter`` labels the windows (no truth is used); ``label_method`` labels the events
+    (:func:`group_events`), which decides which of them count as moving."""
     from algorithms.classification.ir_direction import DirectionPipeline, motion_event
 
     pipe = DirectionPipeline(rig, params, classifier=segmenter)
-    return [motion_event(pipe.events(log)) for log in logs]
+    return [motion_event(pipe.events(log, label_method=label_method)) for log in logs]
 
 
 def event_features(events) -> np.ndarray:
@@ -65,11 +66,11 @@ def _counts(pred: np.ndarray, y: np.ndarray, te_ok: np.ndarray, n_test: int) -> 
 
 
 def evaluate_end_to_end(X_oracle: np.ndarray, logs, specs, y: np.ndarray, tr: np.ndarray, te: np.ndarray,
-                        rig, params, scale: bool = True) -> dict:
+                        rig, params, scale: bool = True, label_method: str = "refit") -> dict:
     """Segment every recording without truth, fit on the training half's end-to-end features, score the test
     half (see the module docstring). ``X_oracle`` are the motion-window features (NaN = missed; the
     segmenter's training data); ``tr`` / ``te`` index the split; ``scale`` standardises the slopes (both
-    classifiers). The ``end_to_end`` JSON block: per-k ``accuracy``, ``interval``, ``correct``, the
+    classifiers); ``label_method`` is ``ir classify --event-label``. The ``end_to_end`` JSON block: per-k ``accuracy``, ``interval``, ``correct``, the
     counts ``n`` (test instances), ``missed``, ``localised``, the k=5 ``confusion`` and ``oracle_trained``."""
     from sklearn.metrics import confusion_matrix
 
@@ -77,7 +78,7 @@ def evaluate_end_to_end(X_oracle: np.ndarray, logs, specs, y: np.ndarray, tr: np
 
     ok_o = np.all(np.isfinite(X_oracle), axis=1)
     seg = MotionDirectionClassifier(k=SEGMENTER_K, scale=scale).fit(X_oracle[tr[ok_o[tr]]], y[tr[ok_o[tr]]])
-    events = motion_events(logs, rig, params, seg)
+    events = motion_events(logs, rig, params, seg, label_method)
     E = event_features(events)
     ok = np.all(np.isfinite(E), axis=1)
     tr_ok, te_ok = tr[ok[tr]], te[ok[te]]
@@ -104,7 +105,7 @@ def evaluate_end_to_end(X_oracle: np.ndarray, logs, specs, y: np.ndarray, tr: np
         n=n, missed=int(n - len(te_ok)), missed_train=int(len(tr) - len(tr_ok)), localised=int(localised),
         confusion={"labels": list(LABELS),
                    "k5": confusion_matrix(y[te_ok], pred5, labels=list(LABELS)).astype(int).tolist()},
-        segmenter_k=SEGMENTER_K, scale=bool(scale),
+        segmenter_k=SEGMENTER_K, scale=bool(scale), event_label=label_method,
         features=[None if not ok[i] else [float(E[i, 0]), float(E[i, 1])] for i in range(len(y))],
     )
     return out

@@ -287,6 +287,8 @@ def report(result: dict, outdir) -> str:
     """Write the two plots into ``outdir``; the Markdown section ``## ir-direction``."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
+    if "select" in result:               # a --select run: its choices as text, no plots
+        return "## ir-direction --select\n\n```\n" + summary(result) + "\n```\n"
     f1, f2 = _plots(result, outdir)
     return "\n".join(_intro_and_table2(result) + _table3(result) + _figures_and_target(result, f1, f2)
                      + _comment(result))

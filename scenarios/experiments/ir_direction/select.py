@@ -13,6 +13,9 @@ reported ``--seed`` (refused if it is among them):
 2. **Standardisation** of the slopes, on or off: the mean of the same CV
    accuracy over *all* tuning seeds at the chosen tolerance (ties: off, the
    dissertation's raw slopes).
+3. **Event label** (``ir classify --event-label``: refit or vote) -- an
+   end-to-end choice only: the mean end-to-end test-half accuracy over all
+   tuning seeds at the chosen tolerance and scaling (ties: refit, listed first).
 
 These are the procedures the report describes (they score the truth-centred
 motion windows). Because the headline is now the end-to-end pipeline, every
@@ -44,12 +47,13 @@ def _best(cands: list[dict], key) -> dict:
     return next(c for c in cands if key(c) == best)
 
 
-def _e2e(X, logs, specs, y, seed, rig, params, scale: bool) -> float:
+def _e2e(X, logs, specs, y, seed, rig, params, scale: bool, label_method: str = "refit") -> float:
     from scenarios.experiments.ir_direction.end_to_end import evaluate_end_to_end
     from scenarios.experiments.ir_direction.scoring import split
 
     tr, te = split(y, seed)
-    return float(evaluate_end_to_end(X, logs, specs, y, tr, te, rig, params, scale=scale)["accuracy"][str(SELECT_K)])
+    res = evaluate_end_to_end(X, logs, specs, y, tr, te, rig, params, scale=scale, label_method=label_method)
+    return float(res["accuracy"][str(SELECT_K)])
 
 
 def select(config, progress: bool = False) -> dict:
@@ -57,7 +61,7 @@ def select(config, progress: bool = False) -> dict:
     the JSON block described in the module docstring."""
     import dataclasses
 
-    from algorithms.classification.ir_direction import PipelineParams
+    from algorithms.classification.ir_direction import DEFAULT_EVENT_LABEL, EVENT_LABEL_METHODS, PipelineParams
     from scenarios.experiments.ir_direction.data import load_rig, make_dataset, oracle_features
 
     seeds = list(dict.fromkeys(int(s) for s in config.tuning_seeds))
@@ -94,7 +98,16 @@ def select(config, progress: bool = False) -> dict:
                            "end_to_end_accuracy_mean": float(np.mean(list(e2e.values())))})
     scale = _best(scale_rows, lambda c: c["cv_accuracy_mean"])["scale"]
     scale_e2e = _best(scale_rows, lambda c: c["end_to_end_accuracy_mean"])["scale"]
-    shipped = {"outlier_tol_m": PipelineParams().outlier_tol_m, "scale": True}
+    label_rows = []
+    for method in EVENT_LABEL_METHODS:
+        e2e = {}
+        for s in seeds:
+            X, y, specs, logs, params = feats(s, tol)
+            e2e[str(s)] = _e2e(X, logs, specs, y, s, rig, params, scale, method)
+        label_rows.append({"event_label": method, "end_to_end_accuracy": e2e,
+                           "end_to_end_accuracy_mean": float(np.mean(list(e2e.values())))})
+    label = _best(label_rows, lambda c: c["end_to_end_accuracy_mean"])["event_label"]
+    shipped = {"outlier_tol_m": PipelineParams().outlier_tol_m, "scale": True, "event_label": DEFAULT_EVENT_LABEL}
     return {
         "command": SELECT_COMMAND,
         "tuning_seeds": seeds,
@@ -104,8 +117,10 @@ def select(config, progress: bool = False) -> dict:
         "tolerance": {"seed": first, "candidates": tol_rows, "chosen": tol, "chosen_end_to_end": tol_e2e},
         "standardise": {"seeds": seeds, "outlier_tol_m": tol, "candidates": scale_rows, "chosen": scale,
                         "chosen_end_to_end": scale_e2e},
+        "event_label": {"seeds": seeds, "candidates": label_rows, "chosen": label},
         "defaults": shipped,
-        "defaults_reproduced": bool(tol == shipped["outlier_tol_m"] and scale == shipped["scale"]),
+        "defaults_reproduced": bool(tol == shipped["outlier_tol_m"] and scale == shipped["scale"]
+                                    and label == shipped["event_label"]),
     }
 
 
@@ -129,6 +144,9 @@ def select_summary(sel: dict) -> str:
                      f"end-to-end {pct(c['end_to_end_accuracy_mean'])}")
     lines.append(f"  chosen: {'standardised' if s['chosen'] else 'raw'} "
                  f"(by end-to-end: {'standardised' if s['chosen_end_to_end'] else 'raw'})")
+    lines.append("event label (end-to-end, mean over the tuning seeds): " + ", ".join(
+        f"{c['event_label']} {pct(c['end_to_end_accuracy_mean'])}" for c in sel["event_label"]["candidates"])
+        + f"; chosen: {sel['event_label']['chosen']}")
     lines.append(f"the experiment's defaults ({sel['defaults']}) "
                  + ("are reproduced" if sel["defaults_reproduced"] else "are NOT what this procedure chooses"))
     return "\n".join(lines)

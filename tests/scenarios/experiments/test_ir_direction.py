@@ -131,6 +131,9 @@ def test_select_re_derives_the_choices_on_other_seeds():
     st = sel["standardise"]
     assert st["outlier_tol_m"] == tol["chosen"] and {c["scale"] for c in st["candidates"]} == {False, True}
     assert all(set(c["cv_accuracy"]) == {"2", "3"} for c in st["candidates"])
+    ev = sel["event_label"]
+    assert [c["event_label"] for c in ev["candidates"]] == ["refit", "vote"] and ev["chosen"] in ("refit", "vote")
+    assert sel["defaults_reproduced"] == (tol["chosen"] == 0.5 and st["chosen"] is True and ev["chosen"] == "refit")
     json.dumps(sel)
 
 
