@@ -85,9 +85,10 @@ def merge_clusters(clusters: Sequence[Cluster], max_time_gap_s: float = DEFAULT_
 
     Repeatedly merges the first pair ``(i, j)`` (ordered by start time) that
     :func:`should_merge` accepts until no pair qualifies. Returns the merged
-    ("super") clusters ordered by start time.
+    ("super") clusters ordered by start time. Empty clusters (a small piece
+    that pruning emptied) are dropped: they have no time span to order by.
     """
-    cs = sorted(clusters, key=lambda c: (c.t_start, c.t_end))
+    cs = sorted((c for c in clusters if len(c)), key=lambda c: (c.t_start, c.t_end))
     while len(cs) > 1:
         pair = _first_mergeable(cs, max_time_gap_s, max_speed_mps, sample_period_s, rule)
         if pair is None:

@@ -103,7 +103,8 @@ class DirectionPipeline:
         for k in range(int(labels.max()) + 1):
             band = whole.take(labels == k)
             pieces = split_in_time(band, p.max_time_gap_s) if p.split_gaps else [band]
-            parts += [prune(piece, p.outlier_tol_m, p.robust_line) for piece in pieces]
+            pruned = (prune(piece, p.outlier_tol_m, p.robust_line) for piece in pieces)
+            parts += [q for q in pruned if len(q)]        # a tight tolerance can empty a small piece
         supers = merge_clusters(parts, p.max_time_gap_s, p.max_speed_mps, self.sample_period_s, p.merge_rule)
         out = []
         for c in supers:

@@ -270,3 +270,26 @@ def test_a_long_stationary_track_is_one_event(toy_classifier):
     assert e.n_readings == len(np.unique(np.concatenate([c.t for c in clusters]))) * 3
     assert e.label == "stationary" and abs(e.features[1]) < 1e-3
     assert e.t_end - e.t_start > 599
+
+
+def _event(label, n, t0=0.0):
+    from algorithms.classification.ir_direction import Event
+
+    return Event(t_start=t0, t_end=t0 + 1.0, range_m=2.0, lateral_m=0.3, label=label, n_readings=n,
+                 features=np.zeros(2), clusters=[])
+
+
+def test_motion_event_prefers_the_biggest_moving_event():
+    from algorithms.classification.ir_direction import motion_event
+
+    # standing (90 readings), walking away (40), standing (60): the walk is the motion
+    evs = [_event("stationary", 90, 0.0), _event("away", 40, 3.0), _event("stationary", 60, 5.0)]
+    assert motion_event(evs) is evs[1]
+    # two moving events: the bigger; ties: the earlier
+    assert motion_event([_event("towards", 10), _event("left_to_right", 12, 4.0)]).label == "left_to_right"
+    tie = [_event("towards", 12), _event("left_to_right", 12, 4.0)]
+    assert motion_event(tie) is tie[0]
+    # nobody moves: the biggest event; nothing at all: None
+    only = [_event("stationary", 30), _event("stationary", 80, 5.0)]
+    assert motion_event(only) is only[1]
+    assert motion_event([]) is None

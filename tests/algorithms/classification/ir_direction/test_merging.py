@@ -53,3 +53,13 @@ def test_split_in_time_cuts_at_gaps():
     parts = split_in_time(c, 0.5)
     assert [len(p) for p in parts] == [3, 2]
     assert len(split_in_time(c, 1.0)) == 1
+
+
+def test_an_empty_cluster_is_dropped_not_a_crash():
+    # a tight pruning tolerance can empty a small range piece (its Theil-Sen line passes between two
+    # range bands); Eq. 3 then has nothing to order it by. Seen with outlier_tol_m=0.25 on seed 7's walks.
+    a = cluster([0.0, 0.1, 0.2, 0.3], [1.5, 1.6, 1.7, 1.8])
+    empty = a.take(np.zeros(len(a), dtype=bool))
+    merged = merge_clusters([empty, a, empty])
+    assert len(merged) == 1 and len(merged[0]) == 4
+    assert merge_clusters([empty]) == []
