@@ -23,8 +23,10 @@ class PipelineParams:
     * ``min_readings``: a super-cluster with fewer readings is dropped;
     * ``threshold_m`` (m): the fixed background threshold (12 ft);
     * ``outlier_tol_m`` (m): prune readings farther than this off a cluster's
-      robust y-t line (``None``: no pruning, the plain method); chosen by
-      10-fold CV on a data set of seed 7, not the experiment's;
+      robust y-t line (``None``: no pruning, the plain method); chosen on
+      data sets of other seeds than the experiment's -- ``depthfusion
+      experiment ir-direction --select`` re-derives it (10-fold CV on seed
+      7; it currently prefers 0.75 m by a hair, see the report);
     * ``merge_rule``: ``"nearest"`` or ``"junction"`` (:func:`~.merging.should_merge`);
     * ``split_gaps``: cut range clusters at time gaps of ``max_time_gap_s``;
     * ``robust_line``: ``"theil_sen"`` or ``"consensus"`` (:func:`~.lines.robust_line`).

@@ -257,8 +257,8 @@ def _comment(result: dict) -> list[str]:
     from scenarios.experiments.ir_direction.config import SELECT_COMMAND, Config
 
     tuning = Config.model_fields["tuning_seeds"].default
-    held_out = (f"the reported seed {result['seed']} is never used for a choice" if result["seed"] not in tuning
-                else f"**the reported seed {result['seed']} is one of the tuning seeds: these figures are not held out**")
+    held_out = (f"The reported seed {result['seed']} is never used for a choice" if result["seed"] not in tuning
+                else f"**The reported seed {result['seed']} is one of the tuning seeds: these figures are not held out**")
     return [
         "",
         "Comment: the method is the dissertation's, with three documented choices: Eq. 3 is read as 0.8 ft per "
@@ -267,9 +267,14 @@ def _comment(result: dict) -> list[str]:
         "3.5 deg beam returns in-between ranges where it straddles a body edge and the wall, and these tilt the "
         "least-squares slopes of a crossing that lasts only a few 100 ms samples; and the two slopes are "
         "standardised before the kNN (the raw-slope rows above are the dissertation's plain kNN). "
-        "The 0.5 m tolerance (10-fold cross-validation at k=5 on the data set of seed 7) and the standardisation "
-        f"(the same on seeds 7 and 11) are re-derived by `{SELECT_COMMAND}` (default `--tuning-seeds 7,11`; it "
-        "refuses the reported seed and also shows each candidate's end-to-end accuracy on those seeds); "
+        "Both choices are re-derived by the committed command "
+        f"`{SELECT_COMMAND}` (default `--tuning-seeds 7,11`; it refuses the reported seed): the tolerance by "
+        "10-fold cross-validation at k=5 on the data set of seed 7 among none / 0.25 / 0.5 / 0.75 / 1.0 m, the "
+        "standardisation by the same on seeds 7 and 11, each candidate's end-to-end accuracy on those seeds "
+        "beside. When this section was written it confirmed the standardisation (on both criteria) but picked "
+        "0.75 m rather than the 0.5 m used here, by two instances in 280 of cross-validation, with every "
+        "tolerance from 0.25 to 1.0 m tied end to end; the 0.5 m default (which predates the command) was kept "
+        "-- its output, not this sentence, is the record. "
         f"{held_out}. The synthetic people walk perfectly straight "
         "at constant speed, so `away`, `towards` and `stationary` are nearly trivial with the oracle window. As in "
         "Table 3 the remaining errors are between a straight and a diagonal crossing in the same lateral "
