@@ -148,6 +148,10 @@ def test_select_refuses_the_reported_seed(capsys):
 def test_the_data_set_does_not_depend_on_the_workers():
     from scenarios.experiments.ir_direction.data import make_dataset
 
-    X1, y1, _ = make_dataset(1, seed=5, workers=1)
-    X2, y2, _ = make_dataset(1, seed=5, workers=2)
+    X1, y1, _, logs1 = make_dataset(1, seed=5, workers=1, keep_logs=True)
+    X2, y2, _, logs2 = make_dataset(1, seed=5, workers=2, keep_logs=True)
     assert np.array_equal(X1, X2, equal_nan=True) and np.array_equal(y1, y2)
+    # the whole recordings the end-to-end path reads are identical too
+    assert all(np.array_equal(a.t, b.t) and np.array_equal(a.range_m, b.range_m) and list(a.sensor) == list(b.sensor)
+               for a, b in zip(logs1, logs2))
+    assert np.array_equal(make_dataset(1, seed=5)[0], X1, equal_nan=True)     # keep_logs changes nothing else
