@@ -15,6 +15,11 @@
   occluder's ground-truth box more than the target's (and at least
   ``min_iou``), counted as switch events (entries into that condition) and frames.
 
+:func:`evaluate` is the one scoring function of a single-target run: the
+``xz-occlusion`` experiment, ``depthfusion track`` (on a dataset or a Princeton
+sequence) and the IR + camera ``track`` all call it, so a report row and a
+user's run cannot disagree.
+
 Boxes are ``(x0, y0, x1, y1)`` pixels; a missing box is ``None`` (or a row of NaN).
 """
 
@@ -156,6 +161,23 @@ def target_truth_box(image, full_occlusion_fraction: float = 0.1, prefer: str = 
     return full if a >= b else vis
 
 
+def visible_share(image) -> float:
+    """Share (0..1) of the target's silhouette that can be seen: its ``visible_fraction`` (occlusion) times its
+    ``in_image_fraction`` (truncation by the image border) where the truth gives it. Truth with a visible box
+    but no fraction (a hand-labelled box) counts as fully visible; no box or no image truth, as hidden."""
+    if image is None or (image.box_xyxy is None and image.visible_box_xyxy is None):
+        return 0.0
+    inside = image.in_image_fraction
+    vf = image.visible(1.0 if image.visible_box_xyxy is not None else 0.0)
+    return vf * (1.0 if inside is None else float(inside))
+
+
+def first_visible_frame(truth_images, fraction: float = 0.5) -> int | None:
+    """Index of the first frame whose :func:`visible_share` is at least ``fraction`` (None: no such frame)."""
+    hit = [k for k, e in enumerate(truth_images) if visible_share(e) >= fraction]
+    return hit[0] if hit else None
+
+
 def evaluate(pred_boxes, pred_xz, truth_images, occluder_boxes, *, full_occlusion_fraction: float = 0.1,
              prefer: str = "best", success_threshold: float = 0.5, precision_px: float = 20.0,
              switch_min_iou: float = 0.3) -> dict:
@@ -164,7 +186,9 @@ def evaluate(pred_boxes, pred_xz, truth_images, occluder_boxes, *, full_occlusio
     ``pred_boxes``/``pred_xz``: per frame, the tracker's box (px) / x-z (m) or None;
     ``truth_images``: per frame, the target's :class:`sensors.ImageTruth` (``box_xyxy``,
     ``visible_box_xyxy``, ``visible_fraction``, ``xz_m``; ``None`` = no truth);
-    ``occluder_boxes``: per frame, a list of the other people's/occluders' boxes.
+    ``occluder_boxes``: per frame, a list of the other people's/occluders' boxes, or ``None`` when the data
+    does not say where the others are (a Princeton sequence): ``switches`` and ``frames_on_occluder`` are then
+    ``None``. ``rmse_m`` is NaN when neither side gives an x-z position (an RGB tracker, truth without ``xz_m``).
     """
     tboxes = [target_truth_box(e, full_occlusion_fraction, prefer, p) for e, p in zip(truth_images, pred_boxes)]
     P, T = as_boxes(pred_boxes), as_boxes(tboxes)
@@ -172,7 +196,8 @@ def evaluate(pred_boxes, pred_xz, truth_images, occluder_boxes, *, full_occlusio
     ce = centre_error(P, T) if len(P) else np.zeros(0)
     txz = [e.xz_m if t is not None else None for e, t in zip(truth_images, tboxes)]
     xe = xz_error(pred_xz, txz) if len(P) else np.zeros(0)
-    ev, fr = occluder_switches(pred_boxes, tboxes, occluder_boxes, switch_min_iou)
+    ev, fr = (None, None) if occluder_boxes is None else occluder_switches(pred_boxes, tboxes, occluder_boxes,
+                                                                           switch_min_iou)
     hidden = ~np.isfinite(T).all(axis=1)
     said = ~np.isfinite(P).all(axis=1)
     return {

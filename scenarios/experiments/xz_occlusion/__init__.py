@@ -17,7 +17,7 @@ switches to an occluder).
 
 The package: :mod:`.config` (options, tracker names and construction),
 :mod:`.data` (scenarios, cached datasets), :mod:`.scoring` (one run, its
-metrics; ``track_ptb`` for ``depthfusion track``), :mod:`.run`, :mod:`.report`
+metrics), :mod:`.track` (``depthfusion track`` on a dataset or a Princeton sequence), :mod:`.run`, :mod:`.report`
 and :mod:`.plots`.
 """
 
@@ -27,10 +27,10 @@ from scenarios.experiments.xz_occlusion.config import NAME, TRACKERS, Config, ma
 from scenarios.experiments.xz_occlusion.data import dataset_for
 from scenarios.experiments.xz_occlusion.report import report, summary
 from scenarios.experiments.xz_occlusion.run import run
-from scenarios.experiments.xz_occlusion.scoring import track_ptb
+from scenarios.experiments.xz_occlusion.track import track_ptb, track_rgbd_dataset
 
 HELP = "§3 x-z occlusion tracker vs x-y colour PF and OpenCV MIL on the Figs. 19-25 scenarios"
 ORDER = 50
 
 __all__ = ["NAME", "HELP", "ORDER", "Config", "run", "report", "summary", "TRACKERS", "make_tracker", "dataset_for",
-           "track_ptb"]
+           "track_ptb", "track_rgbd_dataset"]

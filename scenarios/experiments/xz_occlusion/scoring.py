@@ -1,4 +1,5 @@
-"""Running a tracker on a sequence and scoring it: the experiment's runs and ``depthfusion track``.
+"""Running a tracker on a sequence and scoring it: the experiment's runs and ``depthfusion track``
+(:mod:`.track`, on a dataset directory or a Princeton sequence) both go through :func:`run_tracker`.
 
 Both score with :func:`score` (:func:`algorithms.metrics.tracking.evaluate`:
 Princeton overlap with the rule for fully occluded frames, OTB success at IoU
@@ -12,7 +13,6 @@ import time
 
 from scenarios.experiments.xz_occlusion.config import FULL_OCCLUSION_FRACTION, TARGET_ID, make_tracker
 from scenarios.experiments.xz_occlusion.data import occluder_boxes, start_frame
-from sensors.records import ImageTruth
 
 
 def score(outs, truth_images, occluders) -> dict:
@@ -25,18 +25,31 @@ def score(outs, truth_images, occluders) -> dict:
                     full_occlusion_fraction=FULL_OCCLUSION_FRACTION)
 
 
-def run_tracker(name: str, frames, truth, seed: int, target: str = TARGET_ID) -> dict:
-    """Run tracker ``name`` on one sequence from its :func:`start_frame`; its metrics and per-frame outputs
-    (rounded for the JSON), and ``_fps`` its speed (frames/s, machine-dependent)."""
-    k0 = start_frame(truth, target)
+def run_tracker(name: str, frames, truth, seed: int, target: str = TARGET_ID, *, start: int | None = None,
+                init_box=None, occluders="truth") -> dict:
+    """Run tracker ``name`` on one sequence and score it with :func:`score`; its metrics and per-frame outputs
+    (rounded for the JSON), and ``_fps`` its speed (frames/s, machine-dependent).
+
+    ``frames`` is any iterable of :class:`~sensors.records.RGBDFrame` (a list, or a dataset's lazy stream),
+    ``truth`` per frame ``{object_id: ImageTruth}`` (``{}`` = none). The tracker starts on frame ``start``
+    (default: :func:`start_frame`, the experiment's rule) with ``init_box`` (px; default the target's
+    ground-truth full box there) and is scored on the frames after it; ``occluders=None`` when the data does
+    not say where the other objects are (switches are then ``None``)."""
+    k0 = start_frame(truth, target) if start is None else int(start)
+    box0 = truth[k0][target].box_xyxy if init_box is None else tuple(init_box)
+    it = iter(frames)
+    for _ in range(k0):
+        next(it)
     tr = make_tracker(name, seed)
-    tr.init(frames[k0], truth[k0][target].box_xyxy)
+    tr.init(next(it), box0)
     outs = []
     t0 = time.perf_counter()
-    for f in frames[k0 + 1:]:
+    for f in it:
         outs.append(tr.update(f))
     elapsed = time.perf_counter() - t0
-    ev = score(outs, [t.get(target) for t in truth[k0 + 1:]], occluder_boxes(truth[k0 + 1:], target))
+    rest = truth[k0 + 1:k0 + 1 + len(outs)]
+    occ = occluder_boxes(rest, target) if occluders == "truth" else None
+    ev = score(outs, [t.get(target) for t in rest], occ)
     rnd = lambda v, d: None if v is None else round(float(v), d)
     ev["overlap"] = [rnd(v, 4) for v in ev["overlap"]]
     ev["centre_error_px"] = [rnd(v, 2) for v in ev["centre_error_px"]]
@@ -47,26 +60,3 @@ def run_tracker(name: str, frames, truth, seed: int, target: str = TARGET_ID) ->
     ev["occluder_boxes"] = [[[round(v, 1) for v in b] for b in o.occluder_boxes] for o in outs]
     ev["_fps"] = len(outs) / elapsed if elapsed > 0 else float("nan")
     return ev
-
-
-def track_ptb(seq_dir, tracker: str = "xz", seed: int = 0, max_frames: int | None = None) -> dict:
-    """Run a tracker on a Princeton RGB-D benchmark sequence (``sensors.formats.ptb`` layout: ours exported with
-    ``depthfusion export ptb`` or a real one). Starts on ``init.txt``; returns the per-frame ``boxes`` (px,
-    ``[x0, y0, x1, y1]`` or None; box ``i`` is frame ``i + 1``), ``status``, the start (``init_frame`` 0,
-    ``init_box``, ``init_visible_fraction`` None), and, when the sequence has ground truth, the :func:`score`
-    ``success``, ``auc`` and ``precision`` (a frame without a ground-truth box needs no tracker box)."""
-    from sensors.formats.ptb import read_ptb
-
-    frames, init_box, gt = read_ptb(seq_dir, max_frames=max_frames)
-    tr = make_tracker(tracker, seed)
-    tr.init(frames[0], init_box)
-    outs = [tr.update(f) for f in frames[1:]]
-    # the start, as 'track' reports it for every tracker; a Princeton sequence carries no visible fraction
-    res = {"frames": len(outs), "init_frame": 0, "init_box": [float(v) for v in init_box],
-           "init_visible_fraction": None, "boxes": [o.box_xyxy for o in outs], "status": [o.status for o in outs]}
-    if gt is not None:
-        truth = [None if b is None else ImageTruth(box_xyxy=tuple(b), visible_box_xyxy=tuple(b))
-                 for b in gt[1:len(outs) + 1]]
-        ev = score(outs, truth, [[] for _ in truth])
-        res.update(success=ev["success"], auc=ev["auc"], precision=ev["precision"])
-    return res
