@@ -180,7 +180,7 @@ def test_track_command_on_the_dataset(dataset, capsys):
     (["--init-box", "10,10,5,20", "--init-point", "0,2"], "--init-box: expected x0,y0,x1,y1"),
     (["--init-box", "10,10,50,60", "--init-point", "nan,2"], "--init-point: expected x,y"),
     (["--init-box", "10,10,900,60", "--init-point", "0,2"], "outside the 160x120 image"),
-    (["--tracker", "xz"], "runs on Princeton RGB-D sequences"),
+    (["--tracker", "xz"], "runs on RGB-D data, and this dataset has no RGB-D stream"),
 ])
 def test_track_bad_input_is_one_line(dataset, capsys, argv, message):
     status, _, err = run_cli(["track", dataset, *argv], capsys)
