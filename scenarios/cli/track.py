@@ -72,8 +72,9 @@ def register(sub) -> None:
     add_seed(p, Config.model_fields["seed"].default, "seed of the tracker's particle filters")
     p.add_argument("--max-frames", type=int, default=None, metavar="N", help="use only the first N frames")
     p.add_argument("--init-frame", type=int, default=None, metavar="N",
-                   help="start on frame N (0-based; default: the first frame with the target >= 50 %% visible, "
-                        "frame 0 on a Princeton sequence)")
+                   help="start on frame N (0-based; default: the first frame with the target >= 50 %% visible on "
+                        "an RGB-D dataset, frame 0 on a Princeton sequence, the first >= 95 %% visible on an IR + "
+                        "camera dataset as in ir-camera-fusion)")
     p.add_argument("--target", default=TARGET_ID, metavar="ID",
                    help=f"RGB-D datasets: the object id of the target in groundtruth.csv (default: {TARGET_ID})")
     p.add_argument("--init-box", default=None, metavar="X0,Y0,X1,Y1",
@@ -181,10 +182,15 @@ def _run_dataset(args) -> int:
     if tracker not in ALIASES and tracker not in icf.TRACKERS:
         raise InputError("--tracker", None, f"{tracker!r} runs on Princeton RGB-D sequences; for an IR + camera "
                                             f"dataset use one of {', '.join([*ALIASES, *icf.TRACKERS])}")
+    from scenarios.experiments.ir_camera_fusion.config import TARGET_ID
+
+    if args.target != TARGET_ID:
+        raise InputError("--target", None, f"the section 2.5 trackers follow the object {TARGET_ID!r} of an IR + "
+                                           f"camera dataset, got {args.target!r}")
     box = _floats(args.init_box, 4, "--init-box") if args.init_box else None
     point = _floats(args.init_point, 2, "--init-point") if args.init_point else None
     res = track_dataset(args.path, tracker, args.seed, init_box=box, init_point=point, camera=args.camera,
-                        max_frames=args.max_frames)
+                        max_frames=args.max_frames, init_frame=args.init_frame)
     for w in res.get("warnings", []):
         print(f"depthfusion: warning: {w}", file=sys.stderr)
     if args.json:
@@ -202,4 +208,9 @@ def _run_dataset(args) -> int:
         print(f"{res['frames']} frames: mean track error {s['mean_track_error_px']} px (Eq. 20, 3 Hz), success "
               f"{s['success']}, precision@20px {s['precision_20px']}, failures {len(s['failures'])}, restarts "
               f"{len(s['restarts'])}")
+        m = res["metrics"]
+        print(f"as track scores RGB-D data: success {_fmt(m['success'], '.3f')}, AUC {_fmt(m['auc'], '.3f')}, "
+              f"precision@20px {_fmt(m['precision'], '.3f')}; hidden frames answered correctly "
+              f"{m['hidden_frames_correct']}/{m['hidden_frames']}; switches to another person {m['switches']} "
+              f"({m['frames_on_occluder']} frames); RMSE x-z n/a (the trackers give no x-z)")
     return 0

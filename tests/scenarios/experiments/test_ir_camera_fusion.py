@@ -170,6 +170,20 @@ def test_track_command_on_the_dataset(dataset, capsys):
     assert status == 0
     res = json.loads(out)
     assert res["tracker"] == "ir_camera" and res["score"]["mean_track_error_px"] is not None
+    # the shared metric set too (algorithms.metrics.tracking.evaluate), on the same frames
+    seq = load_sequence(dataset, "tiny")
+    k0, m = res["init_frame"], res["metrics"]
+    hidden = sum(g is None or g.visible(0.0) < scoring.VISIBLE_FRACTION or g.box_xyxy is None
+                 for g in seq.images[k0 + 1:])
+    assert m["hidden_frames"] == hidden and 0 <= m["hidden_frames_correct"] <= hidden
+    assert m["switches"] is not None and m["rmse_m"] is None and 0.0 <= m["auc"] <= 1.0
+    status, out, _ = run_cli(["track", dataset, "--tracker", "camera_only", "--init-frame", "3", "--max-frames",
+                              "10", "--json"], capsys)
+    res = json.loads(out)
+    assert status == 0 and res["init_frame"] == 3 and res["init_box"] == list(seq.images[3].box_xyxy)
+    assert len(res["boxes"]) == 6
+    status, _, err = run_cli(["track", dataset, "--init-frame", "9", "--max-frames", "10"], capsys)
+    assert status == 2 and "--init-frame: expected a frame 0..8" in err
     status, out, _ = run_cli(["track", dataset, "--tracker", "camera_only", "--init-box", "60,30,90,100",
                               "--init-point", "0.05,2.6", "--max-frames", "10"], capsys)
     assert status == 0 and out.strip().splitlines()[0].split()[0] == "1"
