@@ -130,6 +130,9 @@ def _run(args) -> int:
     if tracker not in TRACKERS:
         raise InputError("--tracker", None, f"{tracker!r} runs on IR + camera datasets; for RGB-D data use one of "
                                             f"{', '.join(TRACKERS)}")
+    if args.init_point:
+        raise InputError("--init-point", None, "only the section 2.5 trackers of an IR + camera dataset take a "
+                                               "rig-frame start point")
     if kind == "rgbd":
         from scenarios.experiments.xz_occlusion.track import track_rgbd_dataset
 

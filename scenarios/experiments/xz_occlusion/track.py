@@ -68,7 +68,8 @@ def _frames(ds, camera: str, rows, skip: int):
                         depth_m=read_depth_png(ds.path / d, size), intrinsics=intr, extrinsics=extr)
 
 
-def choose_start(truth, target: str, init_frame: int | None, where: str, has_box: bool = False) -> int:
+def choose_start(truth, target: str, init_frame: int | None, where: str, has_box: bool = False,
+                 hint: str = "give --init-box or another --init-frame") -> int:
     """The start frame: ``init_frame`` (checked) or the first at least :data:`INIT_VISIBLE_SHARE` visible."""
     n = len(truth)
     if n < 2:
@@ -79,13 +80,24 @@ def choose_start(truth, target: str, init_frame: int | None, where: str, has_box
                                                    f"the tracker needs one after the start), got {init_frame}")
         if not has_box and (truth[init_frame].get(target) is None or truth[init_frame][target].box_xyxy is None):
             raise InputError(where, f"frame {init_frame}", f"no ground-truth box of {target!r} to start from "
-                                                           "(give --init-box or another --init-frame)")
+                                                           f"({hint})")
         return init_frame
     k0 = first_visible_frame([t.get(target) for t in truth[:n - 1]], INIT_VISIBLE_SHARE)
     if k0 is None:
         raise InputError(where, target, f"the target is never at least {INIT_VISIBLE_SHARE:.0%} visible in frames "
                                          f"0..{n - 2}: choose a start with --init-frame N (and --init-box)")
     return k0
+
+
+def _check_box(box, intrinsics: dict) -> None:
+    """``--init-box``: finite, x1 > x0, y1 > y0, and overlapping the image (px)."""
+    import math
+
+    w, h = intrinsics.get("width"), intrinsics.get("height")
+    if len(box) != 4 or not all(math.isfinite(v) for v in box) or box[2] <= box[0] or box[3] <= box[1]:
+        raise InputError("--init-box", None, f"expected x0,y0,x1,y1 with x1 > x0 and y1 > y0 (px), got {box}")
+    if w and h and (box[2] <= 0 or box[3] <= 0 or box[0] >= w or box[1] >= h):
+        raise InputError("--init-box", None, f"{box} lies outside the {w}x{h} image")
 
 
 def _check_target(truth, target: str, where: str) -> None:
@@ -108,6 +120,8 @@ def track_rgbd_dataset(path: Path, tracker: str = "xz", seed: int = 0, *, target
     ``init_frame``/``init_box`` or as the module docstring says; box ``i`` of ``boxes`` is frame
     ``init_frame + 1 + i``. Without ground truth (``init_box`` given) the metrics are ``None``."""
     ds, camera, rows, truth = open_rgbd(Path(path), camera, max_frames)
+    if init_box is not None:
+        _check_box(init_box, ds.manifest["streams"]["rgbd"][camera].get("intrinsics") or {})
     where = str(path)
     scored = any(truth)
     if init_box is None or scored:
@@ -144,7 +158,8 @@ def track_ptb(seq_dir, tracker: str = "xz", seed: int = 0, max_frames: int | Non
              for b in boxes]
     if init_frame is not None and gt is None:
         raise InputError(where, "--init-frame", "the sequence has no ground truth to take that frame's box from")
-    k0 = choose_start(truth, TARGET_ID, 0 if init_frame is None else init_frame, where, has_box=init_frame is None)
+    k0 = choose_start(truth, TARGET_ID, 0 if init_frame is None else init_frame, where, has_box=init_frame is None,
+                      hint="choose another --init-frame")
     box0 = init_box if init_frame is None else truth[k0][TARGET_ID].box_xyxy
     ev = run_tracker(tracker, frames, truth, seed, TARGET_ID, start=k0, init_box=box0, occluders=None)
     start = {"sequence": where, "tracker": tracker, "init_frame": k0, "init_box": [float(v) for v in box0],

@@ -148,7 +148,9 @@ def test_bad_input_is_one_line_and_exit_2(crossing, tmp_path, capsys):
     cases = [([tmp_path], "not a dataset (no manifest.json) nor a Princeton sequence"),
              ([tmp_path / "nope"], "it does not exist"),
              ([ds, "--target", "nobody"], "no object 'nobody' in the ground truth; have: occluder, target"),
-             ([ds, "--tracker", "ir_camera"], "has no colour-camera stream")]
+             ([ds, "--tracker", "ir_camera"], "has no colour-camera stream"),
+             ([ds, "--init-box", "10,10,5,20"], "--init-box: expected x0,y0,x1,y1 with x1 > x0"),
+             ([ds, "--init-box", "300,10,400,100"], "lies outside the 256x212 image")]
     copy = tmp_path / "copy"
     shutil.copytree(ds, copy)
     png = sorted((copy / "rgbd" / "kinect").rglob("*.png"))[5]
@@ -158,3 +160,24 @@ def test_bad_input_is_one_line_and_exit_2(crossing, tmp_path, capsys):
         status, _, err = run_cli(["track", *argv], capsys)
         assert status == 2 and message in err, (argv, err)
         assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_a_dataset_without_truth_is_tracked_from_a_given_box_and_not_scored(crossing, tmp_path, capsys):
+    import shutil
+
+    ds, truth = crossing
+    copy = tmp_path / "no_truth"
+    shutil.copytree(ds, copy)
+    (copy / "groundtruth.csv").write_text((ds / "groundtruth.csv").read_text().splitlines()[0] + "\n")
+    manifest = json.loads((copy / "manifest.json").read_text())
+    manifest["counts"]["groundtruth"] = 0
+    (copy / "manifest.json").write_text(json.dumps(manifest))
+    status, _, err = run_cli(["track", copy], capsys)
+    assert status == 2 and "give --init-box" in err
+    box = truth[0][0].image.box_xyxy
+    status, out, err = run_cli(["track", copy, "--init-box", ",".join(str(v) for v in box), "--max-frames", 6,
+                                "--json"], capsys)
+    assert status == 0, err
+    res = json.loads(out)
+    assert res["init_frame"] == 0 and res["init_box_source"] == "--init-box" and not res["scored"]
+    assert res["success"] is None and len(res["boxes"]) == 5 and all(b is not None for b in res["boxes"])
