@@ -64,3 +64,12 @@ def test_track_on_mutated_ir_camera_datasets(ir_camera_dataset, capsys, rel, dat
     with mutated_copy(ir_camera_dataset, rel, m) as d:
         out = run_bounded(["track", d, "--max-frames", "4", "--json"], capsys)
         check(out, f"{rel}: {m.label}", m.invalid and rel != "groundtruth.csv")
+
+
+@given(rel=st.sampled_from(RGBD_FILES), data=st.data())
+def test_track_on_mutated_rgbd_datasets(rgbd_dataset, capsys, rel, data):
+    """``track`` reads an RGB-D dataset directly (no export): the same files, the same contract."""
+    m = _mutation(data, rgbd_dataset, rel)
+    with mutated_copy(rgbd_dataset, rel, m) as d:
+        out = run_bounded(["track", d, "--json"], capsys)
+        check(out, f"{rel}: {m.label}", m.invalid)
