@@ -33,23 +33,26 @@ def _floats(text: str, n: int, flag: str):
 DESCRIPTION = """\
 PATH is one of
   * an RGB-D dataset directory (manifest.json + rgbd/<camera>/, e.g. from 'depthfusion generate
-    scenarios/xz/FILE.toml' or your own recording), tracked directly with the section 3 trackers ({rgbd});
+    scenarios/xz/FILE.toml' or your own recording), read directly, tracked with the section 3 trackers
+    ({rgbd});
   * a Princeton RGB-D Tracking Benchmark sequence (rgb/, depth/, frames.json, init.txt; a real one or ours
     from 'depthfusion export ptb'), with the same trackers;
-  * a dataset with an IR array and a colour camera (ir.csv, camera/<name>/, the rig in manifest.json), tracked
-    with the section 2.5 trackers ({fusion}; ir_camera is the fused IR-guided camera tracker).
+  * a dataset with an IR array and a colour camera (ir.csv, camera/<name>/, the rig in manifest.json),
+    tracked with the section 2.5 trackers ({fusion}; ir_camera is the fused
+    IR-guided camera tracker).
 
-Start (where truth enters): the first box is the target's ground-truth box -- the box a user would draw --
-unless --init-box gives it. On an RGB-D dataset tracking starts on the first frame where the target is at
-least 50 %% visible (a target that walks in later starts there; 'xz-occlusion' itself waits for 95 %%), or on
---init-frame N; on a Princeton sequence on frame 0 with init.txt, or on --init-frame N with its ground-truth box.
+Start (where truth enters): the first box is the target's ground-truth box on the start frame -- the box a
+user would draw -- unless --init-box gives it. On an RGB-D dataset tracking starts on the first frame where
+the target is at least 50 % visible (a target that walks in later starts there; the xz-occlusion experiment
+waits for 95 %), on a Princeton sequence on frame 0 with init.txt, on an IR + camera dataset on the first
+frame it is >= 95 % visible (as ir-camera-fusion); --init-frame N starts on frame N instead.
 
-Scoring (the one function the xz-occlusion experiment uses, on every frame after the start): success (overlap
-> 0.5), AUC, precision@20px, hidden frames answered correctly (Princeton rule: a target under 10 %% visible, or
-with a NaN box, must get no box), switches to an occluder, RMSE in px and in x-z (m). A dataset's frames are
-scored against the target's full or visible box, whichever the tracker's overlaps more; a Princeton sequence's
-against its box (the visible part). Prints one box per frame (x0 y0 x1 y1 px) with its status, then the
-metrics; --json for machines.
+Scoring (the one function the xz-occlusion experiment uses, on every frame after the start): success
+(overlap > 0.5), AUC, precision@20px, hidden frames answered correctly (Princeton rule: a target under 10 %
+visible, or with a NaN box, must get no box), switches to an occluder, RMSE in px and in x-z (m). A
+dataset's frames are scored against the target's full or visible box, whichever the tracker's overlaps
+more; a Princeton sequence's against its box (the visible part). Prints one box per frame (x0 y0 x1 y1 px)
+with its status, then the start and the metrics; --json for machines.
 """
 
 
