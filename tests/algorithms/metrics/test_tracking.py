@@ -74,3 +74,26 @@ def test_target_truth_box_best_of_full_and_visible():
     assert tm.target_truth_box(e, prefer="full") == (0, 0, 10, 20)
     assert tm.target_truth_box(dataclasses.replace(e, visible_fraction=0.05)) is None
     assert tm.target_truth_box(None) is None
+
+
+def test_evaluate_without_occluder_truth_reports_no_switch_count():
+    full = [0, 0, 10, 20]
+    truth = [ImageTruth(box_xyxy=full, visible_box_xyxy=full), None]
+    ev = tm.evaluate([full, [0, 0, 12, 22]], [None, None], truth, None)
+    assert ev["switches"] is None and ev["frames_on_occluder"] is None
+    assert ev["hidden_frames"] == 1 and ev["hidden_frames_correct"] == 0 and ev["success"] == 0.5
+    assert np.isnan(ev["rmse_m"])                    # no x-z from either side
+
+
+def test_visible_share_and_the_first_half_visible_frame():
+    box = (0, 0, 10, 20)
+    frames = [None,
+              ImageTruth(box_xyxy=box, visible_box_xyxy=None, visible_fraction=0.0),
+              ImageTruth(box_xyxy=box, visible_box_xyxy=(0, 0, 4, 20), visible_fraction=0.4),
+              ImageTruth(box_xyxy=box, visible_box_xyxy=(0, 0, 9, 20), visible_fraction=0.9, in_image_fraction=0.5),
+              ImageTruth(box_xyxy=box, visible_box_xyxy=box, visible_fraction=0.6),
+              ImageTruth(box_xyxy=box, visible_box_xyxy=box)]           # a hand-labelled box: fully visible
+    assert [tm.visible_share(f) for f in frames] == pytest.approx([0.0, 0.0, 0.4, 0.45, 0.6, 1.0])
+    assert tm.first_visible_frame(frames, 0.5) == 4
+    assert tm.first_visible_frame(frames, 0.45) == 3
+    assert tm.first_visible_frame(frames[:4], 0.5) is None
