@@ -191,7 +191,7 @@ def test_export_function_is_what_the_command_runs(tmp_path):
 
 def test_track_command_scores_like_the_experiment(tmp_path, capsys):
     """`track` on an exported sequence: the experiment's tracker names, seed default and scores."""
-    from scenarios.experiments.xz_occlusion.scoring import track_ptb
+    from scenarios.experiments.xz_occlusion.track import track_ptb
     from sim.synthetic.xz_scene import occlusion_sequence
     from tests.conftest import run_cli
 
