@@ -110,7 +110,10 @@ def _check_target(truth, target: str, where: str) -> None:
 
 
 def _result(ev: dict, **start) -> dict:
-    return {**start, "frames": ev["frames"], **{k: ev[k] for k in METRICS}, **{k: ev[k] for k in PER_FRAME}}
+    """The start, the metrics (NaN -- e.g. no x-z from an RGB tracker -- as ``None``) and the per-frame outputs."""
+    nan_none = lambda v: None if isinstance(v, float) and v != v else v
+    return {**start, "frames": ev["frames"], **{k: nan_none(ev[k]) for k in METRICS},
+            **{k: ev[k] for k in PER_FRAME}}
 
 
 def track_rgbd_dataset(path: Path, tracker: str = "xz", seed: int = 0, *, target: str = TARGET_ID,
