@@ -60,6 +60,9 @@ GP_GRID = ([{"cue": c, "rank_by": rb, **GP_DEFAULTS, **cg} for c, rb in GP_CUES 
 gate (exactly min(n, m) pairs, as Eq. 29). The simplest candidates (cue depth, bottom rank, log or metric
 cost) come first, so a tie keeps them."""
 GP_KEYS = ("cue", "rank_by", "cost", "skip_cost", "sigma_px", "sigma_0_m", "amp_weight")
+REFERENCE_COMMAND = "depthfusion experiment radar-vision --seed 0 --select-only"
+"""The committed command that re-derives ``GP_REFERENCE`` (and the held-out run's selections) and says whether
+they agree."""
 GP_REFERENCE = {"cue": "range", "rank_by": "bottom", "cost": "normalized", "skip_cost": 25.0, "sigma_px": 0.5,
                 "sigma_0_m": 0.3, "amp_weight": 3.0}
 """The extension's parameters as the reference run (``--seed 0``, truth detector, 300 calibration scenes)
@@ -134,6 +137,19 @@ class Config(ExperimentConfig):
         "1: not repeated)"))
     cfar: Literal["ca", "os"] = pydantic.Field("os", description="CFAR method (os: CA-CFAR masks a car just "
                                                                 "behind a truck)")
+    heldout_scenes: int = pydantic.Field(60, ge=0, le=2000, description=(
+        "truth detector: randomised generated highway scenarios (scenarios/authoring/generate_highway.py) of the "
+        "held-out split, never used for any selection, split evenly over --heldout-seeds scene seeds (0: off)"))
+    heldout_seeds: int = pydantic.Field(5, ge=1, le=100, description="scene seeds (blocks) of the held-out split")
+    tuning_scenes: int = pydantic.Field(40, ge=1, le=2000, description=(
+        "generated scenarios of the tuning split, on which the held-out run's extension parameters and the "
+        "baselines' gates are selected"))
+    frames_per_scene: int = pydantic.Field(8, ge=1, le=100, description=(
+        "frames simulated per generated scenario (its traffic episodes of 2 frames in turn)"))
+    select_only: bool = pydantic.Field(False, description=(
+        "only re-derive the selected parameters -- the extension's on the shipped scene types' calibration "
+        "scenes (the reference GP_REFERENCE that 'depthfusion associate' uses) and the held-out run's on its "
+        "tuning split -- and print them; no reported scenes are simulated"))
 
     @property
     def truth_scenes(self) -> int:

@@ -147,7 +147,8 @@ def fluctuation_comment(r: dict) -> list[str]:
                 + f"; selected {cost_name(e)}, gate {gate(e)}; mixed_cars_trucks Eq. 29 "
                 f"{pct(mix.get('rank_constrained'))}, Hungarian {pct(mix.get('hungarian'))}, extension "
                 f"{pct(mix.get(EXTENSION))}; all scenes extension {pct(fc['accuracy'].get(EXTENSION))}"
-                + ((" -- the 98 % target is " + ("met." if mix[EXTENSION] >= TARGET_ACCURACY else "not met."))
+                + ((" -- the 98 % target is " + ("met" if mix[EXTENSION] >= TARGET_ACCURACY else "not met")
+                    + " by our extension (point estimate; the interval is in the targets above).")
                    if mix.get(EXTENSION) is not None else "."))
     return out
 

@@ -26,6 +26,15 @@ def make_simulator(rng: np.random.Generator, *, cfar: str = "os", render: bool =
                           render=render, swerling=swerling, radar_scans=radar_scans)
 
 
+def make_scenario_simulator(scenario, rng: np.random.Generator, *, cfar: str = "os", swerling: int | None = None,
+                            radar_scans: int = 1) -> SceneSimulator:
+    """Scenes of one scenario (a :class:`sim.highway.config.HighwayScenario`, e.g. a generated one, with its
+    own rig), its scene type named after ``scenario.scenario.name``."""
+    return SceneSimulator({scenario.scenario.name: scenario}, rng,
+                          make_detector=lambda radar: CFARDetector(method=cfar, **radar.cfar_params()),
+                          swerling=swerling, radar_scans=radar_scans)
+
+
 def scene_returns(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     """``(ranges_m, amplitudes)`` of the latest scan's returns; with earlier scans the amplitudes are
     integrated over them (``integrate_amplitudes``), the ranges stay the latest scan's."""

@@ -18,7 +18,7 @@ from algorithms.detection.hog import HOGVehicleDetector, square_box
 from scenarios.experiments.radar_vision.config import GP_KEYS, HOG_STREAM, SCENE_TYPES
 from scenarios.experiments.radar_vision.harness import make_simulator, progress_bar, scene_type_cycle
 from scenarios.experiments.radar_vision.hog_training import detectable, match_windows, train_hog_detector
-from scenarios.experiments.radar_vision.scoring import score_scene
+from scenarios.experiments.radar_vision.scoring import EpisodeLabels, score_scene
 from scenarios.experiments.radar_vision.selection import GridScore, calibrate, extension_info, fit_rcs_prior
 from scenarios.experiments.radar_vision.tally import Tally, summarise
 from sim.highway.scenes import Scene, SceneSimulator
@@ -119,19 +119,21 @@ def run_hog(n_scenes: int, seed: int, *, cfar="os", progress=False, train_episod
     counts = _VisionCounts()
     examples = {}
     t_detect = 0.0
+    episode = EpisodeLabels()
     for st in progress_bar(scene_type_cycle(n_scenes), n_scenes, "radar-vision (hog)", progress):
         scene = sim.next_scene(st)
         t1 = time.perf_counter()
         windows, boxes, srcs = detect_boxes(det, scene)
         t_detect += time.perf_counter() - t1
         n_match = counts.add(scene, windows, boxes, srcs)
+        label = episode.label(scene)
         tally, info = score_scene(scene, boxes, srcs, calib["size_constant_px2_m2"], k, sim.camera.extrinsics,
-                                  sim.radar_spec.position_m, skip_cost, extension)
+                                  sim.radar_spec.position_m, skip_cost, extension, cluster=label)
         tallies[st].merge(tally)
         if box_regression:
             tallies_win[st].merge(score_scene(scene, windows, srcs, calib_win["size_constant_px2_m2"], k,
                                               sim.camera.extrinsics, sim.radar_spec.position_m, skip_cost,
-                                              ext_win)[0])
+                                              ext_win, cluster=label)[0])
         if keep_examples and st not in examples and n_match >= 2:
             examples[st] = (scene, boxes, srcs, info)
     sim.close()

@@ -12,6 +12,30 @@ def pct(x) -> str:
     return "n/a" if x is None else f"{100 * x:.1f} %"
 
 
+def interval_of(block: dict, method: str, kind: str = "envelope"):
+    """``[low, high]`` of ``method``'s accuracy in ``block["accuracy_interval"]``: ``kind`` "wilson",
+    "cluster_bootstrap" or "envelope" -- the wider of the two at each end (a cluster bootstrap over clusters that
+    are all right is degenerate at 100 %, a Wilson interval ignores the clusters' correlation; the envelope
+    is honest in both cases). ``None`` when absent."""
+    iv = (block.get("accuracy_interval") or {}).get(method) or {}
+    if kind != "envelope":
+        return iv.get(kind)
+    ivs = [x for x in (iv.get("wilson"), iv.get("cluster_bootstrap")) if x]
+    return [min(x[0] for x in ivs), max(x[1] for x in ivs)] if ivs else None
+
+
+def pct_iv(block: dict, method: str, kind: str = "envelope") -> str:
+    """``block``'s accuracy of ``method`` as a percentage with its 95 % interval (:func:`interval_of`), e.g.
+    "92.2 % [90.1, 94.0]"; "n/a" without a value."""
+    from algorithms.metrics.intervals import fmt_interval
+
+    x = (block.get("accuracy") or {}).get(method)
+    if x is None:
+        return "n/a"
+    iv = interval_of(block, method, kind)
+    return fmt_interval(x, iv if iv else (None, None))
+
+
 def metres(x) -> str:
     """A distance (m), "n/a" for ``None``."""
     return "n/a" if x is None else f"{x:.2f} m"

@@ -27,8 +27,17 @@ from scenarios.experiments.radar_vision.config import (
 )
 from algorithms.metrics.association import MATCH_MIN_IOU
 from scenarios.experiments.radar_vision.discussion import comment
+from scenarios.experiments.radar_vision.heldout_report import (
+    heldout_section,
+    heldout_summary,
+    reproduce_statement,
+    select_only_summary,
+    truth_statement,
+)
 from scenarios.experiments.radar_vision.labels import (
     cost_name,
+    interval_of,
+    pct_iv,
     cue_name,
     gate,
     metres,
@@ -45,15 +54,24 @@ def cells(d: dict, fmt=None) -> str:
     return " | ".join(fmt(d.get(m)) for m in METHODS)
 
 
+def acc_cells(block: dict) -> str:
+    """One accuracy cell per method with its 95 % interval (``pct_iv``: Wilson and cluster bootstrap's envelope)."""
+    return " | ".join(pct_iv(block, m) for m in METHODS)
+
+
 def report(result: dict, outdir) -> str:
     """The Markdown section; the figures are written into ``outdir`` (created)."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
+    if result.get("mode") == "select_only":
+        return "## radar-vision (--select-only)\n\n```\n" + select_only_summary(result) + "\n```\n"
     figs = plots(result, outdir, getattr(result, "artefacts", {}))
     r = result
     h = r.get("hog")
     ext = r.get("extension") or {}
     lines = ["## radar-vision", "", _methods(r, ext), "", *verdict_lines(r), *_results_table(r)]
+    if r.get("heldout"):
+        lines += heldout_section(r["heldout"])
     if h:
         lines += _hog_rows(h)
     if ext.get("grid"):
@@ -61,6 +79,7 @@ def report(result: dict, outdir) -> str:
     lines += _calibration(r["calibration"])
     if h:
         lines += [_hog_text(h, _model_note(result)), ""]
+    lines += [truth_statement(r), "", reproduce_statement(r), ""]
     lines += ["**Discussion.**", ""] + [f"- {p}" for p in comment(r)] + [""]
     for title, name in figs:
         lines.append(f"![{title}]({name})")
@@ -101,12 +120,12 @@ def _results_table(r: dict) -> list[str]:
         "| testbed, ground-plane (our extension) |",
         "| --- | --- | --- | --- | --- |",
         f"| all scenes ({r['scenes']}, {r['detected_vehicles']} detected vehicles, {r['detector']} detector) "
-        f"| all correct | {cells(r['accuracy'])} |",
+        f"| all correct | {acc_cells(r)} |",
     ]
     for st in SCENE_TYPES:
         if st in by:
             m = by[st]
-            lines.append(f"| {st} ({m['scenes']} scenes) | {DISSERTATION_FIG30[st]} | {cells(m['accuracy'])} |")
+            lines.append(f"| {st} ({m['scenes']} scenes) | {DISSERTATION_FIG30[st]} | {acc_cells(m)} |")
     lines += [
         f"| false-return rejection ({r['extra_returns']} returns of no detected vehicle) | the occluded car's "
         f"return discarded | {cells(r['false_return_rejection'])} |",
@@ -123,12 +142,12 @@ def _hog_rows(h: dict) -> list[str]:
     """The HOG pipeline's rows of the results table."""
     lines = [
         f"| **HOG + linear SVM detector** ({h['scenes']} rendered scenes, {h['detected_vehicles']} matched "
-        f"detections) | HOG used, not scored | {cells(h['accuracy'])} |",
+        f"detections) | HOG used, not scored | {acc_cells(h)} |",
     ]
     for st in SCENE_TYPES:
         if st in h["by_scene_type"]:
             m = h["by_scene_type"][st]
-            lines.append(f"| HOG, {st} | | {cells(m['accuracy'])} |")
+            lines.append(f"| HOG, {st} | | {acc_cells(m)} |")
     lines += [f"| HOG, false-return rejection | | {cells(h['false_return_rejection'])} |",
               f"| HOG, median 3-D position error | | {cells(h['position_error_m'], metres)} |"]
     uw = h.get("unrefined_windows")
@@ -223,46 +242,95 @@ def _hog_text(h: dict, model_note: str) -> str:
     return text
 
 
-def verdict_lines(r: dict) -> list[str]:
-    """The issue's targets, each with the measured figure and met / not met, as report lines."""
-    by = r["by_scene_type"]
+NAMES = {"rank_constrained": "the dissertation's Eq. 29 as written", "hungarian": "the Hungarian baseline",
+         EXTENSION: f"our extension ({EXTENSION})"}
+"""How a verdict names each method."""
 
-    m = (by.get("mixed_cars_trucks") or {}).get("accuracy") or {}
+
+def target_verdict(x, interval, name: str) -> str:
+    """The 98 % target's verdict for the method ``name``: met with the whole 95 % interval above it, met on the
+    point estimate only, or not met."""
+    if x is None:
+        return f"n/a for {name}"
+    if x < TARGET_ACCURACY:
+        return f"**not met by {name}**"
+    if interval and interval[0] >= TARGET_ACCURACY:
+        return f"**met by {name}** (its whole 95 % interval is above 98 %)"
+    return f"**met by {name} on the point estimate only** (the 95 % interval reaches below 98 %)"
+
+
+def difference_verdict(d: dict, better: str, worse: str) -> str:
+    """Whether ``better`` beat ``worse``, judged by the paired difference's 95 % cluster-bootstrap interval."""
+    v, iv = d.get("value"), d.get("cluster_bootstrap")
+    if v is None:
+        return "n/a"
+    txt = f"{100 * v:+.1f} points" + (f" [{100 * iv[0]:+.1f}, {100 * iv[1]:+.1f}]" if iv else "")
+    if iv and iv[0] > 0:
+        return f"{txt}: **{better} is better than {worse}** (the interval excludes 0)"
+    if iv and iv[1] < 0:
+        return f"{txt}: **{better} is worse than {worse}** (the interval excludes 0)"
+    return f"{txt}: **no difference shown between {better} and {worse}** (the interval includes 0)"
+
+
+def verdict_lines(r: dict) -> list[str]:
+    """The issue's targets, each with the measured figure, its 95 % interval and a verdict naming the method."""
+    by = r["by_scene_type"]
+    mb = by.get("mixed_cars_trucks") or {}
+    m = mb.get("accuracy") or {}
     if m.get("rank_constrained") is None:
         return []
-
-    def verdict(x):
-        return "**met**" if x is not None and x >= TARGET_ACCURACY else "**not met**"
-
-    out = ["**Targets** (truth detector, mixed_cars_trucks):", "",
-           f"- >= 98 % correct: Eq. 29 as written {pct(m['rank_constrained'])} ({verdict(m['rank_constrained'])}); "
-           f"the ground-plane extension (ours, Eq. 29's rank constraint and exact DP kept, its parameters and RCS "
-           f"prior learned on calibration scenes) {pct(m.get(EXTENSION))} ({verdict(m.get(EXTENSION))}) with the "
-           "issue's radar model (class-mean RCS, no fluctuation)."]
+    iv = {k: interval_of(mb, k) for k in METHODS}
+    out = ["**Targets** (truth detector, mixed_cars_trucks of the shipped scene types). Every interval in this "
+           "section is 95 %: the wider, at each end, of the Wilson interval over detected vehicles and the cluster "
+           "bootstrap over traffic episodes (held-out: over scenarios); both are in the JSON "
+           "(`accuracy_interval`).", "",
+           f"- >= 98 % correct: {NAMES['rank_constrained']} {pct_iv(mb, 'rank_constrained')} -- "
+           f"{target_verdict(m['rank_constrained'], iv.get('rank_constrained'), NAMES['rank_constrained'])}; "
+           f"{NAMES[EXTENSION]} (Eq. 29's rank constraint and exact DP kept, its parameters and RCS prior learned "
+           f"on calibration scenes) {pct_iv(mb, EXTENSION)} -- "
+           f"{target_verdict(m.get(EXTENSION), iv.get(EXTENSION), NAMES[EXTENSION])}, with the issue's radar "
+           "model (class-mean RCS, no fluctuation)."]
     for key in ("fluctuation_check", "fluctuation_check_integrated"):
         fc = r.get(key)
         if fc:
-            x = fc["by_scene_type"].get("mixed_cars_trucks", {}).get(EXTENSION)
+            blk = {"accuracy": fc["by_scene_type"].get("mixed_cars_trucks", {}),
+                   "accuracy_interval": (fc.get("by_scene_type_interval") or {}).get("mixed_cars_trucks", {})}
+            x = blk["accuracy"].get(EXTENSION)
             k = fc.get("radar_scans", 1)
+            xi = interval_of(blk, EXTENSION)
             out.append("- Robustness (beyond the issue's radar model), Swerling-1 fluctuating returns, "
                        + ("one scan" if k <= 1 else f"{k} consecutive scans' powers integrated")
-                       + f": the ground-plane extension {pct(x)} ({verdict(x)}); Eq. 29 "
-                       f"{pct(fc['by_scene_type'].get('mixed_cars_trucks', {}).get('rank_constrained'))}.")
-    better = m["rank_constrained"] > m["hungarian"]
-    out.append(f"- Strictly better than Hungarian: {pct(m['rank_constrained'])} vs {pct(m['hungarian'])} "
-               f"({'**met**' if better else '**not met**'}).")
+                       + f": {NAMES[EXTENSION]} {pct_iv(blk, EXTENSION)} -- {target_verdict(x, xi, NAMES[EXTENSION])}; "
+                       f"{NAMES['rank_constrained']} {pct_iv(blk, 'rank_constrained')}.")
+    d = (mb.get("accuracy_difference_vs_eq29") or {}).get("hungarian") or {}
+    neg = {"value": None if d.get("value") is None else -d["value"],
+           "cluster_bootstrap": None if not d.get("cluster_bootstrap") else [-d["cluster_bootstrap"][1],
+                                                                               -d["cluster_bootstrap"][0]]}
+    out.append(f"- Strictly better than the Hungarian baseline: {pct_iv(mb, 'rank_constrained')} vs "
+               f"{pct_iv(mb, 'hungarian')}, paired difference "
+               f"{difference_verdict(neg, NAMES['rank_constrained'], NAMES['hungarian'])}.")
     h = r.get("hog")
     if h and (h.get("by_scene_type") or {}).get("mixed_cars_trucks"):
-        hm = h["by_scene_type"]["mixed_cars_trucks"]["accuracy"]
-        out.append(f"- HOG pipeline, reported as measured: Eq. 29 {pct(hm['rank_constrained'])}, Hungarian "
-                   f"{pct(hm['hungarian'])}, extension {pct(hm.get(EXTENSION))} on mixed_cars_trucks "
-                   f"({pct(h['accuracy']['rank_constrained'])} / {pct(h['accuracy']['hungarian'])} / "
-                   f"{pct(h['accuracy'].get(EXTENSION))} over all scene types).")
+        hb = h["by_scene_type"]["mixed_cars_trucks"]
+        out.append(f"- HOG pipeline, reported as measured (no target): {NAMES['rank_constrained']} "
+                   f"{pct_iv(hb, 'rank_constrained')}, {NAMES['hungarian']} {pct_iv(hb, 'hungarian')}, "
+                   f"{NAMES[EXTENSION]} {pct_iv(hb, EXTENSION)} on mixed_cars_trucks "
+                   f"({pct_iv(h, 'rank_constrained')} / {pct_iv(h, 'hungarian')} / {pct_iv(h, EXTENSION)} over all "
+                   "scene types).")
+    ho = r.get("heldout")
+    if ho:
+        out.append(f"- Held-out randomised scenes (below; {ho['scenarios']} generated scenarios never used for "
+                   f"tuning): {NAMES['rank_constrained']} {pct_iv(ho, 'rank_constrained')}, {NAMES['hungarian']} "
+                   f"{pct_iv(ho, 'hungarian')}, {NAMES[EXTENSION]} {pct_iv(ho, EXTENSION)}; our extension against "
+                   f"Eq. 29 as written "
+                   f"{difference_verdict(ho['difference_vs_eq29'][EXTENSION], NAMES[EXTENSION], NAMES['rank_constrained'])}.")
     return out + [""]
 
 
 def summary(result: dict) -> str:
     """The console text: accuracy, false-return rejection and position error of the three methods, per scene type."""
+    if result.get("mode") == "select_only":
+        return select_only_summary(result)
     lines = [f"radar-vision ({result['detector']} detector, {result['scenes']} scenes, "
              f"{result['detected_vehicles']} detected vehicles)"]
 
@@ -273,7 +341,7 @@ def summary(result: dict) -> str:
             return " / ".join(fmt(d.get(m)) for m in METHODS)
 
         out = [f"{indent}(rank-constrained Eq. 29 / Hungarian / ground-plane extension)",
-               f"{indent}accuracy: {three(acc)}",
+               f"{indent}accuracy (95 % interval): " + " / ".join(pct_iv(r, m) for m in METHODS),
                f"{indent}false-return rejection: {three(rej)}; median 3-D position error {three(pe, metres)}"]
         for st, m in r["by_scene_type"].items():
             out.append(f"{indent}  {st:18s} {three(m['accuracy'])}"
@@ -285,6 +353,8 @@ def summary(result: dict) -> str:
         return out
 
     lines += block(result, "  ")
+    if result.get("heldout"):
+        lines += heldout_summary(result["heldout"])
     if "hog" in result:
         h = result["hog"]
         v = h["vision"]

@@ -16,13 +16,16 @@ import numpy as np
 
 from scenarios.experiments.radar_vision.config import (
     GP_KEYS,
+    GP_REFERENCE,
+    REFERENCE_COMMAND,
     SCENE_TYPES,
     TRUTH_STREAM,
     Config,
 )
 from scenarios.experiments.radar_vision.harness import make_simulator, progress_bar, scene_type_cycle
+from scenarios.experiments.radar_vision.heldout import run_heldout
 from scenarios.experiments.radar_vision.hog_runs import run_hog
-from scenarios.experiments.radar_vision.scoring import score_scene
+from scenarios.experiments.radar_vision.scoring import EpisodeLabels, score_scene
 from scenarios.experiments.radar_vision.selection import calibrate, extension_info, select_extension
 from scenarios.experiments.radar_vision.tally import Tally, summarise
 from sim.highway.scenes import Scene
@@ -72,12 +75,13 @@ def run_truth(n_scenes: int, seed: int, *, box_noise_px=1.0, miss_rate=0.0, fals
     det = TruthBoxDetector(box_noise_px=box_noise_px, miss_rate=miss_rate, false_alarm_rate=false_alarm_rate, rng=rng)
     tallies = {s: Tally() for s in SCENE_TYPES}
     examples = {}
+    episode = EpisodeLabels()
     for st in progress_bar(scene_type_cycle(n_scenes), n_scenes, "radar-vision (truth)", progress):
         scene = sim.next_scene(st)
         dets, srcs = det.detect_with_sources(scene.truths, (k.width, k.height))
         boxes = np.array([d.box_xyxy for d in dets], dtype=float).reshape(-1, 4)
         tally, info = score_scene(scene, boxes, srcs, calib["size_constant_px2_m2"], k, sim.camera.extrinsics,
-                                  sim.radar_spec.position_m, skip_cost, extension)
+                                  sim.radar_spec.position_m, skip_cost, extension, cluster=episode.label(scene))
         tallies[st].merge(tally)
         if keep_examples and st not in examples and interesting(scene, srcs, tally):
             examples[st] = (scene, boxes, srcs, info)
@@ -112,7 +116,32 @@ def fluctuation_check(n_scenes: int, n_calibration: int, seed: int, *, cfar="os"
     return {"swerling": 1, "radar_scans": radar_scans, "scenes": r["scenes"], "detected_vehicles": r["detected_vehicles"],
             "extension": {**{k: ext[k] for k in GP_KEYS}, "rcs_prior": ext.get("rcs_prior")}, "accuracy": r["accuracy"],
             "by_scene_type": {st: b["accuracy"] for st, b in r["by_scene_type"].items()},
+            "accuracy_interval": r["accuracy_interval"],
+            "by_scene_type_interval": {st: b["accuracy_interval"] for st, b in r["by_scene_type"].items()},
             "best_calibration_accuracy": best}
+
+
+def select_only(config: Config, truth_kw: dict, progress: bool) -> dict:
+    """``--select-only``: the selections alone (``REFERENCE_COMMAND``) -- the extension on the shipped scene
+    types' calibration scenes against ``GP_REFERENCE``, and the held-out run's tuning-split selections."""
+    ext = select_extension(config.gp_calibration_scenes, config.seed, cfar=config.cfar, progress=progress,
+                           radar_scans=config.radar_scans, **truth_kw)
+    chosen = {k: ext[k] for k in GP_KEYS}
+    out = {"mode": "select_only", "command": REFERENCE_COMMAND, "extension": chosen,
+           "calibration_scenes": ext["calibration_scenes"], "calibration_vehicles": ext["calibration_vehicles"],
+           "calibration_accuracy": max((g["accuracy"] or 0.0) for g in ext["grid"]) if ext["grid"] else None,
+           "gp_reference": dict(GP_REFERENCE), "matches_gp_reference": chosen == GP_REFERENCE}
+    if config.heldout_scenes > 0:
+        from scenarios.experiments.radar_vision.heldout import select_on_tuning
+        from scenarios.authoring.generate_highway import as_scenario, generate_split
+
+        tuning = [as_scenario(d) for d in generate_split(config.seed, "tuning", config.tuning_scenes, 0)]
+        sel = select_on_tuning(tuning, config.frames_per_scene, cfar=config.cfar, truth_kw=truth_kw,
+                               radar_scans=config.radar_scans, progress=progress)
+        out["heldout_tuning"] = {"extension": {k: sel["extension"][k] for k in GP_KEYS},
+                                 "gates": {m: g["skip_cost_m2"] for m, g in sel["gates"].items()},
+                                 "tuning_scenarios": len(tuning), "tuning_vehicles": sel["tuning_vehicles"]}
+    return out
 
 
 def run(config: Config, progress: bool = True) -> RunResult:
@@ -123,6 +152,8 @@ def run(config: Config, progress: bool = True) -> RunResult:
     skip = config.skip_cost
     n_cal = config.gp_calibration_scenes
     art: dict = {}
+    if config.select_only:
+        return RunResult(select_only(config, truth_kw, progress))
     hog_ext = select_extension(0, seed) if n_cal == 0 else None  # None: selected on HOG validation frames
     if det == "hog":
         return RunResult(run_hog(config.scenes or 100, seed, cfar=cfar, progress=progress, skip_cost=skip,
@@ -139,6 +170,10 @@ def run(config: Config, progress: bool = True) -> RunResult:
             result["fluctuation_check_integrated"] = fluctuation_check(
                 n_fl, n_cal, seed, cfar=cfar, progress=progress, skip_cost=skip, radar_scans=n_int, artefacts=art,
                 **truth_kw)
+    if config.heldout_scenes > 0:
+        result["heldout"] = run_heldout(seed, config.heldout_scenes, config.tuning_scenes, config.heldout_seeds,
+                                        config.frames_per_scene, cfar=cfar, truth_kw=truth_kw, radar_scans=scans,
+                                        progress=progress)
     if det is None and config.hog_scenes > 0:
         result["hog"] = run_hog(config.hog_scenes, seed, cfar=cfar, progress=progress, skip_cost=skip,
                                 extension=hog_ext, artefacts=art)

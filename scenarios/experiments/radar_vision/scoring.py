@@ -23,7 +23,7 @@ from algorithms.association.positions import positions_3d
 from algorithms.association.rank_constrained import associate_rank_constrained
 from algorithms.association.rcs_prior import RcsPrior
 from algorithms.metrics.association import return_owners
-from scenarios.experiments.radar_vision.config import EXTENSION, GP_DEFAULTS, GP_FIXED
+from scenarios.experiments.radar_vision.config import EXTENSION, GP_DEFAULTS, GP_FIXED, METHODS
 from scenarios.experiments.radar_vision.harness import scene_returns
 from scenarios.experiments.radar_vision.tally import Tally
 from sensors.records import GroundTruth, Pose
@@ -79,6 +79,22 @@ def extension_kwargs(par: dict, depth: np.ndarray, boxes: np.ndarray, returns, i
     return kw
 
 
+class EpisodeLabels:
+    """Cluster labels for the bootstrap: frames of one traffic episode (0.3 s apart, the same vehicles) are
+    one cluster. A scene starts a new episode of its type when its time does not follow the type's last."""
+
+    def __init__(self):
+        self.last_t: dict[str, float] = {}
+        self.count: dict[str, int] = {}
+
+    def label(self, scene: Scene) -> tuple[str, int]:
+        st = scene.scene_type
+        if st not in self.last_t or scene.t <= self.last_t[st]:
+            self.count[st] = self.count.get(st, -1) + 1
+        self.last_t[st] = scene.t
+        return (st, self.count[st])
+
+
 @dataclass
 class _Truth:
     """What one scene's truth says about its returns and detections."""
@@ -103,13 +119,15 @@ class _Truth:
 
 
 def score_scene(scene: Scene, boxes: np.ndarray, sources: list[str | None], size_const: float, intrinsics,
-                extrinsics, radar_position_m=None, skip_cost=None, extension: dict | None = None
-                ) -> tuple[Tally, dict]:
+                extrinsics, radar_position_m=None, skip_cost=None, extension: dict | None = None,
+                cluster=None) -> tuple[Tally, dict]:
     """Associate with the three methods (``METHODS``) and score one scene; also returns the associations.
 
     ``boxes`` (n, 4) px with their ``sources`` (vehicle id, ``None`` = false alarm); ``size_const`` px^2 m^2;
     ``skip_cost`` applies to the two Eq. 29 methods; ``extension`` (a ``GP_GRID`` entry, default ``GP_FIXED``,
-    with ``rcs_prior`` for the amplitude cue) parametrises ``EXTENSION``.
+    with ``rcs_prior`` for the amplitude cue) parametrises ``EXTENSION``. ``cluster``: the label of the
+    scene's cluster for the bootstrap intervals (scenes of one episode or one scenario file share a label;
+    ``None``: the scene is its own cluster).
     """
     ext = {**GP_FIXED, **GP_DEFAULTS, **(extension or {})}
     boxes = np.asarray(boxes, dtype=float).reshape(-1, 4)
@@ -145,6 +163,7 @@ def score_scene(scene: Scene, boxes: np.ndarray, sources: list[str | None], size
             for j, i in enumerate(sel):
                 truth = rear_centre_rig(tr.truth_by_id[sources[i]], scene.ego_pose)
                 tally.pos_err[m].append(float(np.linalg.norm(pts[j] - truth)))
+    tally.clusters.append((cluster, tally.detected, [tally.correct[m] for m in METHODS]))
     return tally, {"ranges": tr.ranges, "owners": tr.owners, "assoc": assocs}
 
 

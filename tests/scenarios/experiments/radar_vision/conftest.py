@@ -9,8 +9,12 @@ from scenarios.experiments import radar_vision as rv
 ALL_METHODS = ("rank_constrained", "hungarian", "rank_constrained_ground_plane")
 
 
+SMALL_HELDOUT = {"heldout_scenes": 10, "tuning_scenes": 6, "frames_per_scene": 4}
+"""A reduced held-out run (10 held-out scenarios in 5 seeds, 6 tuning scenarios, 4 frames each)."""
+
+
 def small_config(**kw):
-    return rv.Config.from_options({"seed": 0, **kw}, where="radar-vision")
+    return rv.Config.from_options({"seed": 0, **SMALL_HELDOUT, **kw}, where="radar-vision")
 
 
 @pytest.fixture(scope="package")

@@ -15,9 +15,9 @@ def test_report_writes_figures(small_report):
                  "radar_vision_rcs_prior.png"):
         assert (tmp_path / name).stat().st_size > 1000
         assert f"]({name})" in md
-    # the targets come first, each with a measured figure and a verdict
+    # the targets come first, each with a measured figure and a verdict naming the method it judges
     targets = md[md.index("**Targets**"):md.index("**Discussion.**")]
-    assert targets.count("**met**") + targets.count("**not met**") >= 3
+    assert targets.count("**met by ") + targets.count("**not met by ") >= 3
     assert not list(tmp_path.glob("*.npz"))  # models are shipped data, never written beside the report
 
 
