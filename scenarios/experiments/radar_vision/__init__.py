@@ -18,6 +18,13 @@ association of radar ranges to detections (:mod:`algorithms.association`) by thr
   default, which makes the amplitude cue unrealistically clean, so the run repeats the truth-detector scenes
   with Swerling-1 returns, from single scans and with return powers integrated over several scans.
 
+Held-out randomised scenes (:mod:`.heldout`): ``--heldout-scenes`` highway scenarios drawn by
+:mod:`scenarios.authoring.generate_highway` (lanes, density, vehicle mix, staged pair, silent vehicle, camera
+height and pitch) in ``--heldout-seeds`` scene seeds; the extension and the baselines' gates are re-selected on
+a disjoint tuning split of generated scenarios and the methods scored on the held-out split, with 95 % Wilson
+and cluster-bootstrap intervals and the per-seed spread (JSON ``heldout``). ``--select-only`` re-derives the
+selected parameters alone (``config.REFERENCE_COMMAND`` -- the committed command behind ``GP_REFERENCE``).
+
 The size constant of Eq. 28 is calibrated once per run, as in Figs. 27-28. Scene types
 (``scenarios/highway/*.toml``): ``same_size_cars``; ``mixed_cars_trucks`` (a truck or bus staged 4-15 m
 behind a car in the next lane); ``occluded_vehicle`` (a car hidden behind a truck in the ego lane: radar
@@ -32,11 +39,13 @@ and :mod:`.hog_runs` (the HOG detector and its run), :mod:`.runs` (the runs and 
 
 JSON (fractions in [0, 1], ``None`` where there was nothing to count): ``scenes``, ``detected_vehicles``;
 ``accuracy``, ``false_return_rejection``, ``position_error_m`` (median, m), ``staged_accuracy``,
-``false_alarm_assigned`` -- each ``{method: value}``; ``by_scene_type`` (the same per scene type);
+``false_alarm_assigned`` -- each ``{method: value}``; ``accuracy_interval`` (``{method: {"wilson",
+"cluster_bootstrap", "clusters"}}``, 95 %, clusters = traffic episodes), ``accuracy_difference_vs_eq29``,
+``staged_accuracy_wilson``, ``false_return_rejection_wilson``; ``by_scene_type`` (the same per scene type);
 ``rank_constrained_errors`` (Eq. 29's errors by cause, ``ERROR_KINDS``); ``extension_diagnostics``;
 ``calibration``; ``detector``; ``cfar``; ``seconds``; ``extension`` (its parameters, how they were selected,
 every candidate's calibration accuracy, its learned ``rcs_prior``); ``fluctuation_check`` and
-``fluctuation_check_integrated`` (the Swerling-1 repeats); ``radar_scans``; ``hog``.
+``fluctuation_check_integrated`` (the Swerling-1 repeats); ``radar_scans``; ``heldout``; ``hog``.
 """
 
 from scenarios.experiments.radar_vision.config import (

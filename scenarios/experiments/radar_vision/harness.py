@@ -44,6 +44,14 @@ def scene_returns(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     return scene.scan_returns()
 
 
+def scene_fingerprint(scene: Scene) -> tuple:
+    """A scene's identity for the split check: type, time and every vehicle's class and position (cm). Two
+    scenes of different traffic episodes share it only if their traffic is identical."""
+    return (scene.scene_type, round(float(scene.t), 3),
+            tuple(sorted((g.cls, round(float(g.position_m[0]), 2), round(float(g.position_m[1]), 2))
+                         for g in scene.truths)))
+
+
 def scene_type_cycle(n: int) -> list[str]:
     """``n`` scene types, ``SCENE_TYPES`` in turn."""
     return [SCENE_TYPES[i % len(SCENE_TYPES)] for i in range(n)]

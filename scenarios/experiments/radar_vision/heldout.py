@@ -47,7 +47,7 @@ METHOD_NAMES = {"rank_constrained": "dissertation's Eq. 29 as written",
                 "rank_constrained_gated": "Eq. 29 + gate tuned on the tuning split (baseline)",
                 "hungarian_gated": "Hungarian baseline + gate tuned on the tuning split",
                 EXTENSION: f"our extension ({EXTENSION})"}
-GATES_M2 = (None, 1.0, 4.0, 9.0, 16.0, 25.0, 49.0, 100.0, 225.0)
+GATES_M2 = (None, 1.0, 4.0, 9.0, 16.0, 25.0, 49.0, 100.0, 225.0, 400.0, 900.0)
 """Gate candidates (m^2 of the squared size-law cost; ``None`` = no gate, Eq. 29's min(n, m) pairs)."""
 SIM_STREAM = 40
 """A generated scenario's scenes come from ``default_rng([scenario seed, 40])``."""

@@ -67,6 +67,20 @@ def heldout_section(ho: dict) -> list[str]:
     return lines
 
 
+def splits_statement(r: dict) -> str:
+    """Which scenes tuned what and which were reported: disjoint, and checked."""
+    sp = r.get("splits")
+    if not sp:
+        return ""
+    return (f"**Tuning and reported scenes are disjoint.** The extension above was selected on "
+            f"{sp['calibration']['scenes']} scenes of stream {sp['calibration']['stream']}; the reported "
+            f"{sp['reported']['scenes']} scenes are stream {sp['reported']['stream']} (each stream seeds its own "
+            f"traffic episodes; scenes with identical traffic in both: {sp['shared_scenes']}, checked). The HOG "
+            f"detector's training, validation (its threshold, its extension parameters) and reported episodes "
+            f"follow one another in stream {sp['hog']['stream']}. The held-out split below has its own tuning "
+            "split.")
+
+
 def truth_statement(r: dict) -> str:
     """Where ground truth enters the experiment, and where it does not."""
     return ("**Where truth enters.** The truth detector's boxes are the true boxes with 1 px noise (its misses and "

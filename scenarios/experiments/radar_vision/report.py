@@ -32,6 +32,7 @@ from scenarios.experiments.radar_vision.heldout_report import (
     heldout_summary,
     reproduce_statement,
     select_only_summary,
+    splits_statement,
     truth_statement,
 )
 from scenarios.experiments.radar_vision.labels import (
@@ -79,7 +80,8 @@ def report(result: dict, outdir) -> str:
     lines += _calibration(r["calibration"])
     if h:
         lines += [_hog_text(h, _model_note(result)), ""]
-    lines += [truth_statement(r), "", reproduce_statement(r), ""]
+    lines += [*([splits_statement(r), ""] if r.get("splits") else []), truth_statement(r), "",
+              reproduce_statement(r), ""]
     lines += ["**Discussion.**", ""] + [f"- {p}" for p in comment(r)] + [""]
     for title, name in figs:
         lines.append(f"![{title}]({name})")

@@ -15,14 +15,21 @@ import time
 import numpy as np
 
 from scenarios.experiments.radar_vision.config import (
+    GP_CALIBRATION_STREAM,
     GP_KEYS,
     GP_REFERENCE,
+    HOG_STREAM,
     REFERENCE_COMMAND,
     SCENE_TYPES,
     TRUTH_STREAM,
     Config,
 )
-from scenarios.experiments.radar_vision.harness import make_simulator, progress_bar, scene_type_cycle
+from scenarios.experiments.radar_vision.harness import (
+    make_simulator,
+    progress_bar,
+    scene_fingerprint,
+    scene_type_cycle,
+)
 from scenarios.experiments.radar_vision.heldout import run_heldout
 from scenarios.experiments.radar_vision.hog_runs import run_hog
 from scenarios.experiments.radar_vision.scoring import EpisodeLabels, score_scene
@@ -76,6 +83,7 @@ def run_truth(n_scenes: int, seed: int, *, box_noise_px=1.0, miss_rate=0.0, fals
     tallies = {s: Tally() for s in SCENE_TYPES}
     examples = {}
     episode = EpisodeLabels()
+    prints: set = set()
     for st in progress_bar(scene_type_cycle(n_scenes), n_scenes, "radar-vision (truth)", progress):
         scene = sim.next_scene(st)
         dets, srcs = det.detect_with_sources(scene.truths, (k.width, k.height))
@@ -83,9 +91,12 @@ def run_truth(n_scenes: int, seed: int, *, box_noise_px=1.0, miss_rate=0.0, fals
         tally, info = score_scene(scene, boxes, srcs, calib["size_constant_px2_m2"], k, sim.camera.extrinsics,
                                   sim.radar_spec.position_m, skip_cost, extension, cluster=episode.label(scene))
         tallies[st].merge(tally)
+        prints.add(scene_fingerprint(scene))
         if keep_examples and st not in examples and interesting(scene, srcs, tally):
             examples[st] = (scene, boxes, srcs, info)
     sim.close()
+    if artefacts is not None:
+        artefacts.setdefault("fingerprints", {})[("reported", int(swerling or 0), int(radar_scans))] = prints
     if keep_examples and artefacts is not None:
         artefacts["truth"] = {"examples": examples, "calibration": calib, "seed": seed}
     return summarise(tallies, time.perf_counter() - t0, calib, "truth",
@@ -119,6 +130,18 @@ def fluctuation_check(n_scenes: int, n_calibration: int, seed: int, *, cfar="os"
             "accuracy_interval": r["accuracy_interval"],
             "by_scene_type_interval": {st: b["accuracy_interval"] for st, b in r["by_scene_type"].items()},
             "best_calibration_accuracy": best}
+
+
+def split_check(art: dict, n_cal: int, n_reported: int, radar_scans: int) -> dict:
+    """The calibration (tuning) and reported scenes of the shipped-type run, and how many scenes they share
+    (identical traffic, :func:`.harness.scene_fingerprint`; 0 unless two streams drew the same episode)."""
+    fp = art.get("fingerprints", {})
+    cal, rep = fp.get(("calibration", 0, radar_scans), set()), fp.get(("reported", 0, radar_scans), set())
+    return {"calibration": {"stream": f"[seed, 40, {GP_CALIBRATION_STREAM}]", "scenes": n_cal},
+            "reported": {"stream": f"[seed, 40, {TRUTH_STREAM}]", "scenes": n_reported},
+            "hog": {"stream": f"[seed, 40, {HOG_STREAM}]",
+                    "note": "training, validation and reported episodes drawn one after another"},
+            "shared_scenes": len(cal & rep)}
 
 
 def select_only(config: Config, truth_kw: dict, progress: bool) -> dict:
@@ -162,6 +185,7 @@ def run(config: Config, progress: bool = True) -> RunResult:
     ext = select_extension(n_cal, seed, cfar=cfar, progress=progress, radar_scans=scans, artefacts=art, **truth_kw)
     result = run_truth(config.truth_scenes, seed, cfar=cfar, progress=progress, skip_cost=skip, extension=ext,
                        radar_scans=scans, artefacts=art, **truth_kw)
+    result["splits"] = split_check(art, n_cal, config.truth_scenes, scans)
     n_fl = config.fluctuation_scenes
     if n_fl > 0 and n_cal > 0:
         result["fluctuation_check"] = fluctuation_check(n_fl, n_cal, seed, cfar=cfar, progress=progress,

@@ -30,7 +30,13 @@ from scenarios.experiments.radar_vision.config import (
     GP_FIXED,
     GP_GRID,
 )
-from scenarios.experiments.radar_vision.harness import make_simulator, progress_bar, scene_returns, scene_type_cycle
+from scenarios.experiments.radar_vision.harness import (
+    make_simulator,
+    progress_bar,
+    scene_fingerprint,
+    scene_returns,
+    scene_type_cycle,
+)
 from scenarios.experiments.radar_vision.scoring import extension_kwargs, ground_plane_depths
 from sensors.records import GroundTruth, Pose
 from sim.highway.scenes import Scene, SceneSimulator
@@ -165,6 +171,8 @@ def select_extension(n_scenes: int, seed: int, *, box_noise_px=1.0, miss_rate=0.
     sim.close()
     grid = GridScore(fit_rcs_prior(samples, k.fy))
     if artefacts is not None:
+        artefacts.setdefault("fingerprints", {})[("calibration", int(swerling or 0), int(radar_scans))] = {
+            scene_fingerprint(sc) for sc, _, _ in samples}
         artefacts.setdefault("rcs_samples", {})[(int(swerling or 0), int(radar_scans))] = rcs_samples(samples, k.fy)
     for scene, boxes, srcs in samples:
         grid.add(scene, boxes, srcs, calib["size_constant_px2_m2"], k, sim.camera.extrinsics, sim.radar_spec.position_m)

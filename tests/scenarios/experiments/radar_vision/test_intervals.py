@@ -85,3 +85,14 @@ def test_the_report_gives_intervals_and_names_every_verdict(small_report):
     row = next(line for line in md.splitlines() if line.startswith("| mixed_cars_trucks"))
     assert row.count("[") == 3  # an interval per method
     assert "**Where truth enters.**" in md and rv.config.REFERENCE_COMMAND in md
+
+
+def test_calibration_and_reported_scenes_are_disjoint(small_run, small_report):
+    sp = small_run["splits"]
+    assert sp["shared_scenes"] == 0 and sp["calibration"]["stream"] != sp["reported"]["stream"]
+    # the fingerprint tells scenes apart: every reported scene has its own
+    prints = small_run.artefacts["fingerprints"]
+    assert len(prints[("reported", 0, 1)]) == small_run["scenes"]
+    assert len(prints[("calibration", 0, 1)]) == small_run["extension"]["calibration_scenes"]
+    md, _ = small_report
+    assert "**Tuning and reported scenes are disjoint.**" in md

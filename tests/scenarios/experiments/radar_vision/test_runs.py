@@ -63,10 +63,10 @@ def test_rank_constraint_beats_hungarian_on_mixed_traffic(small_run):
 def test_deterministic(small_run):
     again = rv.run(small_config(scenes=40, detector="truth", gp_calibration_scenes=40), progress=False)
 
-    def strip(r):
-        out = {k: v for k, v in r.items() if k != "seconds"}
-        out["extension"] = {k: v for k, v in r["extension"].items() if k != "seconds"}
-        return out
+    def strip(r):  # timings (any key ending in "seconds") are the only thing that may differ
+        if isinstance(r, dict):
+            return {k: strip(v) for k, v in r.items() if not k.endswith("seconds")}
+        return [strip(v) for v in r] if isinstance(r, list) else r
 
     assert strip(again) == strip(small_run)
 
