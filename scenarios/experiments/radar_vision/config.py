@@ -68,10 +68,13 @@ GP_REFERENCE = {"cue": "range", "rank_by": "bottom", "cost": "normalized", "skip
 """The extension's parameters as the reference run (``--seed 0``, truth detector, 300 calibration scenes)
 selects them from ``GP_GRID``: predicted-range cue, box-bottom rank, range-normalized cost with sigma =
 0.5 px z^2 / (f h) + 0.3 m, a 5-sigma gate, the amplitude cue weighted 3. ``depthfusion associate`` uses
-them, as a dataset brings no calibration scenes to select on."""
+them, as a dataset brings no calibration scenes to select on. ``REFERENCE_COMMAND`` re-derives them (and
+``tests/scenarios/experiments/radar_vision/test_heldout.py::test_reference_command_rederives_gp_reference``
+holds them to it)."""
 
 TRUTH_STREAM, HOG_STREAM, GP_CALIBRATION_STREAM = 1, 2, 3
-"""Random streams ``default_rng([seed, 40, stream])``: the reported truth-detector scenes, the HOG run (its
+"""Random streams ``default_rng([seed, 40, stream])``: the reported truth-detector scenes (scene seed ``k``:
+``[seed, 40, 1, k]``), the HOG run (its
 training, validation and reported scenes), and the extension's calibration scenes -- disjoint, so the
 extension is never selected on the scenes it is scored on."""
 CALIBRATION_RANGES_M = np.linspace(10.0, 75.0, 14)
@@ -137,6 +140,9 @@ class Config(ExperimentConfig):
         "1: not repeated)"))
     cfar: Literal["ca", "os"] = pydantic.Field("os", description="CFAR method (os: CA-CFAR masks a car just "
                                                                 "behind a truck)")
+    scene_seeds: int = pydantic.Field(5, ge=1, le=100, description=(
+        "truth detector: the reported scenes are drawn in this many scene seeds (streams [seed, 40, 1, k]), each "
+        "with its own size-law calibration; the accuracy of each and their spread are reported"))
     heldout_scenes: int = pydantic.Field(60, ge=0, le=2000, description=(
         "truth detector: randomised generated highway scenarios (scenarios/authoring/generate_highway.py) of the "
         "held-out split, never used for any selection, split evenly over --heldout-seeds scene seeds (0: off)"))
@@ -150,6 +156,15 @@ class Config(ExperimentConfig):
         "only re-derive the selected parameters -- the extension's on the shipped scene types' calibration "
         "scenes (the reference GP_REFERENCE that 'depthfusion associate' uses) and the held-out run's on its "
         "tuning split -- and print them; no reported scenes are simulated"))
+
+    @pydantic.model_validator(mode="after")
+    def _every_seed_has_scenes(self):
+        if 0 < self.heldout_scenes < self.heldout_seeds:
+            raise ValueError(f"heldout_scenes ({self.heldout_scenes}) must be 0 or at least heldout_seeds "
+                             f"({self.heldout_seeds}): every scene seed needs a scenario")
+        if self.detector != "hog" and self.truth_scenes < self.scene_seeds:
+            raise ValueError(f"scenes ({self.truth_scenes}) must be at least scene_seeds ({self.scene_seeds})")
+        return self
 
     @property
     def truth_scenes(self) -> int:

@@ -67,6 +67,18 @@ def heldout_section(ho: dict) -> list[str]:
     return lines
 
 
+def seed_statement(r: dict, names: dict) -> str:
+    """The per-scene-seed spread of the shipped-type run: all scenes and mixed_cars_trucks, each method."""
+    ps = r.get("per_seed")
+    if not ps:
+        return ""
+    mix = ps["by_scene_type"].get("mixed_cars_trucks", {}).get("spread", {})
+    parts = [f"{names[m]} {_spread(ps['spread'][m])} over all scene types, {_spread(mix.get(m))} on "
+             "mixed_cars_trucks" for m in names]
+    return (f"**Per scene seed** ({ps['seeds']} scene seeds of {r['scenes'] // max(ps['seeds'], 1)} scenes, each "
+            "with its own calibration; mean +- sd, min and max of the seeds' accuracies): " + "; ".join(parts) + ".")
+
+
 def splits_statement(r: dict) -> str:
     """Which scenes tuned what and which were reported: disjoint, and checked."""
     sp = r.get("splits")

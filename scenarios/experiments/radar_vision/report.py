@@ -31,6 +31,7 @@ from scenarios.experiments.radar_vision.heldout_report import (
     heldout_section,
     heldout_summary,
     reproduce_statement,
+    seed_statement,
     select_only_summary,
     splits_statement,
     truth_statement,
@@ -71,6 +72,8 @@ def report(result: dict, outdir) -> str:
     h = r.get("hog")
     ext = r.get("extension") or {}
     lines = ["## radar-vision", "", _methods(r, ext), "", *verdict_lines(r), *_results_table(r)]
+    if r.get("per_seed"):
+        lines += ["", seed_statement(r, NAMES)]
     if r.get("heldout"):
         lines += heldout_section(r["heldout"])
     if h:

@@ -14,11 +14,13 @@ import time
 
 import numpy as np
 
+from algorithms.metrics.intervals import spread
 from scenarios.experiments.radar_vision.config import (
     GP_CALIBRATION_STREAM,
     GP_KEYS,
     GP_REFERENCE,
     HOG_STREAM,
+    METHODS,
     REFERENCE_COMMAND,
     SCENE_TYPES,
     TRUTH_STREAM,
@@ -66,48 +68,82 @@ def interesting(scene: Scene, srcs, tally: Tally) -> bool:
 def run_truth(n_scenes: int, seed: int, *, box_noise_px=1.0, miss_rate=0.0, false_alarm_rate=0.0, cfar="os",
               progress=False, keep_examples=True, skip_cost=None, extension: dict | None = None,
               gp_calibration_scenes: int = 300, swerling: int | None = None, radar_scans: int = 1,
-              artefacts: dict | None = None) -> dict:
-    """Truth-detector run on ``n_scenes`` scenes of stream ``[seed, 40, 1]``. ``extension``: the extension's
-    parameters (e.g. from :func:`select_extension`); ``None`` selects them here on ``gp_calibration_scenes``
-    separate scenes. With ``keep_examples``, ``artefacts["truth"]`` receives an example scene per type."""
+              artefacts: dict | None = None, scene_seeds: int = 5) -> dict:
+    """Truth-detector run on ``n_scenes`` scenes in ``scene_seeds`` scene seeds: seed ``k`` draws its share of
+    the scenes (the scene types in turn) and its own size-law calibration from stream ``[seed, 40, 1, k]``.
+    ``extension``: the extension's parameters (e.g. from :func:`select_extension`); ``None`` selects them here
+    on ``gp_calibration_scenes`` separate scenes. With ``keep_examples``, ``artefacts["truth"]`` receives an
+    example scene per type. Adds ``per_seed`` (accuracy per scene seed, overall and per type, and its spread)."""
     if extension is None:
         extension = select_extension(gp_calibration_scenes, seed, box_noise_px=box_noise_px, miss_rate=miss_rate,
                                      false_alarm_rate=false_alarm_rate, cfar=cfar, progress=progress,
                                      swerling=swerling, radar_scans=radar_scans, artefacts=artefacts)
     t0 = time.perf_counter()
-    rng = np.random.default_rng([seed, 40, TRUTH_STREAM])
-    sim = make_simulator(rng, cfar=cfar, swerling=swerling, radar_scans=radar_scans)
-    calib = calibrate(sim, rng)
-    k = sim.camera.intrinsics
-    det = TruthBoxDetector(box_noise_px=box_noise_px, miss_rate=miss_rate, false_alarm_rate=false_alarm_rate, rng=rng)
     tallies = {s: Tally() for s in SCENE_TYPES}
-    examples = {}
-    episode = EpisodeLabels()
+    per_seed: list[dict[str, Tally]] = []
+    examples: dict = {}
     prints: set = set()
-    for st in progress_bar(scene_type_cycle(n_scenes), n_scenes, "radar-vision (truth)", progress):
-        scene = sim.next_scene(st)
-        dets, srcs = det.detect_with_sources(scene.truths, (k.width, k.height))
-        boxes = np.array([d.box_xyxy for d in dets], dtype=float).reshape(-1, 4)
-        tally, info = score_scene(scene, boxes, srcs, calib["size_constant_px2_m2"], k, sim.camera.extrinsics,
-                                  sim.radar_spec.position_m, skip_cost, extension, cluster=episode.label(scene))
-        tallies[st].merge(tally)
-        prints.add(scene_fingerprint(scene))
-        if keep_examples and st not in examples and interesting(scene, srcs, tally):
-            examples[st] = (scene, boxes, srcs, info)
-    sim.close()
+    calib = None
+    truth_kw = dict(box_noise_px=box_noise_px, miss_rate=miss_rate, false_alarm_rate=false_alarm_rate)
+    bar = progress_bar(range(n_scenes), n_scenes, "radar-vision (truth)", progress)
+    steps = iter(bar)
+    for k_seed in range(scene_seeds):
+        n_k = n_scenes // scene_seeds + (1 if k_seed < n_scenes % scene_seeds else 0)
+        rng = np.random.default_rng([seed, 40, TRUTH_STREAM, k_seed])
+        sim = make_simulator(rng, cfar=cfar, swerling=swerling, radar_scans=radar_scans)
+        cal_k = calibrate(sim, rng)
+        calib = calib or {**cal_k, "per_seed_size_constant_px2_m2": []}
+        calib["per_seed_size_constant_px2_m2"].append(cal_k["size_constant_px2_m2"])
+        det = TruthBoxDetector(rng=rng, **truth_kw)
+        mine = {s: Tally() for s in SCENE_TYPES}
+        episode = EpisodeLabels()
+        for st in scene_type_cycle(n_k):
+            next(steps, None)
+            scene = sim.next_scene(st)
+            kk = sim.camera.intrinsics
+            dets, srcs = det.detect_with_sources(scene.truths, (kk.width, kk.height))
+            boxes = np.array([d.box_xyxy for d in dets], dtype=float).reshape(-1, 4)
+            tally, info = score_scene(scene, boxes, srcs, cal_k["size_constant_px2_m2"], kk, sim.camera.extrinsics,
+                                      sim.radar_spec.position_m, skip_cost, extension,
+                                      cluster=(k_seed, *episode.label(scene)))
+            tallies[st].merge(tally)
+            mine[st].merge(tally)
+            prints.add(scene_fingerprint(scene))
+            if keep_examples and st not in examples and interesting(scene, srcs, tally):
+                examples[st] = (scene, boxes, srcs, info)
+        sim.close()
+        per_seed.append(mine)
     if artefacts is not None:
         artefacts.setdefault("fingerprints", {})[("reported", int(swerling or 0), int(radar_scans))] = prints
     if keep_examples and artefacts is not None:
         artefacts["truth"] = {"examples": examples, "calibration": calib, "seed": seed}
-    return summarise(tallies, time.perf_counter() - t0, calib, "truth",
-                     {"truth_detector": {"box_noise_px": box_noise_px, "miss_rate": miss_rate,
-                                         "false_alarm_rate": false_alarm_rate}, "cfar": cfar,
-                      "radar_scans": radar_scans,
-                      "skip_cost_m2": skip_cost, "extension": extension_info(extension)})
+    out = summarise(tallies, time.perf_counter() - t0, calib, "truth",
+                    {"truth_detector": truth_kw, "cfar": cfar, "radar_scans": radar_scans,
+                     "skip_cost_m2": skip_cost, "extension": extension_info(extension)})
+    out["per_seed"] = seed_spread(per_seed)
+    return out
+
+
+def seed_spread(per_seed: list[dict[str, Tally]]) -> dict:
+    """Accuracy of every method per scene seed, overall and per scene type, with its spread
+    (:func:`algorithms.metrics.intervals.spread`): ``{"seeds", "accuracy": {m: [..]}, "spread": {m: {..}},
+    "by_scene_type": {type: {"accuracy": {m: [..]}, "spread": {m: {..}}}}}``."""
+    def block(tallies: list[Tally]) -> dict:
+        acc = {m: [float(t.correct[m] / t.detected) if t.detected else None for t in tallies] for m in METHODS}
+        return {"accuracy": acc, "spread": {m: spread([v for v in acc[m] if v is not None]) for m in METHODS}}
+
+    merged = []
+    for mine in per_seed:
+        t = Tally()
+        for x in mine.values():
+            t.merge(x)
+        merged.append(t)
+    return {"seeds": len(per_seed), **block(merged),
+            "by_scene_type": {st: block([mine[st] for mine in per_seed]) for st in SCENE_TYPES}}
 
 
 def fluctuation_check(n_scenes: int, n_calibration: int, seed: int, *, cfar="os", progress=False, skip_cost=None,
-                      radar_scans: int = 1, artefacts: dict | None = None, **truth_kw) -> dict:
+                      radar_scans: int = 1, artefacts: dict | None = None, scene_seeds: int = 5, **truth_kw) -> dict:
     """The truth-detector run again with Swerling-1 radar returns (Rayleigh amplitude per scan) instead of the
     rig's constant class-mean RCS: the extension re-selected from ``GP_GRID`` on its calibration scenes (same
     streams, fluctuating radar) and scored on ``n_scenes`` scenes. Measures how much of the amplitude cue's gain
@@ -118,7 +154,7 @@ def fluctuation_check(n_scenes: int, n_calibration: int, seed: int, *, cfar="os"
     ext = select_extension(n_calibration, seed, cfar=cfar, progress=progress, swerling=1, radar_scans=radar_scans,
                            artefacts=artefacts, **truth_kw)
     r = run_truth(n_scenes, seed, cfar=cfar, progress=progress, keep_examples=False, skip_cost=skip_cost,
-                  extension=ext, swerling=1, radar_scans=radar_scans, **truth_kw)
+                  extension=ext, swerling=1, radar_scans=radar_scans, scene_seeds=scene_seeds, **truth_kw)
     fams = {"log_or_squared": lambda g: g["cost"] in ("log", "squared"),
             "normalized": lambda g: g["cost"] == "normalized" and not g.get("amp_weight"),
             "normalized_with_amplitude": lambda g: bool(g.get("amp_weight"))}
@@ -129,16 +165,17 @@ def fluctuation_check(n_scenes: int, n_calibration: int, seed: int, *, cfar="os"
             "by_scene_type": {st: b["accuracy"] for st, b in r["by_scene_type"].items()},
             "accuracy_interval": r["accuracy_interval"],
             "by_scene_type_interval": {st: b["accuracy_interval"] for st, b in r["by_scene_type"].items()},
+            "per_seed": r["per_seed"],
             "best_calibration_accuracy": best}
 
 
-def split_check(art: dict, n_cal: int, n_reported: int, radar_scans: int) -> dict:
+def split_check(art: dict, n_cal: int, n_reported: int, radar_scans: int, scene_seeds: int) -> dict:
     """The calibration (tuning) and reported scenes of the shipped-type run, and how many scenes they share
     (identical traffic, :func:`.harness.scene_fingerprint`; 0 unless two streams drew the same episode)."""
     fp = art.get("fingerprints", {})
     cal, rep = fp.get(("calibration", 0, radar_scans), set()), fp.get(("reported", 0, radar_scans), set())
     return {"calibration": {"stream": f"[seed, 40, {GP_CALIBRATION_STREAM}]", "scenes": n_cal},
-            "reported": {"stream": f"[seed, 40, {TRUTH_STREAM}]", "scenes": n_reported},
+            "reported": {"stream": f"[seed, 40, {TRUTH_STREAM}, k], k = 0..{scene_seeds - 1}", "scenes": n_reported},
             "hog": {"stream": f"[seed, 40, {HOG_STREAM}]",
                     "note": "training, validation and reported episodes drawn one after another"},
             "shared_scenes": len(cal & rep)}
@@ -184,16 +221,17 @@ def run(config: Config, progress: bool = True) -> RunResult:
     scans, n_int = config.radar_scans, config.fluctuation_integration_scans
     ext = select_extension(n_cal, seed, cfar=cfar, progress=progress, radar_scans=scans, artefacts=art, **truth_kw)
     result = run_truth(config.truth_scenes, seed, cfar=cfar, progress=progress, skip_cost=skip, extension=ext,
-                       radar_scans=scans, artefacts=art, **truth_kw)
-    result["splits"] = split_check(art, n_cal, config.truth_scenes, scans)
+                       radar_scans=scans, artefacts=art, scene_seeds=config.scene_seeds, **truth_kw)
+    result["splits"] = split_check(art, n_cal, config.truth_scenes, scans, config.scene_seeds)
     n_fl = config.fluctuation_scenes
     if n_fl > 0 and n_cal > 0:
         result["fluctuation_check"] = fluctuation_check(n_fl, n_cal, seed, cfar=cfar, progress=progress,
-                                                        skip_cost=skip, radar_scans=scans, artefacts=art, **truth_kw)
+                                                        skip_cost=skip, radar_scans=scans, artefacts=art,
+                                                        scene_seeds=config.scene_seeds, **truth_kw)
         if n_int > 1:
             result["fluctuation_check_integrated"] = fluctuation_check(
                 n_fl, n_cal, seed, cfar=cfar, progress=progress, skip_cost=skip, radar_scans=n_int, artefacts=art,
-                **truth_kw)
+                scene_seeds=config.scene_seeds, **truth_kw)
     if config.heldout_scenes > 0:
         result["heldout"] = run_heldout(seed, config.heldout_scenes, config.tuning_scenes, config.heldout_seeds,
                                         config.frames_per_scene, cfar=cfar, truth_kw=truth_kw, radar_scans=scans,

@@ -96,3 +96,20 @@ def test_calibration_and_reported_scenes_are_disjoint(small_run, small_report):
     assert len(prints[("calibration", 0, 1)]) == small_run["extension"]["calibration_scenes"]
     md, _ = small_report
     assert "**Tuning and reported scenes are disjoint.**" in md
+
+
+def test_reported_scenes_come_in_five_scene_seeds(small_run, small_report):
+    ps = small_run["per_seed"]
+    assert ps["seeds"] == 5
+    consts = small_run["calibration"]["per_seed_size_constant_px2_m2"]
+    assert len(consts) == 5 and len(set(consts)) == 5  # each seed calibrates on its own
+    for m in rv.METHODS:
+        accs = [a for a in ps["accuracy"][m] if a is not None]
+        assert len(accs) == 5
+        assert min(accs) <= small_run["accuracy"][m] <= max(accs)
+        assert ps["spread"][m]["n"] == 5
+        assert len(ps["by_scene_type"]["mixed_cars_trucks"]["accuracy"][m]) == 5
+    # the seeds really differ: Eq. 29's accuracy is not the same in all of them
+    assert len(set(ps["accuracy"]["rank_constrained"])) > 1
+    md, _ = small_report
+    assert "**Per scene seed** (5 scene seeds of 8 scenes" in md

@@ -115,9 +115,16 @@ def test_extension_cue_diagnostics(small_run):
 
 def test_bad_options():
     for field, value in (("scenes", 0), ("gp_calibration_scenes", -1), ("box_noise_px", -1.0), ("radar_scans", 0),
-                         ("fluctuation_integration_scans", 99), ("detector", "sift")):
+                         ("fluctuation_integration_scans", 99), ("detector", "sift"), ("heldout_seeds", 0),
+                         ("frames_per_scene", 0), ("tuning_scenes", 0), ("heldout_scenes", -1)):
         with pytest.raises(InputError, match=f"radar-vision: {field}: "):
             small_config(**{field: value})
+
+
+def test_every_held_out_seed_needs_a_scenario():
+    with pytest.raises(InputError, match="heldout_scenes \\(3\\) must be 0 or at least heldout_seeds"):
+        small_config(heldout_scenes=3, heldout_seeds=5)
+    assert small_config(heldout_scenes=0, heldout_seeds=5).heldout_scenes == 0
 
 
 def test_bad_flags_name_the_flag(capsys):
