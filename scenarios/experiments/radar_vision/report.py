@@ -90,7 +90,9 @@ def report(result: dict, outdir) -> str:
         lines.append(f"![{title}]({name})")
         lines.append("")
     lines.append(f"Run time: truth-detector run {r['seconds']:.0f} s" + (f", HOG run {h['seconds']:.0f} s" if h else "")
-                 + (f", extension calibration {ext['seconds']:.0f} s." if ext.get("seconds") is not None else "."))
+                 + (f", extension calibration {ext['seconds']:.0f} s" if ext.get("seconds") is not None else "")
+                 + (f", held-out randomised scenes {r['heldout']['seconds']:.0f} s (of which its tuning split "
+                    f"{r['heldout']['tuning_seconds']:.0f} s)" if r.get("heldout") else "") + ".")
     return "\n".join(lines) + "\n"
 
 
