@@ -26,6 +26,15 @@ def make_simulator(rng: np.random.Generator, *, cfar: str = "os", render: bool =
                           render=render, swerling=swerling, radar_scans=radar_scans)
 
 
+def make_scenario_simulator(scenario, rng: np.random.Generator, *, cfar: str = "os", swerling: int | None = None,
+                            radar_scans: int = 1) -> SceneSimulator:
+    """Scenes of one scenario (a :class:`sim.highway.config.HighwayScenario`, e.g. a generated one, with its
+    own rig), its scene type named after ``scenario.scenario.name``."""
+    return SceneSimulator({scenario.scenario.name: scenario}, rng,
+                          make_detector=lambda radar: CFARDetector(method=cfar, **radar.cfar_params()),
+                          swerling=swerling, radar_scans=radar_scans)
+
+
 def scene_returns(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     """``(ranges_m, amplitudes)`` of the latest scan's returns; with earlier scans the amplitudes are
     integrated over them (``integrate_amplitudes``), the ranges stay the latest scan's."""
@@ -33,6 +42,14 @@ def scene_returns(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
         r, a, _ = integrate_amplitudes([*scene.earlier_scans, scene.scan])
         return r, a
     return scene.scan_returns()
+
+
+def scene_fingerprint(scene: Scene) -> tuple:
+    """A scene's identity for the split check: type, time and every vehicle's class and position (cm). Two
+    scenes of different traffic episodes share it only if their traffic is identical."""
+    return (scene.scene_type, round(float(scene.t), 3),
+            tuple(sorted((g.cls, round(float(g.position_m[0]), 2), round(float(g.position_m[1]), 2))
+                         for g in scene.truths)))
 
 
 def scene_type_cycle(n: int) -> list[str]:
