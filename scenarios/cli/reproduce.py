@@ -113,6 +113,15 @@ def _run(args) -> int:
         "quoted beside them for comparison. Distances are metres (feet only where the dissertation "
         "used feet).",
         "",
+        "How to read it: every headline rate or mean carries a 95 % interval -- Wilson for a proportion of "
+        "independent trials, a percentile bootstrap over the independent units (walks, runs, scenes, "
+        "sequences) where trials within a unit are correlated -- and figures over several seeds give their "
+        "spread. Each verdict names the method it judges (the dissertation's method as written, our "
+        "extension, a tuned baseline) and is computed on data never used to choose that method's "
+        "settings; each section says where ground truth enters (training labels, a user's first box, "
+        "scoring) and names the command that re-derives every selected setting. A verdict met only by "
+        "its point estimate, with the interval reaching past the target, says so.",
+        "",
         "| section | wall time (s) |",
         "| --- | --- |",
         *(f"| {k} | {v:.1f} |" for k, v in timings.items()),
