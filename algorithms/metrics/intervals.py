@@ -127,3 +127,14 @@ def fmt_interval(value: float, interval: Sequence[float], *, percent: bool = Tru
     if lo is None or hi is None or not (math.isfinite(float(lo)) and math.isfinite(float(hi))):
         return f"{value * scale:.{digits}f}{unit}"
     return f"{value * scale:.{digits}f}{unit} [{lo * scale:.{digits}f}, {hi * scale:.{digits}f}]"
+
+
+def point_only(value, interval, target: float, higher_is_better: bool = True) -> bool:
+    """Whether ``value`` meets ``target`` but its ``interval`` reaches past it (the data cannot confirm the
+    verdict): ``value >= target > low`` (or ``value <= target < high`` when lower is better)."""
+    if value is None or interval is None or any(x is None for x in interval):
+        return False
+    lo, hi = (float(x) for x in interval)
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return False
+    return (value >= target > lo) if higher_is_better else (value <= target < hi)

@@ -31,6 +31,12 @@ def _iv(v, iv, pct: bool = True, nd: int = 1) -> str:
     return fmt_interval(v, iv or (None, None), percent=pct, digits=nd)
 
 
+def _point_only(value, interval, target, higher_is_better: bool = True) -> bool:
+    from algorithms.metrics.intervals import point_only
+
+    return point_only(value, interval, target, higher_is_better)
+
+
 def _headline(result: dict) -> list[str]:
     """Per tracker over the sequences: mean error and success with bootstrap intervals over sequences."""
     s = result["summary"]
@@ -108,11 +114,17 @@ def _verdicts(result: dict) -> list[str]:
         k, n = s.get("fused_better_than_both_count", (None, None))
         out.append(f"- Fused (the dissertation's IR-guided camera tracker, Eqs. 8-19 with failure detection and "
                    f"restart) better than both IR-only and camera-only on >= {100 * TARGET_SHARE_BETTER:.0f} % of "
-                   f"the sequences: **{'met' if t['fused_better_than_both_on_90pct'] else 'missed'}** "
+                   f"the sequences: **{'met' if t['fused_better_than_both_on_90pct'] else 'missed'}**"
+                   + (" on the point estimate only" if _point_only(s['fused_better_than_both_share'],
+                                                                 s.get('fused_better_than_both_interval'),
+                                                                 TARGET_SHARE_BETTER) else "") + " "
                    f"({k} of {n}, {_iv(s['fused_better_than_both_share'], s.get('fused_better_than_both_interval'))}"
                    ", Wilson 95 % interval).")
+        weak = _point_only(s["fused_over_camera_only_ratio"], s.get("fused_over_camera_only_ratio_interval"),
+                          TARGET_RATIO_CAMERA, higher_is_better=False)
         out.append(f"- Fused error on average <= {TARGET_RATIO_CAMERA} x camera-only's (same method): "
-                   f"**{'met' if t['fused_at_most_0.6_of_camera_only'] else 'missed'}** (mean ratio "
+                   f"**{'met' if t['fused_at_most_0.6_of_camera_only'] else 'missed'}**"
+                   + (" on the point estimate only" if weak else "") + " (mean ratio "
                    f"{_iv(s['fused_over_camera_only_ratio'], s.get('fused_over_camera_only_ratio_interval'), pct=False, nd=2)}"
                    ", bootstrap over sequences).")
     if "fused_back_within_1s_after_every_occlusion" in t:

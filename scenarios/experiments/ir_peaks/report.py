@@ -70,6 +70,19 @@ def _selection_text(sel: dict) -> str:
             f"{100 * sel['cv_tpr']:.1f} % / {100 * sel['cv_fpr']:.1f} %.")
 
 
+def _point_only_text(result: dict) -> str:
+    """`` on the point estimate only (...)`` when a met target is not confirmed by the walk-bootstrap interval."""
+    from algorithms.metrics.intervals import point_only
+
+    iv = result["intervals"]
+    weak = [name for name, key, target, hib in (("TPR", "tpr", TARGETS["tpr_min"], True),
+                                                 ("FPR", "fpr", TARGETS["fpr_max"], False))
+            if point_only(result[key], iv[f"{key}_walk_bootstrap"], target, hib)]
+    if not result["targets"]["met"] or not weak:
+        return ""
+    return f" on the point estimate only (the {' and '.join(weak)} interval reaches past the target)"
+
+
 def _seeds_text(result: dict) -> str:
     """Over all seeds run: the rates' spread and how many seeds meet the target."""
     o = result["over_seeds"]
@@ -112,7 +125,7 @@ def report(result: dict, outdir) -> str:
         + _selection_text(sel) + " "
         f"Target TPR >= {100 * TARGETS['tpr_min']:.0f} % with FPR <= {100 * TARGETS['fpr_max']:.0f} % "
         f"at seed {result['seed']}, by the section 2.4 SVM as trained here: "
-        + ("**met**." if met else "**not met**.") + " " + _seeds_text(result),
+        + ("**met**" if met else "**not met**") + _point_only_text(result) + ". " + _seeds_text(result),
         "",
         "Where truth enters: the peaks' labels come from the simulator's ground truth -- for training the SVM "
         "and for scoring it; the classifier itself sees only the range readings at test time. Intervals: "

@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from algorithms.metrics.intervals import bootstrap_mean, cluster_bootstrap_ratio, fmt_interval, spread, wilson
+from algorithms.metrics.intervals import (bootstrap_mean, cluster_bootstrap_ratio, fmt_interval, point_only, spread,
+                                         wilson)
 
 
 def test_wilson_matches_the_textbook_value():
@@ -62,3 +63,11 @@ def test_cluster_bootstrap_is_wider_than_wilson_when_clusters_are_correlated():
     assert all(math.isnan(x) for x in cluster_bootstrap_ratio([0, 0], [0, 0]))
     with pytest.raises(ValueError):
         cluster_bootstrap_ratio([1], [1, 2])
+
+
+def test_point_only_flags_a_verdict_its_interval_cannot_confirm():
+    assert point_only(0.96, (0.93, 0.98), 0.95)              # met, but the interval reaches below
+    assert not point_only(0.97, (0.955, 0.99), 0.95)         # confirmed
+    assert not point_only(0.90, (0.85, 0.96), 0.95)          # not met at all
+    assert point_only(0.55, (0.4, 0.7), 0.6, higher_is_better=False)
+    assert not point_only(0.55, None, 0.6) and not point_only(0.55, (float("nan"), 1.0), 0.6)
