@@ -64,7 +64,7 @@ def split_seeds(split: str, n: int, start: int = 0) -> list[int]:
     """The generator seeds of scenarios ``start .. start + n - 1`` of ``split`` (see :data:`SPLITS`)."""
     if split not in SPLITS:
         raise ValueError(f"unknown split {split!r}; have: {', '.join(SPLITS)}")
-    if not 0 <= start and start + n <= 100_000:
+    if not (0 <= start and 0 <= n and start + n <= 100_000):
         raise ValueError("a split has at most 100000 scenarios")
     return [SPLITS[split] + start + i for i in range(n)]
 
@@ -94,13 +94,17 @@ def _passer(rng, pid: str, y: float, x_hit: float, t_hit: float, speed: float, d
     return _person(rng, pid, (x0, y), 0.0 if direction > 0 else 180.0, speed, *clothes)
 
 
-def _draw(rng) -> dict:
-    """One random scenario as a plain dict (see the module docstring)."""
+def draw(seed: int, attempt: int = 0) -> dict:
+    """Draw ``attempt`` of generator ``seed`` as a plain dict (see the module docstring): ``layout``,
+    ``camera_height`` (m), ``people`` (the target first; ``start`` (x, y) m, ``heading`` deg, ``speed`` m/s,
+    colours 0..1), ``occluders``, ``lighting`` (None or ``t`` s, ``gain``, ``color``, ``ramp`` s)."""
+    rng = np.random.default_rng([int(seed), int(attempt)])
     cam_h = float(rng.uniform(0.9, 1.15))
     yt = float(rng.uniform(2.4, 4.0))
-    speed = float(rng.uniform(0.3, 0.8))
-    d = int(rng.choice([-1, 1]))
     half_view = yt * math.tan(math.radians(HFOV_DEG / 2))
+    # the whole path inside the view, the body's edge 0.2 m inside it at both ends
+    speed = float(rng.uniform(0.3, min(0.8, 2 * (half_view - 0.45) / DURATION_S)))
+    d = int(rng.choice([-1, 1]))
     path = speed * DURATION_S
     margin = min(0.35, max(0.0, half_view - 0.45 - path / 2))
     x0 = -d * path / 2 + float(rng.uniform(-margin, margin))
@@ -214,28 +218,55 @@ def _check(text: str, where: str):
     return indoor_warnings(sc, tracks, [tl]), dur(tl.intervals("target", "full")), dur(tl.intervals("target", "partial"))
 
 
+def accepted_draw(seed: int) -> tuple[dict, list[str], float, float]:
+    """``(draw, [], full s, partial s)`` of the first draw of generator ``seed`` that passes the preview's physical
+    checks (see :func:`scenario_text`); an ``InputError`` if none does within :data:`MAX_TRIES`."""
+    from sensors.errors import InputError
+
+    last = []
+    for attempt in range(MAX_TRIES):
+        drawn = draw(seed, attempt)
+        warnings, full_s, partial_s = _check(_toml(f"gen{seed}", seed, drawn, ""), f"gen{seed}")
+        # the occlusion warnings compare with the description, written afterwards: only the physical ones here
+        last = [w for w in warnings if "description" not in w]
+        if not last:
+            return drawn, last, full_s, partial_s
+    raise InputError(f"generator seed {seed}", "scenario", f"no valid draw in {MAX_TRIES} tries: {last[0]}")
+
+
 def scenario_text(seed: int, name: str | None = None) -> str:
     """The scenario file text drawn from generator ``seed`` (see the module docstring); ``name`` defaults to
     ``gen<seed>``. An ``InputError`` if no draw within :data:`MAX_TRIES` passes the preview's checks."""
     from sensors.errors import InputError
 
     name = name or f"gen{seed}"
-    last = []
-    for attempt in range(MAX_TRIES):
-        draw = _draw(np.random.default_rng([int(seed), attempt]))
-        same = any(p["shirt"] == draw["people"][0]["shirt"] for p in draw["people"][1:])
-        text = _toml(name, seed, draw, "")
-        warnings, full_s, partial_s = _check(text, name)
-        # the occlusion warnings compare with the description: only the physical ones matter here
-        last = [w for w in warnings if "description" not in w]
-        if last:
-            continue
-        text = _toml(name, seed, draw, _describe(draw["layout"], full_s, partial_s, same, bool(draw["lighting"])))
-        final, _, _ = _check(text, name)
-        if not final:
-            return text
-        last = final
-    raise InputError(f"generator seed {seed}", "scenario", f"no valid draw in {MAX_TRIES} tries: {last[0]}")
+    drawn, _, full_s, partial_s = accepted_draw(seed)
+    same = any(p["shirt"] == drawn["people"][0]["shirt"] for p in drawn["people"][1:])
+    text = _toml(name, seed, drawn, _describe(drawn["layout"], full_s, partial_s, same, bool(drawn["lighting"])))
+    final, _, _ = _check(text, name)
+    if final:   # the measured description must satisfy the preview's occlusion check too
+        raise InputError(f"generator seed {seed}", "scenario.description", final[0])
+    return text
+
+
+def synthetic_scene(drawn: dict, n_frames: int, rng=None):
+    """A drawn scenario rendered by the tiny numpy scene of :mod:`sim.synthetic.xz_scene` (boxes for people and
+    obstacles, no limbs; for fast tests): ``(frames, per-frame {object id: ImageTruth})``."""
+    from sim.synthetic.xz_scene import SynthPerson, render_scene
+
+    col = lambda c: tuple(int(round(255 * v)) for v in c)
+    people = [SynthPerson(p["id"], x0=p["start"][0], z0=p["start"][1],
+                          vx=p["speed"] if p["heading"] == 0.0 else -p["speed"], width_m=p["shoulder_width_m"],
+                          height_m=p["height_m"], shirt=col(p["shirt"]), trousers=col(p["pants"]))
+              for p in drawn["people"]]
+    people += [SynthPerson(o["id"], x0=o["position"][0], z0=o["position"][1],
+                           width_m=o["size"][0] if o["kind"] == "box" else 2 * o["radius"], height_m=o["size"][2],
+                           shirt=col(o["color"]), trousers=col(o["color"])) for o in drawn["occluders"]]
+    lt = drawn["lighting"]
+    light = (lambda i: lt["gain"] if i / FPS >= lt["t"] else 1.0) if lt else None
+    frames, truth = render_scene(people, n_frames, fps=FPS, rng=rng, camera_height_m=drawn["camera_height"],
+                                 wall_z_m=5.4, light_scale=light)
+    return frames, [{g.object_id: g.image for g in t} for t in truth]
 
 
 def write_split(split: str, n: int, out_dir: str | Path, start: int = 0) -> list[Path]:
