@@ -133,8 +133,20 @@ class OpenCVTracker:
     A failed update gives status ``"lost"`` and no box.
     """
 
-    def __init__(self, name: str = "MIL", seed: int = 0):
+    def __init__(self, name: str = "MIL", seed: int = 0, *, search_window_px: int | None = None,
+                 track_in_radius_px: float | None = None):
+        """``search_window_px``, ``track_in_radius_px`` (MIL only; None: OpenCV's 25 px and 4 px): the size of
+        the window searched for the target each frame and the radius positive samples are drawn in."""
         cls = getattr(cv2, f"Tracker{name}", None)
+        self.mil_params = None
+        if search_window_px is not None or track_in_radius_px is not None:
+            if name != "MIL":
+                raise ValueError("search_window_px and track_in_radius_px are MIL parameters")
+            self.mil_params = cv2.TrackerMIL_Params()
+            if search_window_px is not None:
+                self.mil_params.samplerSearchWinSize = float(search_window_px)
+            if track_in_radius_px is not None:
+                self.mil_params.samplerTrackInRadius = float(track_in_radius_px)
         make = getattr(cls, "create", None) if cls is not None else None
         make = make or getattr(cv2, f"Tracker{name}_create", None)
         if make is None:
@@ -145,7 +157,7 @@ class OpenCVTracker:
     def init(self, frame: RGBDFrame, box_xyxy) -> "OpenCVTracker":
         x0, y0, x1, y1 = (float(v) for v in box_xyxy)
         cv2.setRNGSeed(self.seed)   # MIL samples with OpenCV's global RNG: seed it for reproducible runs
-        self.tracker = self._make()
+        self.tracker = self._make(self.mil_params) if self.mil_params is not None else self._make()
         bgr = cv2.cvtColor(np.ascontiguousarray(frame.color), cv2.COLOR_RGB2BGR)
         w, h = max(int(round(x1 - x0)), 2), max(int(round(y1 - y0)), 2)
         self.tracker.init(bgr, (int(round(x0)), int(round(y0)), w, h))

@@ -26,6 +26,11 @@ TARGET_ID = "target"
 DEFAULT_ROOT = Path("results/datasets/xz")
 START_VISIBLE_FRACTION = 0.95
 """Every tracker starts on the first frame where at least this share of the target is visible."""
+DEFAULT_TRACKER_SEEDS = (0, 1, 2, 3, 4)
+"""Tracker seeds of the default run (five: one seed hid a 0.88-vs-0.99 swing on a same-shirt walker)."""
+DEFAULT_HELDOUT = 12
+"""Generated held-out scenarios of the default run (affordable in ``depthfusion reproduce``; ``--heldout 50``
+for the fuller figure)."""
 FULL_OCCLUSION_FRACTION = 0.1
 """A target with less than this share of its silhouette visible counts as fully occluded: it must get no box."""
 
@@ -34,8 +39,20 @@ class Config(ExperimentConfig):
     """Options of ``depthfusion experiment xz-occlusion``."""
 
     scenarios: tuple[str, ...] | None = pydantic.Field(
-        None, description="names of scenarios/xz scenarios to run", json_schema_extra={"default_text": "all",
-                                                                                   "metavar": "NAME"})
+        None, description="scenarios/xz scenarios to run: shipped names or scenario file paths",
+        json_schema_extra={"default_text": "all shipped", "metavar": "NAME|PATH"})
+    shipped: bool = pydantic.Field(True, description="run the shipped (or --scenarios) scenarios")
+    tracker_seeds: tuple[int, ...] = pydantic.Field(
+        DEFAULT_TRACKER_SEEDS, min_length=1, description="seeds of the trackers' own random generators: every "
+        "tracker runs once per seed on every shipped scenario; held-out scenario i uses seed i mod their number",
+        json_schema_extra={"metavar": "SEED"})
+    select: bool = pydantic.Field(
+        False, description="instead of the report's run: choose every tracker's key parameters (GRIDS) by mean "
+        "success on the first --select-scenarios generated scenarios of the 'tune' split")
+    select_scenarios: int = pydantic.Field(10, ge=1, le=2000, description="tuning scenarios of --select")
+    heldout: int = pydantic.Field(
+        DEFAULT_HELDOUT, ge=0, le=2000, description="generated held-out scenarios to run (scenarios.authoring."
+        "generate_xz split 'heldout', never used for tuning); 0: none")
     trackers: tuple[TrackerName, ...] = pydantic.Field(
         TRACKERS, min_length=1, description="trackers to run", json_schema_extra={"metavar": "TRACKER"})
     datasets: Path = pydantic.Field(DEFAULT_ROOT, description="where rendered datasets are cached")
@@ -44,15 +61,36 @@ class Config(ExperimentConfig):
                                         json_schema_extra={"default_text": "all"})
 
 
-def make_tracker(name: str, seed: int) -> Tracker:
-    """The tracker called ``name`` (one of :data:`TRACKERS`) with its default parameters, seeded by ``seed``."""
-    from algorithms.tracking.rgb import ColorHistogramPF, OpenCVTracker
-    from algorithms.tracking.xz import XZTracker
+GRIDS: dict[str, dict[str, tuple]] = {
+    "xz": {"gate_xz_m": (0.4, 0.6, 0.9), "thresh_occ": (0.05, 0.1, 0.2)},
+    "xy_color_pf": {"sigma": (0.1, 0.2, 0.3), "accel_std_pxps2": (300.0, 600.0, 1200.0)},
+    "opencv_mil": {"search_window_px": (15, 25, 40), "track_in_radius_px": (2.0, 4.0, 8.0)},
+}
+"""Each tracker's key parameters and the values ``--select`` tries (3 x 3 each, the default in the middle):
+the x-z tracker's x-z gate (m) and occlusion threshold (share of nearer pixels, Eq. 21); the colour PF's
+likelihood width and acceleration noise (px/s^2); MIL's search window (px) and positive-sample radius (px)."""
+SELECTED: dict[str, dict] = {
+    "xz": {"gate_xz_m": 0.6, "thresh_occ": 0.1},
+    "xy_color_pf": {"sigma": 0.2, "accel_std_pxps2": 600.0},
+    "opencv_mil": {"search_window_px": 25, "track_in_radius_px": 4.0},
+}
+"""The parameters every run uses, as ``depthfusion experiment xz-occlusion --select`` chose them on the tuning
+split (see :mod:`.select` and the report)."""
 
+
+def make_tracker(name: str, seed: int, params: dict | None = None) -> Tracker:
+    """The tracker called ``name`` (one of :data:`TRACKERS`) with the :data:`SELECTED` parameters (or ``params``:
+    keyword values of its key parameters, for the selection), seeded by ``seed``."""
+    import dataclasses
+
+    from algorithms.tracking.rgb import ColorHistogramPF, OpenCVTracker
+    from algorithms.tracking.xz import XZTracker, XZTrackerParams
+
+    if name not in TRACKERS:
+        raise ValueError(f"unknown tracker {name!r}; have: {', '.join(TRACKERS)}")
+    kw = dict(SELECTED[name] if params is None else params)
     if name == "xz":
-        return XZTracker(seed=seed)
+        return XZTracker(dataclasses.replace(XZTrackerParams(), **kw), seed=seed)
     if name == "xy_color_pf":
-        return ColorHistogramPF(seed=seed)
-    if name == "opencv_mil":
-        return OpenCVTracker("MIL", seed=seed)
-    raise ValueError(f"unknown tracker {name!r}; have: {', '.join(TRACKERS)}")
+        return ColorHistogramPF(seed=seed, **kw)
+    return OpenCVTracker("MIL", seed=seed, **kw)

@@ -17,18 +17,31 @@ from sensors.errors import InputError
 
 
 def scenario_paths(wanted=None) -> list[Path]:
-    """The shipped scenario files, or those named in ``wanted`` (in that order); an unknown name is an
-    ``InputError``."""
+    """The shipped scenario files, or those in ``wanted`` (in that order): each a shipped name or a path to a
+    scenario file; anything else is an ``InputError``. Two scenarios of one name (file stem) are an
+    ``InputError`` too: the results and the dataset cache are keyed by it."""
     from scenarios.datasets.rgbd import shipped_xz_scenarios
+    from sensors.validation import check_regular_file
 
     paths = shipped_xz_scenarios()
     if not wanted:
         return paths
     names = {p.stem: p for p in paths}
-    unknown = [w for w in wanted if w not in names]
-    if unknown:
-        raise InputError("--scenarios", unknown[0], f"unknown scenario; have: {', '.join(sorted(names))}")
-    return [names[w] for w in wanted]
+    out = []
+    for w in wanted:
+        if w in names:
+            out.append(names[w])
+        elif Path(w).suffix == ".toml" or Path(w).exists():
+            check_regular_file(Path(w), "scenario file")
+            out.append(Path(w))
+        else:
+            raise InputError("--scenarios", w, f"neither a scenario file nor a shipped name; have: "
+                             f"{', '.join(sorted(names))}")
+    stems = [p.stem for p in out]
+    dup = next((s for s in stems if stems.count(s) > 1), None)
+    if dup:
+        raise InputError("--scenarios", dup, "two scenarios of this name (results are keyed by the file stem)")
+    return out
 
 
 def manifest_matches(ds_dir: Path, text: str, seed: int) -> bool:

@@ -29,37 +29,92 @@ COMMENT = (
     "the target in its own depth slice, so an occluder at another depth never becomes a candidate. "
     "The dissertation reports these sequences qualitatively (image strips, no table); the numbers "
     "here are the testbed's, on simulated PyBullet scenes, not on its Kinect recordings. Caveats: "
-    "the x-z tracker's thresholds were tuned by hand on these scenarios (seeds 0 and 1; a seed "
-    "changes the sensor noise, not the trajectories), so these are not held-out figures; a tracker "
-    "box counts against the better of the target's full and visible boxes; the baselines run with "
-    "their textbook settings and no tuning.")
+    "the x-z tracker's thresholds were tuned by hand on these shipped scenarios (seeds 0 and 1; a seed "
+    "changes the sensor noise, not the trajectories), so the table above is not a held-out figure -- the "
+    "generated held-out scenarios above are; a tracker box counts against the better of the target's full "
+    "and visible boxes; the baselines run with their textbook settings and no tuning.")
+METHODS = {"xz": "section 3 x-z tracker (dissertation; defaults hand-chosen on the shipped scenarios)",
+           "xy_color_pf": "x-y colour-histogram PF (baseline, textbook defaults)",
+           "opencv_mil": "OpenCV MIL (baseline, library defaults)"}
+"""How the report names each tracker in its verdicts."""
+TRUTH = ("Where truth enters: every tracker is started on the target's ground-truth box in the first frame where "
+         "at least 95 % of it is visible (the box a user would draw); after that no tracker sees any truth, which "
+         "is used only for scoring.")
 
 
 def _cell(r: dict) -> str:
-    return f"{r['success']:.2f} / {r['precision']:.2f} / {r['rmse_m']:.2f} / {r['switches']:d}"
+    """Success (mean over the tracker seeds, their min-max) / precision / RMSE (first seed) / switches (max over
+    the seeds)."""
+    bs = r.get("by_seed")
+    if not bs or len(bs["success"]) < 2:
+        return f"{r['success']:.2f} / {r['precision']:.2f} / {r['rmse_m']:.2f} / {r['switches']:d}"
+    s = bs["success"]
+    return (f"{np.mean(s):.2f} ({min(s):.2f}-{max(s):.2f}) / {r['precision']:.2f} / {r['rmse_m']:.2f} / "
+            f"{max(bs['switches']):d}")
 
 
 def summary(result: dict) -> str:
+    if "select" in result:
+        from scenarios.experiments.xz_occlusion.select import summary as select_summary
+
+        return select_summary(result["select"])
     lines = [f"{NAME} (seed {result['seed']}): success / precision@20px / x-z RMSE (m) / switches to an occluder"]
     trs = result["trackers"]
     lines.append(f"{'scenario':26s} " + " ".join(f"{t:>26s}" for t in trs))
     for sc, res in result["scenarios"].items():
         lines.append(f"{sc:26s} " + " ".join(_cell(res[t]).rjust(26) for t in trs))
     lines.append(f"targets: {result['targets_met']}")
+    for t, o in result.get("over_seeds", {}).items():
+        m = o["mean_success"]
+        lines.append(f"{t}: mean success over {m['n']} tracker seeds {m['mean']:.3f} (sd {_num(m['std'])}, "
+                     f"min {m['min']:.3f}, max {m['max']:.3f})")
+    h = result.get("heldout")
+    if h:
+        lines.append(f"held-out ({h['n']} generated scenarios): success mean [95 % CI] / p10 / worst / switches")
+        for t in result["trackers"]:
+            d = h[t]
+            lines.append(f"  {t:12s} {_dist(d)}")
     return "\n".join(lines)
+
+
+def _num(v, fmt=".3f") -> str:
+    return "n/a" if v is None or not np.isfinite(v) else format(v, fmt)
+
+
+def _dist(d: dict) -> str:
+    lo, hi = d["mean_ci95"]
+    return (f"{d['mean']:.3f} [{_num(lo)}, {_num(hi)}] / {d['p10']:.3f} / {d['worst']:.3f} ({d['worst_scenario']}) / "
+            f"{d['switches']} in {d['scenarios_with_switch']} scenarios")
 
 
 def report(result: dict, outdir) -> str:
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
+    if "select" in result:
+        return "## xz-occlusion: parameter selection\n\n```\n" + summary(result) + "\n```\n"
     trs = result["trackers"]
+    seeds = ", ".join(map(str, result.get("tracker_seeds", [result["seed"]])))
     lines = ["## xz-occlusion", "",
              "§3 (Figs. 19-25): the x-z particle-filter tracker with occlusion handling on RGB-D frames, beside an "
              "x-y colour-histogram particle filter and OpenCV's MIL tracker on the same frames "
-             f"(seed {result['seed']}). Success = share of frames with Princeton overlap > 0.5 (a fully occluded "
-             f"target, < {int(100 * result['full_occlusion_fraction'])} % visible, must get *no* box), precision = "
-             "centre error <= 20 px (same rule), RMSE in the camera x-z plane (m), switches = times the tracker's "
-             "box moved onto an occluder.", "",
+             f"(scene seed {result['seed']}, tracker seeds {seeds}). Success = the share of frames with Princeton "
+             f"overlap > 0.5 (a fully occluded target, < {int(100 * result['full_occlusion_fraction'])} % visible, "
+             "must get *no* box), precision = centre error <= 20 px (same rule), RMSE in the camera x-z plane (m), "
+             "switches = times the tracker's box moved onto an occluder.", ""]
+    if result["scenarios"]:
+        lines += _shipped_lines(result)
+    lines += _seed_lines(result) + _heldout_lines(result) + [TRUTH, ""]
+    if "xz" in trs and len(trs) > 1 and result["scenarios"]:
+        lines += [_comment(result), ""]
+    lines += _figures(result, outdir)
+    return "\n".join(lines) + "\n"
+
+
+def _shipped_lines(result: dict) -> list[str]:
+    """The shipped scenarios' table (success: mean over the tracker seeds and their min-max) and the targets."""
+    trs = result["trackers"]
+    lines = ["Shipped scenarios: success is the mean over the tracker seeds (their min-max), switches the most at "
+             "any seed, precision and RMSE at the first tracker seed.", "",
              "| scenario | dissertation | " + " | ".join(f"{t} success / prec. / RMSE m / switches" for t in trs) + " |",
              "|---|---|" + "---|" * len(trs)]
     for sc, res in result["scenarios"].items():
@@ -67,15 +122,83 @@ def report(result: dict, outdir) -> str:
     lines.append("")
     tm = result["targets_met"]
     bad = [sc for sc, r in result["scenarios"].items()
-           if "xz" in r and (r["xz"]["success"] < TARGET_SUCCESS or r["xz"]["switches"])]
-    lines.append(f"Targets (x-z tracker success >= {TARGET_SUCCESS} and no switch in every scenario): "
+           if "xz" in r and (min(r["xz"]["by_seed"]["success"]) < TARGET_SUCCESS or max(r["xz"]["by_seed"]["switches"]))]
+    lines.append(f"Targets ({METHODS['xz']}: success >= {TARGET_SUCCESS} and no switch in every shipped scenario at "
+                 "every tracker seed; these scenarios were used to choose its defaults): "
                  f"{'met' if all(tm.values()) else 'NOT met in ' + ', '.join(bad)}. "
                  "Speed: see the `xz_tracker_frame` benchmark (`depthfusion bench xz_tracker_frame`).")
-    lines.append("")
-    if "xz" in trs and len(trs) > 1:
-        lines += [_comment(result), ""]
-    lines += _figures(result, outdir)
-    return "\n".join(lines) + "\n"
+    return lines + [""]
+
+
+def _seed_lines(result: dict) -> list[str]:
+    """The tracker-seed spread: per tracker the mean success over the scenarios at each seed, and the scenarios
+    whose success moves most between seeds."""
+    os_ = result.get("over_seeds") or {}
+    if not os_:
+        return []
+    seeds = result.get("tracker_seeds", [])
+    lines = [f"Over {len(seeds)} tracker seeds ({', '.join(map(str, seeds))}; same rendered frames): mean success "
+             "over the scenarios, mean / sd / min / max over the seeds, and the scenario whose success varies most.",
+             "", "| tracker | mean | sd | min | max | most seed-sensitive scenario (min-max) |", "|---|---|---|---|---|---|"]
+    for t, o in os_.items():
+        m = o["mean_success"]
+        sc, w = max(o["per_scenario"].items(), key=lambda kv: kv[1]["success"]["max"] - kv[1]["success"]["min"])
+        lines.append(f"| {METHODS.get(t, t)} | {m['mean']:.3f} | {_num(m['std'])} | {m['min']:.3f} | "
+                     f"{m['max']:.3f} | {sc} ({w['success']['min']:.2f}-{w['success']['max']:.2f}) |")
+    return lines + [""]
+
+
+def _heldout_lines(result: dict) -> list[str]:
+    """The held-out table (success distribution over the generated scenarios) and its verdicts."""
+    h = result.get("heldout")
+    if not h:
+        return []
+    trs = result["trackers"]
+    seeds = h["generator_seeds"]
+    lines = [f"### Held-out generated scenarios ({h['n']})", "",
+             f"Generated by `scenarios.authoring.generate_xz` (split `heldout`, generator seeds {seeds[0]}-"
+             f"{seeds[-1]}; 4 s at 30 fps, random occluder layouts, paths, clothes incl. same-shirt distractors, "
+             "heights, camera height and lighting) and never used to choose any parameter. Each scenario runs at "
+             f"one tracker seed (scenario i: the i-th of the tracker seeds, cyclically: "
+             f"{', '.join(str(r['tracker_seed']) for r in list(h['per_scenario'].values())[:5])}, ...). Success over scenarios: mean with its 95 % "
+             "bootstrap interval over scenarios, median, 10th percentile, worst. Regenerate with "
+             f"`depthfusion experiment xz-occlusion --no-shipped --heldout {h['n']} --json`.", "",
+             "| method | mean [95 % CI] | median | p10 | worst (scenario) | switches (scenarios) | hidden frames with no box |",
+             "|---|---|---|---|---|---|---|"]
+    for t in trs:
+        d = h[t]
+        lo, hi = d["mean_ci95"]
+        lines.append(f"| {METHODS.get(t, t)} | {d['mean']:.3f} [{_num(lo)}, {_num(hi)}] | {d['median']:.3f} | "
+                     f"{d['p10']:.3f} | {d['worst']:.3f} ({d['worst_scenario']}) | {d['switches']} "
+                     f"({d['scenarios_with_switch']}) | {d['hidden_frames_correct']}/{d['hidden_frames']} |")
+    lay = h.get("by_layout", {})
+    if lay:
+        names = sorted({k for v in lay.values() for k in v})
+        lines += ["", "Mean success by layout: " + "; ".join(
+            f"{n} ({next(iter(lay.values())).get(n, {}).get('n', 0)}): " +
+            ", ".join(f"{t} {lay[t][n]['mean']:.2f}" for t in trs if n in lay.get(t, {})) for n in names) + "."]
+    lines += ["", _heldout_verdict(h, trs), ""]
+    return lines
+
+
+def _heldout_verdict(h: dict, trs) -> str:
+    """Verdicts on the held-out figures, each naming the method it judges."""
+    out = []
+    if "xz" in trs:
+        d = h["xz"]
+        ok = d["mean"] >= TARGET_SUCCESS
+        out.append(f"Verdict, {METHODS['xz']}: held-out mean success {d['mean']:.3f} "
+                   f"{'>=' if ok else '<'} {TARGET_SUCCESS} ({'met' if ok else 'NOT met'}); worst scenario "
+                   f"{d['worst']:.2f}, {d['scenarios_with_switch']} of {d['n']} scenarios with a switch to an occluder.")
+        for t in trs:
+            if t == "xz":
+                continue
+            b = h[t]
+            sep = b["mean_ci95"][1] < d["mean_ci95"][0]
+            out.append(f"Against {METHODS.get(t, t)}: {d['mean']:.3f} vs {b['mean']:.3f}, "
+                       + ("intervals disjoint: the x-z tracker is better on held-out scenes." if sep else
+                          "intervals overlap: no clear difference on these held-out scenes."))
+    return " ".join(out)
 
 
 def _comment(result: dict) -> str:

@@ -1,4 +1,5 @@
-"""``run(config)``: every scenario's dataset, every tracker on it, the metrics and the targets."""
+"""``run(config)``: every scenario's dataset, every tracker on it at every tracker seed, the metrics, the targets
+and the held-out scenarios."""
 
 from __future__ import annotations
 
@@ -19,39 +20,57 @@ TARGET_SUCCESS = 0.9
 
 
 def run(config: Config, progress: bool = True) -> dict:
-    """Render (or reuse) every selected scenario's dataset and run every selected tracker on it."""
+    """Render (or reuse) every selected scenario's dataset and run every selected tracker on it at every tracker
+    seed; then the generated held-out scenarios (:mod:`.heldout`). With ``config.select``, only the parameter
+    selection on the tuning split (:mod:`.select`)."""
     from tqdm import tqdm
 
-    paths = scenario_paths(config.scenarios)
-    trackers = list(config.trackers)
-    seed = config.seed
-    out = {"seed": seed, "trackers": trackers, "full_occlusion_fraction": FULL_OCCLUSION_FRACTION,
-           "scenarios": {}, "per_frame": {}}
-    bar = tqdm(total=len(paths) * len(trackers), desc=NAME, unit="run", disable=not progress)
+    from scenarios.experiments.xz_occlusion.heldout import run_heldout
+
+    if config.select:
+        from scenarios.experiments.xz_occlusion.select import select
+
+        return {"seed": config.seed, "trackers": list(config.trackers), "select": select(config, progress)}
+    paths = scenario_paths(config.scenarios) if config.shipped else []
+    trackers, seeds = list(config.trackers), list(config.tracker_seeds)
+    out = {"seed": config.seed, "trackers": trackers, "tracker_seeds": seeds,
+           "full_occlusion_fraction": FULL_OCCLUSION_FRACTION, "scenarios": {}, "per_frame": {}}
+    bar = tqdm(total=len(paths) * len(trackers) * len(seeds), desc=NAME, unit="run", disable=not progress)
     try:
         for p in paths:
             bar.set_postfix_str(f"{p.stem}: dataset")
-            ds = dataset_for(p, seed, Path(config.datasets), config.workers, progress=False, frames=config.frames)
-            res, per = _run_scenario(ds, trackers, seed, config.frames, bar, p.stem)
+            ds = dataset_for(p, config.seed, Path(config.datasets), config.workers, progress=False,
+                             frames=config.frames)
+            res, per = _run_scenario(ds, trackers, seeds, config.frames, bar, p.stem)
             out["scenarios"][p.stem] = res
             out["per_frame"][p.stem] = per
     finally:
         bar.close()
     # speed is machine-dependent: it stays out of the (deterministic) result; see the xz_tracker_frame benchmark
     out["targets_met"] = targets_met(out["scenarios"])
+    out["over_seeds"] = over_seeds(out["scenarios"], trackers, seeds)
+    if config.heldout:
+        out["heldout"] = run_heldout(config, progress)
     return out
 
 
-def _run_scenario(ds: Path, trackers, seed: int, frames: int | None, bar, name: str) -> tuple[dict, dict]:
-    """``(metrics by tracker, per-frame outputs by tracker plus "truth")`` of one dataset."""
+def _run_scenario(ds: Path, trackers, seeds, frames: int | None, bar, name: str) -> tuple[dict, dict]:
+    """``(metrics by tracker, per-frame outputs by tracker plus "truth")`` of one dataset: the metrics and
+    per-frame outputs of the first tracker seed, and under ``"by_seed"`` each seed's success and switches."""
     fr, truth = load_sequence(ds, frames)
     res, per = {}, {}
     for tracker in trackers:
-        bar.set_postfix_str(f"{name}: {tracker}")
-        ev = run_tracker(tracker, fr, truth, seed)
-        res[tracker] = {k: ev[k] for k in SUMMARY_KEYS}
-        per[tracker] = {k: ev[k] for k in PER_FRAME_KEYS}
-        bar.update(1)
+        by_seed = {"success": [], "switches": [], "rmse_m": []}
+        for i, s in enumerate(seeds):
+            bar.set_postfix_str(f"{name}: {tracker} seed {s}")
+            ev = run_tracker(tracker, fr, truth, s)
+            if i == 0:
+                res[tracker] = {k: ev[k] for k in SUMMARY_KEYS}
+                per[tracker] = {k: ev[k] for k in PER_FRAME_KEYS}
+            for k in by_seed:
+                by_seed[k].append(ev[k])
+            bar.update(1)
+        res[tracker]["by_seed"] = by_seed
     tgt = [t.get(TARGET_ID) or ImageTruth() for t in truth]
     per["truth"] = {"box_xyxy": [e.box_xyxy for e in tgt],
                     "visible_fraction": [e.visible_fraction for e in tgt],
@@ -60,10 +79,30 @@ def _run_scenario(ds: Path, trackers, seed: int, frames: int | None, bar, name: 
     return res, per
 
 
+def over_seeds(scenarios: dict, trackers, seeds) -> dict:
+    """Per tracker, over the tracker seeds: the spread (``algorithms.metrics.intervals.spread``) of the mean
+    success over the scenarios, and per scenario the spread of its success and the worst seed's switches."""
+    import numpy as np
+
+    from algorithms.metrics.intervals import spread
+
+    out = {}
+    for t in trackers:
+        rows = [r[t]["by_seed"] for r in scenarios.values() if t in r]
+        if not rows:
+            continue
+        per_seed_mean = np.mean([r["success"] for r in rows], axis=0)
+        out[t] = {"mean_success": spread(per_seed_mean),
+                  "per_scenario": {sc: {"success": spread(r[t]["by_seed"]["success"]),
+                                        "max_switches": int(max(r[t]["by_seed"]["switches"]))}
+                                   for sc, r in scenarios.items() if t in r}}
+    return out
+
+
 def targets_met(scenarios: dict) -> dict:
-    """Whether the x-z tracker met its targets in every scenario it ran in."""
-    xz = [r["xz"] for r in scenarios.values() if "xz" in r]
+    """Whether the x-z tracker met its targets in every scenario it ran in, at every tracker seed."""
+    xz = [r["xz"]["by_seed"] for r in scenarios.values() if "xz" in r]
     return {
-        f"xz_success_ge_{TARGET_SUCCESS}_everywhere": all(r["success"] >= TARGET_SUCCESS for r in xz),
-        "xz_zero_switches_everywhere": all(r["switches"] == 0 for r in xz),
+        f"xz_success_ge_{TARGET_SUCCESS}_everywhere": all(min(r["success"]) >= TARGET_SUCCESS for r in xz),
+        "xz_zero_switches_everywhere": all(max(r["switches"]) == 0 for r in xz),
     }

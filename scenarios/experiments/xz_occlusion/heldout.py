@@ -1,0 +1,107 @@
+"""The generated held-out scenarios: their files, every tracker on them, the success distribution over them.
+
+Scenario ``i`` of a split is :func:`scenarios.authoring.generate_xz.scenario_text` of generator seed
+``SPLITS[split] + i``, written to ``<datasets>/generated/<split>_<seed>.toml`` and rendered (cached) like a
+shipped one at the run's scene seed. Each tracker starts on the target's ground-truth box in the first frame
+where it is fully in view (the only place truth enters a tracker) and runs at tracker seed
+``tracker_seeds[i % len(tracker_seeds)]``, so the distribution over scenarios also spans the tracker seeds.
+The ``heldout`` split is never used to choose a parameter: the x-z tracker's defaults were set by hand on the
+shipped scenarios, the baselines run with their textbook defaults.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from scenarios.experiments.xz_occlusion.config import Config
+from scenarios.experiments.xz_occlusion.data import dataset_for, load_sequence
+from scenarios.experiments.xz_occlusion.scoring import run_tracker
+
+HELDOUT_KEYS = ("success", "precision", "auc", "rmse_m", "switches", "frames", "hidden_frames",
+                "hidden_frames_correct")
+"""The per-scenario metrics kept for each tracker."""
+
+
+def generated_paths(split: str, n: int, root: Path) -> list[Path]:
+    """The first ``n`` scenario files of ``split``, written under ``<root>/generated/`` if missing or changed."""
+    from scenarios.authoring.generate_xz import write_split
+
+    return write_split(split, n, Path(root) / "generated")
+
+
+def layout_of(path: Path) -> str:
+    """The generator's layout name, from the file's first comment line ('' if not a generated file)."""
+    m = re.search(r"layout (\w+)", Path(path).read_text().splitlines()[0])
+    return m.group(1) if m else ""
+
+
+def run_split(config: Config, split: str, n: int, progress: bool = True) -> dict:
+    """Per generated scenario of ``split``: its layout, tracker seed and each tracker's :data:`HELDOUT_KEYS`."""
+    from tqdm import tqdm
+
+    paths = generated_paths(split, n, Path(config.datasets))
+    seeds = list(config.tracker_seeds)
+    out = {}
+    bar = tqdm(total=len(paths) * len(config.trackers), desc=f"{split} scenarios", unit="run", disable=not progress)
+    try:
+        for i, p in enumerate(paths):
+            bar.set_postfix_str(f"{p.stem}: dataset")
+            ds = dataset_for(p, config.seed, Path(config.datasets), config.workers, progress=False,
+                             frames=config.frames)
+            fr, truth = load_sequence(ds, config.frames)
+            row = {"layout": layout_of(p), "tracker_seed": seeds[i % len(seeds)]}
+            for t in config.trackers:
+                bar.set_postfix_str(f"{p.stem}: {t}")
+                ev = run_tracker(t, fr, truth, row["tracker_seed"])
+                row[t] = {k: ev[k] for k in HELDOUT_KEYS}
+                bar.update(1)
+            out[p.stem] = row
+            del fr, truth
+    finally:
+        bar.close()
+    return out
+
+
+def distribution(per_scenario: dict, tracker: str) -> dict:
+    """The success distribution of ``tracker`` over scenarios: ``mean`` with its 95 % bootstrap interval
+    ``mean_ci95`` (over scenarios), ``median``, ``std``, ``p10``, ``worst`` (and which scenario), ``best``;
+    switches to an occluder in total and the scenarios with any; hidden frames answered with no box."""
+    from algorithms.metrics.intervals import bootstrap_mean, spread
+
+    rows = {sc: r[tracker] for sc, r in per_scenario.items() if tracker in r}
+    if not rows:
+        return {"n": 0}
+    succ = np.array([r["success"] for r in rows.values()], dtype=float)
+    sp = spread(succ)
+    lo, hi = bootstrap_mean(succ)
+    return {"n": sp["n"], "mean": sp["mean"], "mean_ci95": [lo, hi], "median": sp["median"], "std": sp["std"],
+            "p10": sp["p10"], "worst": sp["min"], "worst_scenario": min(rows, key=lambda s: rows[s]["success"]),
+            "best": sp["max"],
+            "switches": int(sum(r["switches"] for r in rows.values())),
+            "scenarios_with_switch": int(sum(r["switches"] > 0 for r in rows.values())),
+            "hidden_frames": int(sum(r["hidden_frames"] for r in rows.values())),
+            "hidden_frames_correct": int(sum(r["hidden_frames_correct"] for r in rows.values()))}
+
+
+def by_layout(per_scenario: dict, tracker: str) -> dict:
+    """Mean success of ``tracker`` per generator layout (``{layout: {"n", "mean"}}``)."""
+    out: dict[str, list] = {}
+    for r in per_scenario.values():
+        if tracker in r:
+            out.setdefault(r["layout"], []).append(r[tracker]["success"])
+    return {k: {"n": len(v), "mean": float(np.mean(v))} for k, v in sorted(out.items())}
+
+
+def run_heldout(config: Config, progress: bool = True) -> dict:
+    """``{tracker: distribution, ..., "n", "split", "generator_seeds", "by_layout", "per_scenario"}`` of the
+    first ``config.heldout`` held-out scenarios."""
+    from scenarios.authoring.generate_xz import split_seeds
+
+    per = run_split(config, "heldout", config.heldout, progress)
+    out = {t: distribution(per, t) for t in config.trackers}
+    out.update(n=len(per), split="heldout", generator_seeds=split_seeds("heldout", config.heldout),
+               by_layout={t: by_layout(per, t) for t in config.trackers}, per_scenario=per)
+    return out
