@@ -56,7 +56,8 @@ class Config(ExperimentConfig):
     trackers: tuple[TrackerName, ...] = pydantic.Field(
         TRACKERS, min_length=1, description="trackers to run", json_schema_extra={"metavar": "TRACKER"})
     datasets: Path = pydantic.Field(DEFAULT_ROOT, description="where rendered datasets are cached")
-    workers: int = pydantic.Field(2, ge=1, description="render processes for datasets not cached yet")
+    workers: int = pydantic.Field(2, ge=1, description="worker processes, one scenario each (rendered there if "
+                                  "not cached yet, then every tracker on it)")
     frames: int | None = pydantic.Field(None, ge=2, description="use only the first N frames of every scenario",
                                         json_schema_extra={"default_text": "all"})
 

@@ -38,31 +38,30 @@ def layout_of(path: Path) -> str:
     return m.group(1) if m else ""
 
 
+def heldout_task(path: str, tracker_seed: int, scene_seed: int, root: str, frames: int | None, trackers) -> dict:
+    """One generated scenario in a worker: its dataset (rendered here if not cached), its layout and tracker
+    seed, and each tracker's :data:`HELDOUT_KEYS`."""
+    ds = dataset_for(Path(path), scene_seed, Path(root), 1, progress=False, frames=frames)
+    fr, truth = load_sequence(ds, frames)
+    row = {"layout": layout_of(Path(path)), "tracker_seed": int(tracker_seed)}
+    for t in trackers:
+        ev = run_tracker(t, fr, truth, tracker_seed)
+        row[t] = {k: ev[k] for k in HELDOUT_KEYS}
+    return row
+
+
 def run_split(config: Config, split: str, n: int, progress: bool = True) -> dict:
-    """Per generated scenario of ``split``: its layout, tracker seed and each tracker's :data:`HELDOUT_KEYS`."""
-    from tqdm import tqdm
+    """Per generated scenario of ``split`` (one per worker process): its layout, tracker seed and each tracker's
+    :data:`HELDOUT_KEYS`."""
+    from scenarios.parallel import parallel_map
 
     paths = generated_paths(split, n, Path(config.datasets))
     seeds = list(config.tracker_seeds)
-    out = {}
-    bar = tqdm(total=len(paths) * len(config.trackers), desc=f"{split} scenarios", unit="run", disable=not progress)
-    try:
-        for i, p in enumerate(paths):
-            bar.set_postfix_str(f"{p.stem}: dataset")
-            ds = dataset_for(p, config.seed, Path(config.datasets), config.workers, progress=False,
-                             frames=config.frames)
-            fr, truth = load_sequence(ds, config.frames)
-            row = {"layout": layout_of(p), "tracker_seed": seeds[i % len(seeds)]}
-            for t in config.trackers:
-                bar.set_postfix_str(f"{p.stem}: {t}")
-                ev = run_tracker(t, fr, truth, row["tracker_seed"])
-                row[t] = {k: ev[k] for k in HELDOUT_KEYS}
-                bar.update(1)
-            out[p.stem] = row
-            del fr, truth
-    finally:
-        bar.close()
-    return out
+    tasks = [(str(p), seeds[i % len(seeds)], config.seed, str(config.datasets), config.frames,
+              list(config.trackers)) for i, p in enumerate(paths)]
+    rows = parallel_map(heldout_task, tasks, workers=config.workers, progress=progress, desc=f"{split} scenarios",
+                        unit="scenario")
+    return {p.stem: r for p, r in zip(paths, rows)}
 
 
 def distribution(per_scenario: dict, tracker: str) -> dict:

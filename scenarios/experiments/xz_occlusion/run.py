@@ -23,29 +23,24 @@ def run(config: Config, progress: bool = True) -> dict:
     """Render (or reuse) every selected scenario's dataset and run every selected tracker on it at every tracker
     seed; then the generated held-out scenarios (:mod:`.heldout`). With ``config.select``, only the parameter
     selection on the tuning split (:mod:`.select`)."""
-    from tqdm import tqdm
-
     from scenarios.experiments.xz_occlusion.heldout import run_heldout
 
     if config.select:
         from scenarios.experiments.xz_occlusion.select import select
 
         return {"seed": config.seed, "trackers": list(config.trackers), "select": select(config, progress)}
+    from scenarios.parallel import parallel_map
+
     paths = scenario_paths(config.scenarios) if config.shipped else []
     trackers, seeds = list(config.trackers), list(config.tracker_seeds)
     out = {"seed": config.seed, "trackers": trackers, "tracker_seeds": seeds,
            "full_occlusion_fraction": FULL_OCCLUSION_FRACTION, "scenarios": {}, "per_frame": {}}
-    bar = tqdm(total=len(paths) * len(trackers) * len(seeds), desc=NAME, unit="run", disable=not progress)
-    try:
-        for p in paths:
-            bar.set_postfix_str(f"{p.stem}: dataset")
-            ds = dataset_for(p, config.seed, Path(config.datasets), config.workers, progress=False,
-                             frames=config.frames)
-            res, per = _run_scenario(ds, trackers, seeds, config.frames, bar, p.stem)
-            out["scenarios"][p.stem] = res
-            out["per_frame"][p.stem] = per
-    finally:
-        bar.close()
+    # one scenario per worker process (rendered there if not cached): the trackers are single-threaded
+    tasks = [(str(p), config.seed, str(config.datasets), config.frames, trackers, seeds) for p in paths]
+    for p, (res, per) in zip(paths, parallel_map(scenario_task, tasks, workers=config.workers, progress=progress,
+                                                 desc=NAME, unit="scenario")):
+        out["scenarios"][p.stem] = res
+        out["per_frame"][p.stem] = per
     # speed is machine-dependent: it stays out of the (deterministic) result; see the xz_tracker_frame benchmark
     out["targets_met"] = targets_met(out["scenarios"])
     out["over_seeds"] = over_seeds(out["scenarios"], trackers, seeds)
@@ -54,22 +49,27 @@ def run(config: Config, progress: bool = True) -> dict:
     return out
 
 
-def _run_scenario(ds: Path, trackers, seeds, frames: int | None, bar, name: str) -> tuple[dict, dict]:
+def scenario_task(path: str, scene_seed: int, root: str, frames: int | None, trackers, seeds) -> tuple[dict, dict]:
+    """One shipped (or ``--scenarios``) scenario in a worker: its dataset (rendered in this process if not cached)
+    and :func:`run_scenario` on it."""
+    ds = dataset_for(Path(path), scene_seed, Path(root), 1, progress=False, frames=frames)
+    return run_scenario(ds, trackers, seeds, frames)
+
+
+def run_scenario(ds: Path, trackers, seeds, frames: int | None = None) -> tuple[dict, dict]:
     """``(metrics by tracker, per-frame outputs by tracker plus "truth")`` of one dataset: the metrics and
-    per-frame outputs of the first tracker seed, and under ``"by_seed"`` each seed's success and switches."""
+    per-frame outputs of the first tracker seed, and under ``"by_seed"`` each seed's success, switches, RMSE."""
     fr, truth = load_sequence(ds, frames)
     res, per = {}, {}
     for tracker in trackers:
         by_seed = {"success": [], "switches": [], "rmse_m": []}
         for i, s in enumerate(seeds):
-            bar.set_postfix_str(f"{name}: {tracker} seed {s}")
             ev = run_tracker(tracker, fr, truth, s)
             if i == 0:
                 res[tracker] = {k: ev[k] for k in SUMMARY_KEYS}
                 per[tracker] = {k: ev[k] for k in PER_FRAME_KEYS}
             for k in by_seed:
                 by_seed[k].append(ev[k])
-            bar.update(1)
         res[tracker]["by_seed"] = by_seed
     tgt = [t.get(TARGET_ID) or ImageTruth() for t in truth]
     per["truth"] = {"box_xyxy": [e.box_xyxy for e in tgt],

@@ -39,6 +39,13 @@ def run_with(tracker: str, params: dict, frames, truth, seed: int) -> tuple[floa
     return float(ev["success"]), int(ev["switches"])
 
 
+def select_task(path: str, tracker_seed: int, scene_seed: int, root: str, frames: int | None, cands: dict) -> dict:
+    """One tuning scenario in a worker: ``{tracker: [(success, switches) per candidate]}``."""
+    ds = dataset_for(Path(path), scene_seed, Path(root), 1, progress=False, frames=frames)
+    fr, truth = load_sequence(ds, frames)
+    return {t: [run_with(t, c, fr, truth, tracker_seed) for c in cs] for t, cs in cands.items()}
+
+
 def choose(rows: list[dict], current: dict) -> dict:
     """The best of ``rows`` (``{"params", "mean_success", "switches"}``) by the module docstring's rule."""
     return max(rows, key=lambda r: (round(r["mean_success"], 9), -r["switches"], r["params"] == current,
@@ -47,30 +54,17 @@ def choose(rows: list[dict], current: dict) -> dict:
 
 def select(config: Config, progress: bool = True) -> dict:
     """``{"split", "n", "generator_seeds", "trackers": {name: {"candidates", "chosen", "current", "changed"}}}``."""
-    from tqdm import tqdm
-
     from scenarios.authoring.generate_xz import split_seeds
+    from scenarios.parallel import parallel_map
 
     paths = generated_paths("tune", config.select_scenarios, Path(config.datasets))
     seeds = list(config.tracker_seeds)
     cands = {t: candidates(t) for t in config.trackers}
-    succ = {t: np.zeros((len(cands[t]), len(paths))) for t in config.trackers}
-    sw = {t: np.zeros((len(cands[t]), len(paths)), dtype=int) for t in config.trackers}
-    bar = tqdm(total=len(paths) * sum(len(c) for c in cands.values()), desc="select", unit="run",
-               disable=not progress)
-    try:
-        for j, p in enumerate(paths):
-            ds = dataset_for(p, config.seed, Path(config.datasets), config.workers, progress=False,
-                             frames=config.frames)
-            fr, truth = load_sequence(ds, config.frames)
-            for t in config.trackers:
-                for i, c in enumerate(cands[t]):
-                    bar.set_postfix_str(f"{p.stem}: {t} {c}")
-                    succ[t][i, j], sw[t][i, j] = run_with(t, c, fr, truth, seeds[j % len(seeds)])
-                    bar.update(1)
-            del fr, truth
-    finally:
-        bar.close()
+    tasks = [(str(p), seeds[j % len(seeds)], config.seed, str(config.datasets), config.frames, cands)
+             for j, p in enumerate(paths)]
+    rows = parallel_map(select_task, tasks, workers=config.workers, progress=progress, desc="select", unit="scenario")
+    succ = {t: np.array([[r[t][i][0] for r in rows] for i in range(len(cands[t]))]) for t in cands}
+    sw = {t: np.array([[r[t][i][1] for r in rows] for i in range(len(cands[t]))]) for t in cands}
     out = {}
     for t in config.trackers:
         rows = [{"params": c, "mean_success": float(succ[t][i].mean()), "min_success": float(succ[t][i].min()),

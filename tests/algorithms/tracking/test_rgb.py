@@ -37,6 +37,25 @@ def test_opencv_mil_api(walk):
     assert all(o.box_xyxy is None or len(o.box_xyxy) == 4 for o in out)
 
 
+@pytest.mark.skipif(not opencv_tracker_available("MIL"), reason="no cv2.TrackerMIL in this OpenCV build")
+def test_opencv_mil_follows_a_moving_box_and_takes_its_parameters(walk):
+    """MIL keeps an unoccluded walker (IoU > 0.5 on most frames); its search window is a real parameter: one too
+    small for the walker's ~4 px per frame loses it."""
+    frames, truth = walk
+    gt = tm.as_boxes([t[0].image.box_xyxy for t in truth[1:]])
+
+    def hits(**kw):
+        tr = OpenCVTracker("MIL", seed=0, **kw).init(frames[0], truth[0][0].image.box_xyxy)
+        out = [tr.update(f) for f in frames[1:]]
+        return np.mean(tm.iou(tm.as_boxes([o.box_xyxy for o in out]), gt) > 0.5)
+
+    assert hits() >= 0.8
+    assert hits(search_window_px=25, track_in_radius_px=4.0) == hits()     # OpenCV's defaults, given explicitly
+    assert hits(search_window_px=3) < hits()
+    with pytest.raises(ValueError):
+        OpenCVTracker("KCF", search_window_px=10)
+
+
 def test_opencv_unknown_tracker():
     with pytest.raises(RuntimeError):
         OpenCVTracker("NoSuchTracker")
