@@ -28,7 +28,7 @@ START_VISIBLE_FRACTION = 0.95
 """Every tracker starts on the first frame where at least this share of the target is visible."""
 DEFAULT_TRACKER_SEEDS = (0, 1, 2, 3, 4)
 """Tracker seeds of the default run (five: one seed hid a 0.88-vs-0.99 swing on a same-shirt walker)."""
-DEFAULT_HELDOUT = 12
+DEFAULT_HELDOUT = 10
 """Generated held-out scenarios of the default run (affordable in ``depthfusion reproduce``; ``--heldout 50``
 for the fuller figure)."""
 FULL_OCCLUSION_FRACTION = 0.1
