@@ -10,7 +10,7 @@ def result(tmp_path_factory):
     mod = experiments()["xz-occlusion"]
     root = tmp_path_factory.mktemp("xzdata")
     args = mod.Config(seed=0, scenarios=["fig21_short_full"], trackers=["xz", "xy_color_pf", "opencv_mil"],
-                      datasets=root, workers=1, frames=12)
+                      datasets=root, workers=1, frames=12, tracker_seeds=[0], heldout=0)
     return mod, args, mod.run(args, progress=False), root
 
 
@@ -56,7 +56,8 @@ def test_unknown_scenario_is_input_error(tmp_path):
     from sensors.errors import InputError
 
     mod = experiments()["xz-occlusion"]
-    args = mod.Config(seed=0, scenarios=["nope"], trackers=["xz"], datasets=tmp_path, workers=1, frames=5)
+    args = mod.Config(seed=0, scenarios=["nope"], trackers=["xz"], datasets=tmp_path, workers=1, frames=5,
+                      heldout=0)
     with pytest.raises(InputError):
         mod.run(args, progress=False)
 
