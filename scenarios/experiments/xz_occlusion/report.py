@@ -103,7 +103,7 @@ def report(result: dict, outdir) -> str:
              "switches = times the tracker's box moved onto an occluder.", ""]
     if result["scenarios"]:
         lines += _shipped_lines(result)
-    lines += _seed_lines(result) + _heldout_lines(result) + [TRUTH, ""]
+    lines += _seed_lines(result) + _heldout_lines(result) + [TRUTH, "", _params_line(trs), ""]
     if "xz" in trs and len(trs) > 1 and result["scenarios"]:
         lines += [_comment(result), ""]
     lines += _figures(result, outdir)
@@ -128,6 +128,17 @@ def _shipped_lines(result: dict) -> list[str]:
                  f"{'met' if all(tm.values()) else 'NOT met in ' + ', '.join(bad)}. "
                  "Speed: see the `xz_tracker_frame` benchmark (`depthfusion bench xz_tracker_frame`).")
     return lines + [""]
+
+
+def _params_line(trs) -> str:
+    """Which parameters ran and the command that re-derives them."""
+    from scenarios.experiments.xz_occlusion.config import SELECTED
+
+    used = "; ".join(f"{t}: " + ", ".join(f"{k} = {v}" for k, v in SELECTED[t].items()) for t in trs)
+    return (f"Parameters used ({used}): the x-z tracker's are its defaults, chosen by hand on the shipped scenarios; "
+            "the baselines' are their textbook (colour PF) and OpenCV (MIL) defaults. None of them was chosen on the "
+            "held-out scenarios. `depthfusion experiment xz-occlusion --select --select-scenarios N` re-derives all "
+            "of them by one rule (highest mean success, then fewest switches) on the generated `tune` split.")
 
 
 def _seed_lines(result: dict) -> list[str]:
