@@ -66,8 +66,10 @@ def heldout_run(tmp_path_factory):
 
 
 def test_heldout_json_and_report(heldout_run, tmp_path):
+    from sensors.validation import dumps_strict
+
     mod, res, path = heldout_run
-    json.dumps(res)
+    res = json.loads(dumps_strict(res))                # the report is written from the strict JSON (no NaN) too
     h = res["heldout"]
     assert h["n"] == 1 and h["generator_seeds"] == [200_000] and set(h["per_scenario"]) == {"heldout_200000"}
     for t in ("xz", "xy_color_pf", "opencv_mil"):
