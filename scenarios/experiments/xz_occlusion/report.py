@@ -214,11 +214,12 @@ def _heldout_verdict(h: dict, trs) -> str:
 
 def _comment(result: dict) -> str:
     trs, scs = result["trackers"], result["scenarios"].values()
-    mean = {t: float(np.mean([r[t]["success"] for r in scs])) for t in trs}
+    mean = {t: float(np.mean([np.mean(r[t].get("by_seed", r[t])["success"]) for r in scs])) for t in trs}
     hidden = {t: (sum(r[t]["hidden_frames_correct"] for r in scs), sum(r[t]["hidden_frames"] for r in scs))
               for t in trs}
-    return ("Comment: mean success " + ", ".join(f"{t} {v:.2f}" for t, v in mean.items()) +
-            ". Fully occluded frames answered with no box: " +
+    return ("Comment (shipped scenarios): mean success over scenarios and tracker seeds " +
+            ", ".join(f"{t} {v:.2f}" for t, v in mean.items()) +
+            ". Fully occluded frames answered with no box (first tracker seed): " +
             ", ".join(f"{t} {a}/{b}" for t, (a, b) in hidden.items()) + ". " + COMMENT)
 
 
