@@ -70,13 +70,17 @@ GRIDS: dict[str, dict[str, tuple]] = {
 """Each tracker's key parameters and the values ``--select`` tries (3 x 3 each, the default in the middle):
 the x-z tracker's x-z gate (m) and occlusion threshold (share of nearer pixels, Eq. 21); the colour PF's
 likelihood width and acceleration noise (px/s^2); MIL's search window (px) and positive-sample radius (px)."""
+SELECT_COMMAND = "depthfusion experiment xz-occlusion --select --select-scenarios 6"
+"""The command that chose :data:`SELECTED` (scene seed 0, tracker seeds 0-4 cyclically over the scenarios)."""
 SELECTED: dict[str, dict] = {
-    "xz": {"gate_xz_m": 0.6, "thresh_occ": 0.1},
-    "xy_color_pf": {"sigma": 0.2, "accel_std_pxps2": 600.0},
-    "opencv_mil": {"search_window_px": 25, "track_in_radius_px": 4.0},
+    "xz": {"gate_xz_m": 0.4, "thresh_occ": 0.2},
+    "xy_color_pf": {"sigma": 0.3, "accel_std_pxps2": 1200.0},
+    "opencv_mil": {"search_window_px": 15, "track_in_radius_px": 4.0},
 }
-"""The parameters every run uses, as ``depthfusion experiment xz-occlusion --select`` chose them on the tuning
-split (see :mod:`.select` and the report)."""
+"""The parameters every run uses, as :data:`SELECT_COMMAND` chose them on the first 6 scenarios of the generated
+tuning split (see :mod:`.select`). Before it the x-z tracker ran with its hand-chosen 0.6 m / 0.1 (0.001 lower
+mean success on the tuning split: its surface is flat there), the colour PF with 0.2 / 600 px/s^2 (0.761 against
+0.828) and MIL with OpenCV's 25 px / 4 px (0.469 against 0.724)."""
 
 
 def make_tracker(name: str, seed: int, params: dict | None = None) -> Tracker:

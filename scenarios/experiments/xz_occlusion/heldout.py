@@ -5,8 +5,8 @@ Scenario ``i`` of a split is :func:`scenarios.authoring.generate_xz.scenario_tex
 shipped one at the run's scene seed. Each tracker starts on the target's ground-truth box in the first frame
 where it is fully in view (the only place truth enters a tracker) and runs at tracker seed
 ``tracker_seeds[i % len(tracker_seeds)]``, so the distribution over scenarios also spans the tracker seeds.
-The ``heldout`` split is never used to choose a parameter: the x-z tracker's defaults were set by hand on the
-shipped scenarios, the baselines run with their textbook defaults.
+The ``heldout`` split is never used to choose a parameter: every tracker's key parameters were selected on the
+``tune`` split (:mod:`.select`); the x-z tracker's other thresholds were set by hand on the shipped scenarios.
 """
 
 from __future__ import annotations

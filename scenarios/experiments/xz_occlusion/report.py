@@ -29,13 +29,13 @@ COMMENT = (
     "the target in its own depth slice, so an occluder at another depth never becomes a candidate. "
     "The dissertation reports these sequences qualitatively (image strips, no table); the numbers "
     "here are the testbed's, on simulated PyBullet scenes, not on its Kinect recordings. Caveats: "
-    "the x-z tracker's thresholds were tuned by hand on these shipped scenarios (seeds 0 and 1; a seed "
+    "the x-z tracker's other thresholds were tuned by hand on these shipped scenarios (seeds 0 and 1; a seed "
     "changes the sensor noise, not the trajectories), so the table above is not a held-out figure -- the "
     "generated held-out scenarios above are; a tracker box counts against the better of the target's full "
-    "and visible boxes; the baselines run with their textbook settings and no tuning.")
-METHODS = {"xz": "section 3 x-z tracker (dissertation; defaults hand-chosen on the shipped scenarios)",
-           "xy_color_pf": "x-y colour-histogram PF (baseline, textbook defaults)",
-           "opencv_mil": "OpenCV MIL (baseline, library defaults)"}
+    "and visible boxes; only two key parameters per tracker were selected on the tune split.")
+METHODS = {"xz": "section 3 x-z tracker (dissertation; parameters selected on the tune split)",
+           "xy_color_pf": "x-y colour-histogram PF (baseline, parameters selected on the tune split)",
+           "opencv_mil": "OpenCV MIL (baseline, parameters selected on the tune split)"}
 """How the report names each tracker in its verdicts."""
 TRUTH = ("Where truth enters: every tracker is started on the target's ground-truth box in the first frame where "
          "at least 95 % of it is visible (the box a user would draw); after that no tracker sees any truth, which "
@@ -124,7 +124,7 @@ def _shipped_lines(result: dict) -> list[str]:
     bad = [sc for sc, r in result["scenarios"].items()
            if "xz" in r and (min(r["xz"]["by_seed"]["success"]) < TARGET_SUCCESS or max(r["xz"]["by_seed"]["switches"]))]
     lines.append(f"Targets ({METHODS['xz']}: success >= {TARGET_SUCCESS} and no switch in every shipped scenario at "
-                 "every tracker seed; these scenarios were used to choose its defaults): "
+                 "every tracker seed; these scenarios were used to choose its earlier hand-set values): "
                  f"{'met' if all(tm.values()) else 'NOT met in ' + ', '.join(bad)}. "
                  "Speed: see the `xz_tracker_frame` benchmark (`depthfusion bench xz_tracker_frame`).")
     return lines + [""]
@@ -132,13 +132,14 @@ def _shipped_lines(result: dict) -> list[str]:
 
 def _params_line(trs) -> str:
     """Which parameters ran and the command that re-derives them."""
-    from scenarios.experiments.xz_occlusion.config import SELECTED
+    from scenarios.experiments.xz_occlusion.config import SELECT_COMMAND, SELECTED
 
     used = "; ".join(f"{t}: " + ", ".join(f"{k} = {v}" for k, v in SELECTED[t].items()) for t in trs)
-    return (f"Parameters used ({used}): the x-z tracker's are its defaults, chosen by hand on the shipped scenarios; "
-            "the baselines' are their textbook (colour PF) and OpenCV (MIL) defaults. None of them was chosen on the "
-            "held-out scenarios. `depthfusion experiment xz-occlusion --select --select-scenarios N` re-derives all "
-            "of them by one rule (highest mean success, then fewest switches) on the generated `tune` split.")
+    return (f"Parameters used ({used}): chosen for every tracker by one rule (highest mean success, then fewest "
+            f"switches, then the previous value) on the first 6 generated `tune` scenarios by `{SELECT_COMMAND}`; "
+            "before it, the x-z tracker ran with values chosen by hand on the shipped scenarios and the baselines "
+            "with their textbook / OpenCV defaults. The x-z tracker's other thresholds keep their hand-chosen values; "
+            "no parameter was chosen on the held-out scenarios.")
 
 
 def _seed_lines(result: dict) -> list[str]:

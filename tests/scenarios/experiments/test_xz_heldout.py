@@ -10,8 +10,8 @@ from scenarios.experiments import experiments
 
 def test_xz_tracker_beats_colour_pf_on_first_heldout_draws():
     """The first two held-out draws (a person passing in front; two nested passers), rendered by the numpy scene
-    for speed, 2.5 s each. Measured: x-z tracker success 0.973 and 0.851 (one switch), colour PF 0.865 and
-    0.662; the thresholds leave a small margin below those."""
+    for speed, 2.5 s each, with the selected parameters. Measured: x-z tracker success 0.973 and 0.986 (no
+    switch), colour PF 0.878 and 0.662; the thresholds leave a small margin below those."""
     from scenarios.authoring.generate_xz import accepted_draw, split_seeds, synthetic_scene
     from scenarios.experiments.xz_occlusion.config import SELECTED
     from scenarios.experiments.xz_occlusion.select import run_with
@@ -22,9 +22,9 @@ def test_xz_tracker_beats_colour_pf_on_first_heldout_draws():
         xz.append(run_with("xz", SELECTED["xz"], frames, truth, 0))
         pf.append(run_with("xy_color_pf", SELECTED["xy_color_pf"], frames, truth, 0))
     xz_succ, pf_succ = np.mean([r[0] for r in xz]), np.mean([r[0] for r in pf])
-    assert xz_succ >= 0.88, xz
-    assert xz_succ >= pf_succ + 0.08, (xz, pf)
-    assert sum(r[1] for r in xz) <= 1
+    assert xz_succ >= 0.93, xz
+    assert xz_succ >= pf_succ + 0.15, (xz, pf)
+    assert sum(r[1] for r in xz) == 0
 
 
 def test_distribution_summary():
