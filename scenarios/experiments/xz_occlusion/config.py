@@ -28,9 +28,9 @@ START_VISIBLE_FRACTION = 0.95
 """Every tracker starts on the first frame where at least this share of the target is visible."""
 DEFAULT_TRACKER_SEEDS = (0, 1, 2, 3, 4)
 """Tracker seeds of the default run (five: one seed hid a 0.88-vs-0.99 swing on a same-shirt walker)."""
-DEFAULT_HELDOUT = 10
-"""Generated held-out scenarios of the default run (affordable in ``depthfusion reproduce``; ``--heldout 50``
-for the fuller figure)."""
+DEFAULT_HELDOUT = 50
+"""Generated held-out scenarios of the default run: the reported generalisation figure (~21 CPU s each,
+rendering included, so about 9 minutes of two idle cores; ``--heldout 10`` for a quick look)."""
 FULL_OCCLUSION_FRACTION = 0.1
 """A target with less than this share of its silhouette visible counts as fully occluded: it must get no box."""
 
