@@ -49,7 +49,8 @@ class Config(ExperimentConfig):
     select: bool = pydantic.Field(
         False, description="instead of the report's run: choose every tracker's key parameters (GRIDS) by mean "
         "success on the first --select-scenarios generated scenarios of the 'tune' split")
-    select_scenarios: int = pydantic.Field(10, ge=1, le=2000, description="tuning scenarios of --select")
+    select_scenarios: int = pydantic.Field(6, ge=1, le=2000, description=(
+        "tuning scenarios of --select (6: what the shipped SELECTED values were chosen on)"))
     heldout: int = pydantic.Field(
         DEFAULT_HELDOUT, ge=0, le=2000, description="generated held-out scenarios to run (scenarios.authoring."
         "generate_xz split 'heldout', never used for tuning); 0: none")
