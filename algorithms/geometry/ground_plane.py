@@ -55,7 +55,9 @@ def fit_plane_ransac(points: np.ndarray, rng: np.random.Generator, *, threshold_
     distance matrix), so there is no Python loop over points. Returns
     ``(normal, offset, inlier_mask)`` with ``normal . p + offset = 0`` and the
     normal pointing along ``up`` (towards the camera's side of the floor).
-    Raises ``ValueError`` if no plane within ``max_tilt_deg`` of ``up`` is found.
+    Only planes below the camera count (``offset > 0``: the origin on the side the normal points to), so a
+    ceiling -- level too, and sometimes the larger plane in view -- is never taken for the floor.
+    Raises ``ValueError`` if no such plane within ``max_tilt_deg`` of ``up`` is found.
     """
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3 or len(p) < 3:
@@ -82,11 +84,12 @@ def fit_plane_ransac(points: np.ndarray, rng: np.random.Generator, *, threshold_
         n, tri = n[ok], tri[ok]
         d = -np.einsum("ij,ij->i", n, tri[:, 0])
         counts = (np.abs(p @ n.T + d) < threshold_m).sum(axis=0)
+        counts[d <= 0] = -1           # the camera (the origin) must lie above the plane: a ceiling is no floor
         k = int(np.argmax(counts))
-        if counts[k] > best_count:
+        if counts[k] > best_count and counts[k] >= 0:
             best_count, best = int(counts[k]), (n[k], d[k])
     if best is None:
-        raise ValueError(f"no plane within {max_tilt_deg} deg of {tuple(up)} found")
+        raise ValueError(f"no plane below the camera within {max_tilt_deg} deg of {tuple(up)} found")
     n, d = best
     inliers = np.abs(p @ n + d) < threshold_m
     # least-squares refinement on the inliers (smallest singular vector)
@@ -96,7 +99,7 @@ def fit_plane_ransac(points: np.ndarray, rng: np.random.Generator, *, threshold_
     n2 = vt[-1]
     if n2 @ up < 0:
         n2 = -n2
-    if n2 @ up >= cos_tilt:
+    if n2 @ up >= cos_tilt and -n2 @ c > 0:
         n, d = n2, float(-n2 @ c)
         inliers = np.abs(p @ n + d) < threshold_m
     return n, float(d), inliers

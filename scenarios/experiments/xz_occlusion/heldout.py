@@ -43,9 +43,19 @@ def heldout_task(path: str, tracker_seed: int, scene_seed: int, root: str, frame
     seed, and each tracker's :data:`HELDOUT_KEYS`."""
     ds = dataset_for(Path(path), scene_seed, Path(root), 1, progress=False, frames=frames)
     fr, truth = load_sequence(ds, frames)
+    from sensors.errors import InputError
+
     row = {"layout": layout_of(Path(path)), "tracker_seed": int(tracker_seed)}
     for t in trackers:
-        ev = run_tracker(t, fr, truth, tracker_seed)
+        try:
+            ev = run_tracker(t, fr, truth, tracker_seed)
+        except InputError as exc:
+            # a tracker that cannot start on a scene (e.g. no depth it accepts in the first box) fails that
+            # scene: success 0, counted and named in the report, rather than stopping the evaluation
+            row[t] = {"success": 0.0, "precision": 0.0, "auc": 0.0, "rmse_m": None, "switches": 0,
+                      "frames": len(truth) - 1, "hidden_frames": 0, "hidden_frames_correct": 0,
+                      "start_failed": str(exc)}
+            continue
         row[t] = {k: ev[k] for k in HELDOUT_KEYS}
     return row
 
@@ -82,7 +92,8 @@ def distribution(per_scenario: dict, tracker: str) -> dict:
             "switches": int(sum(r["switches"] for r in rows.values())),
             "scenarios_with_switch": int(sum(r["switches"] > 0 for r in rows.values())),
             "hidden_frames": int(sum(r["hidden_frames"] for r in rows.values())),
-            "hidden_frames_correct": int(sum(r["hidden_frames_correct"] for r in rows.values()))}
+            "hidden_frames_correct": int(sum(r["hidden_frames_correct"] for r in rows.values())),
+            "start_failures": sorted(sc for sc, r in rows.items() if r.get("start_failed"))}
 
 
 def by_layout(per_scenario: dict, tracker: str) -> dict:

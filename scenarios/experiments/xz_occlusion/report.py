@@ -183,6 +183,10 @@ def _heldout_lines(result: dict) -> list[str]:
         lines.append(f"| {METHODS.get(t, t)} | {d['mean']:.3f} [{_num(lo)}, {_num(hi)}] | {d['median']:.3f} | "
                      f"{d['p10']:.3f} | {d['worst']:.3f} ({d['worst_scenario']}) | {d['switches']} "
                      f"({d['scenarios_with_switch']}) | {d['hidden_frames_correct']}/{d['hidden_frames']} |")
+    failed = {t: h[t].get("start_failures") for t in trs if h[t].get("start_failures")}
+    if failed:
+        lines += ["", "Could not start (counted as success 0): " + "; ".join(
+            f"{METHODS.get(t, t)} on {', '.join(v)}" for t, v in failed.items()) + "."]
     lay = h.get("by_layout", {})
     if lay:
         names = sorted({k for v in lay.values() for k in v})

@@ -38,6 +38,19 @@ def test_ransac_recovers_plane_and_separates_box():
     assert inl[len(floor):].mean() < 0.02            # the box standing on it is not
 
 
+def test_a_larger_ceiling_is_not_taken_for_the_floor():
+    # a generated held-out scene made the x-z tracker "remove the floor" 1.46 m above its camera: the ceiling
+    # filled more of the view than the floor, and every pixel below it was zeroed
+    rng = np.random.default_rng(4)
+    floor = np.column_stack([rng.uniform(-1, 1, 600), np.full(600, 1.1), rng.uniform(1, 4, 600)])
+    ceiling = np.column_stack([rng.uniform(-2, 2, 1500), np.full(1500, -1.5), rng.uniform(1, 4, 1500)])
+    n_hat, d_hat, inl = fit_plane_ransac(np.vstack([floor, ceiling]), np.random.default_rng(0), threshold_m=0.03)
+    assert d_hat == pytest.approx(1.1, abs=0.02) and n_hat[1] < -0.99
+    assert inl[:600].mean() > 0.95 and inl[600:].mean() == 0.0
+    with pytest.raises(ValueError):
+        fit_plane_ransac(ceiling, np.random.default_rng(0))
+
+
 def test_ransac_rejects_wall_only():
     rng = np.random.default_rng(1)
     wall = np.column_stack([rng.uniform(-2, 2, 500), rng.uniform(-1, 1, 500), np.full(500, 4.0)])

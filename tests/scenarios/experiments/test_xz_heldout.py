@@ -38,6 +38,27 @@ def test_distribution_summary():
     assert d["p10"] == pytest.approx(np.quantile([1.0, 0.9, 0.8, 0.3, 1.0], 0.1))
     assert d["mean_ci95"][0] < 0.8 < d["mean_ci95"][1]
     assert d["switches"] == 1 and d["scenarios_with_switch"] == 1 and d["hidden_frames_correct"] == 5
+    assert d["start_failures"] == []
+
+
+def test_a_tracker_that_cannot_start_fails_its_scene_and_is_named(monkeypatch):
+    from scenarios.experiments.xz_occlusion import heldout
+    from sensors.errors import InputError
+
+    def refuse(name, frames, truth, seed):
+        if name == "xz":
+            raise InputError("init box", None, "holds too few valid depth pixels")
+        return {k: 1.0 for k in heldout.HELDOUT_KEYS}
+
+    monkeypatch.setattr(heldout, "dataset_for", lambda *a, **k: "ds")
+    monkeypatch.setattr(heldout, "load_sequence", lambda ds, frames: ([None] * 5, [{}] * 5))
+    monkeypatch.setattr(heldout, "run_tracker", refuse)
+    monkeypatch.setattr(heldout, "layout_of", lambda path: "static")
+    row = heldout.heldout_task("x/heldout_1.toml", 0, 0, "root", None, ["xz", "opencv_mil"])
+    assert row["xz"]["success"] == 0.0 and "too few valid depth" in row["xz"]["start_failed"]
+    assert row["opencv_mil"]["success"] == 1.0
+    d = heldout.distribution({"heldout_1": row}, "xz")
+    assert d["start_failures"] == ["heldout_1"] and d["mean"] == 0.0
 
 
 def test_choose_prefers_success_then_fewer_switches_then_current():
