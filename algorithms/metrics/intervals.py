@@ -129,6 +129,18 @@ def fmt_interval(value: float, interval: Sequence[float], *, percent: bool = Tru
     return f"{value * scale:.{digits}f}{unit} [{lo * scale:.{digits}f}, {hi * scale:.{digits}f}]"
 
 
+def as_list(interval, digits: int | None = None) -> list | None:
+    """``[low, high]`` for a JSON document (rounded to ``digits`` if given); ``None`` when either end is
+    missing or not finite (no trials, no data)."""
+    if interval is None:
+        return None
+    lo, hi = interval
+    if lo is None or hi is None or not (math.isfinite(float(lo)) and math.isfinite(float(hi))):
+        return None
+    lo, hi = float(lo), float(hi)
+    return [lo, hi] if digits is None else [round(lo, digits), round(hi, digits)]
+
+
 def point_only(value, interval, target: float, higher_is_better: bool = True) -> bool:
     """Whether ``value`` meets ``target`` but its ``interval`` reaches past it (the data cannot confirm the
     verdict): ``value >= target > low`` (or ``value <= target < high`` when lower is better)."""

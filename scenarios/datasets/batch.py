@@ -29,7 +29,6 @@ same whatever the executor, the number of workers or the order tasks finish in.
 from __future__ import annotations
 
 import glob
-import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -135,33 +134,29 @@ def check_scenarios(tasks: list[Task]) -> None:
 
 def dataset_matches(ds_dir: Path, scenario: Path, seed: int) -> bool:
     """Whether ``ds_dir`` holds a complete dataset of ``scenario``'s text at ``seed`` by this simulator."""
-    from sim import source_fingerprint
+    from scenarios.datasets.loader import cached_dataset_matches
 
     try:
-        m = json.loads((Path(ds_dir) / "manifest.json").read_text())
         text = Path(scenario).read_text(encoding="utf-8")
-    except (OSError, ValueError):
+    except OSError:
         return False
-    return (isinstance(m, dict) and m.get("scenario_text") == text and m.get("seed") == seed
-            and m.get("generator", {}).get("sim_source_sha256") == source_fingerprint())
+    return cached_dataset_matches(ds_dir, text, seed)
 
 
 def generate_task(scenario: str, seed: int, out: str, overwrite: bool, max_gib: float | None = None) -> dict:
-    """Make one dataset (a worker's task; plain data in and out). Returns ``{"status": "made" | "kept",
-    "seconds"}``, or ``{"input_error": [where, field, message]}`` for bad input found on the worker."""
+    """Make one dataset (a worker's task; plain data in and out; :func:`run_batch` has already kept what an
+    earlier run finished). Returns ``{"status": "made", "seconds"}``, or ``{"input_error": [where, field,
+    message]}`` for bad input found on the worker."""
     from scenarios.datasets.generate import generate
 
     t0 = time.perf_counter()
-    if Path(out).exists() and not overwrite:
-        if dataset_matches(Path(out), Path(scenario), seed):
-            return {"status": "kept", "seconds": 0.0}
-        return {"input_error": [out, None, "exists and is not this scenario's dataset at this seed "
-                                           "(made from another scenario text, seed or simulator); use --overwrite"]}
     try:
         generate(scenario, out, seed, overwrite=overwrite, progress=False, workers=1,
                  **({} if max_gib is None else {"max_gib": max_gib}))
     except InputError as exc:
         return {"input_error": [exc.where, exc.field, exc.message]}
+    except FileExistsError:                 # made meanwhile by someone else: the batch does not overwrite it
+        return {"input_error": [out, None, "appeared while the batch ran; use --overwrite"]}
     return {"status": "made", "seconds": round(time.perf_counter() - t0, 3)}
 
 
@@ -171,8 +166,8 @@ def run_batch(tasks: list[Task], out: str | Path, *, workers: int = 1, scheduler
 
     ``scheduler``: a Dask scheduler address, or ``"local"`` for a ``LocalCluster`` of ``workers`` processes
     here; otherwise the project's process pool of ``workers`` processes (1: in this process). Returns the
-    batch's index (also written as ``out/batch.json``; ``max_gib``: each dataset's size budget, GiB): per dataset its scenario, seed, status and seconds,
-    and the executor and wall time.
+    batch's index (also written as ``out/batch.json``): per dataset its scenario, seed, status and seconds,
+    and the executor and wall time. ``max_gib``: each dataset's size budget (GiB).
     """
     from scenarios.parallel import dask_map, parallel_map
     from sensors.atomic import atomic_write_text

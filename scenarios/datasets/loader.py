@@ -59,9 +59,10 @@ def load_scenario(path: str | Path) -> LoadedScenario:
     return LoadedScenario(path, path.read_text(encoding="utf-8"), scenario, rig)
 
 
-def cached_dataset_matches(ds_dir: Path, text: str, seed: int, stream: str) -> bool:
-    """Whether the dataset in ``ds_dir`` was rendered from scenario text ``text`` at ``seed`` by this
-    simulator and has a ``stream`` stream (``"rgbd"``, ``"camera"``): the experiments' dataset caches."""
+def cached_dataset_matches(ds_dir: Path, text: str, seed: int, stream: str | None = None) -> bool:
+    """Whether the dataset in ``ds_dir`` was made from scenario text ``text`` at ``seed`` by this simulator
+    (and, given ``stream``, has that stream: ``"rgbd"``, ``"camera"``): the experiments' dataset caches and
+    ``generate --batch``'s resume check."""
     import json
 
     try:
@@ -72,5 +73,6 @@ def cached_dataset_matches(ds_dir: Path, text: str, seed: int, stream: str) -> b
         return False
     from sim import source_fingerprint
 
-    return (m.get("scenario_text") == text and m.get("seed") == seed and bool(m.get("streams", {}).get(stream))
+    return (m.get("scenario_text") == text and m.get("seed") == seed
+            and (stream is None or bool(m.get("streams", {}).get(stream)))
             and m.get("generator", {}).get("sim_source_sha256") == source_fingerprint())

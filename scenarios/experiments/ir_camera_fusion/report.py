@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from algorithms.metrics.intervals import fmt_interval, point_only
 from scenarios.experiments.ir_camera_fusion.config import (
     OCCLUSION_RECOVERY_S,
     PAPER,
@@ -24,17 +25,9 @@ def _pct(v) -> str:
 
 def _iv(v, iv, pct: bool = True, nd: int = 1) -> str:
     """``v [low, high]`` (percent or plain with ``nd`` decimals); ``-`` when ``v`` is missing."""
-    from algorithms.metrics.intervals import fmt_interval
-
     if v is None:
         return "-"
     return fmt_interval(v, iv or (None, None), percent=pct, digits=nd)
-
-
-def _point_only(value, interval, target, higher_is_better: bool = True) -> bool:
-    from algorithms.metrics.intervals import point_only
-
-    return point_only(value, interval, target, higher_is_better)
 
 
 def _headline(result: dict) -> list[str]:
@@ -115,12 +108,12 @@ def _verdicts(result: dict) -> list[str]:
         out.append(f"- Fused (the dissertation's IR-guided camera tracker, Eqs. 8-19 with failure detection and "
                    f"restart) better than both IR-only and camera-only on >= {100 * TARGET_SHARE_BETTER:.0f} % of "
                    f"the sequences: **{'met' if t['fused_better_than_both_on_90pct'] else 'missed'}**"
-                   + (" on the point estimate only" if _point_only(s['fused_better_than_both_share'],
+                   + (" on the point estimate only" if point_only(s['fused_better_than_both_share'],
                                                                  s.get('fused_better_than_both_interval'),
                                                                  TARGET_SHARE_BETTER) else "") + " "
                    f"({k} of {n}, {_iv(s['fused_better_than_both_share'], s.get('fused_better_than_both_interval'))}"
                    ", Wilson 95 % interval).")
-        weak = _point_only(s["fused_over_camera_only_ratio"], s.get("fused_over_camera_only_ratio_interval"),
+        weak = point_only(s["fused_over_camera_only_ratio"], s.get("fused_over_camera_only_ratio_interval"),
                           TARGET_RATIO_CAMERA, higher_is_better=False)
         out.append(f"- Fused error on average <= {TARGET_RATIO_CAMERA} x camera-only's (same method): "
                    f"**{'met' if t['fused_at_most_0.6_of_camera_only'] else 'missed'}**"

@@ -192,13 +192,13 @@ def summarise(sequences: dict) -> dict:
     names = sorted({t for r in sequences.values() for t in r})
     err = {t: [r[t]["mean_track_error_px"] for r in sequences.values() if t in r] for t in names}
     mean_err = {t: _mean(v) for t, v in err.items()}
-    from algorithms.metrics.intervals import bootstrap_mean, wilson
+    from algorithms.metrics.intervals import as_list, bootstrap_mean, wilson
 
     out = {"sequences": len(sequences), "mean_track_error_px": mean_err,
-           "mean_track_error_px_interval": {t: _interval(bootstrap_mean([x for x in v if x is not None]))
+           "mean_track_error_px_interval": {t: as_list(bootstrap_mean([x for x in v if x is not None]), 4)
                                             for t, v in err.items()},
-           "success_interval": {t: _interval(bootstrap_mean([r[t]["success"] for r in sequences.values()
-                                                             if t in r and r[t]["success"] is not None]))
+           "success_interval": {t: as_list(bootstrap_mean([r[t]["success"] for r in sequences.values()
+                                                             if t in r and r[t]["success"] is not None]), 4)
                                 for t in names},
            "success": {t: _mean([r[t]["success"] for r in sequences.values() if t in r]) for t in names},
            "restarts": {t: sum(len(r[t]["restarts"]) for r in sequences.values() if t in r) for t in names},
@@ -215,8 +215,8 @@ def summarise(sequences: dict) -> dict:
         ratio = _mean(ratios)
         out.update(fused_better_than_both_share=_round(share), fused_over_camera_only_ratio=ratio,
                    fused_better_than_both_count=[int(sum(better)), len(better)],
-                   fused_better_than_both_interval=_interval(wilson(int(sum(better)), len(better))),
-                   fused_over_camera_only_ratio_interval=_interval(bootstrap_mean(ratios)))
+                   fused_better_than_both_interval=as_list(wilson(int(sum(better)), len(better)), 4),
+                   fused_over_camera_only_ratio_interval=as_list(bootstrap_mean(ratios), 4))
         out["targets"] = {"fused_better_than_both_on_90pct": bool(share >= TARGET_SHARE_BETTER),
                           "fused_at_most_0.6_of_camera_only": bool(ratio is not None and ratio <= TARGET_RATIO_CAMERA)}
     if {"fused", "camera_only"} <= set(names):
@@ -232,12 +232,6 @@ def summarise(sequences: dict) -> dict:
         out.setdefault("targets", {})["fused_back_within_1s_after_every_occlusion"] = bool(
             rec and all(s is not None and s <= OCCLUSION_RECOVERY_S for _, s in rec))
     return out
-
-
-def _interval(iv) -> list | None:
-    """A ``(low, high)`` interval rounded for the JSON (``None`` when undefined)."""
-    lo, hi = iv
-    return None if not (math.isfinite(lo) and math.isfinite(hi)) else [round(lo, 4), round(hi, 4)]
 
 
 def _finite(*rs) -> bool:

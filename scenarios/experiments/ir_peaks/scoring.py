@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from algorithms.detection.ir_peaks import FEATURE_NAMES, PeakExtractor, rates, select_and_fit
-from algorithms.metrics.intervals import cluster_bootstrap_ratio, spread, wilson
+from algorithms.metrics.intervals import as_list, cluster_bootstrap_ratio, spread, wilson
 from scenarios import load_rig
 from scenarios.experiments.ir_peaks.config import FIG10_SENSORS, FIG10_WALK, PAPER, TARGETS, Config
 from sim.indoor import walks
@@ -81,10 +81,9 @@ def rate_intervals(walk_counts) -> dict:
     the honest one because the peaks of one walk are not independent."""
     c = np.asarray(walk_counts, dtype=int).reshape(-1, 4)
     tp, fn, fp, tn = c.sum(axis=0)
-    return {"tpr_wilson": list(wilson(tp, tp + fn)) if tp + fn else None,
-            "fpr_wilson": list(wilson(fp, fp + tn)) if fp + tn else None,
-            "tpr_walk_bootstrap": list(cluster_bootstrap_ratio(c[:, 0], c[:, 0] + c[:, 1])) if tp + fn else None,
-            "fpr_walk_bootstrap": list(cluster_bootstrap_ratio(c[:, 2], c[:, 2] + c[:, 3])) if fp + tn else None}
+    return {"tpr_wilson": as_list(wilson(tp, tp + fn)), "fpr_wilson": as_list(wilson(fp, fp + tn)),
+            "tpr_walk_bootstrap": as_list(cluster_bootstrap_ratio(c[:, 0], c[:, 0] + c[:, 1])),
+            "fpr_walk_bootstrap": as_list(cluster_bootstrap_ratio(c[:, 2], c[:, 2] + c[:, 3]))}
 
 
 def _evaluate_seed(config: Config, seed: int, progress: bool):

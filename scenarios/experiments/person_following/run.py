@@ -96,7 +96,7 @@ def summarise(results: list[dict], config: Config) -> dict:
     """Per kind and follower: success rate (with its Wilson 95 % interval over episodes), collisions, losses,
     mean distance error (m), mean time out of view (s); and the targets (fused success on the unoccluded kinds,
     fused best on the occlusion kinds)."""
-    from algorithms.metrics.intervals import wilson
+    from algorithms.metrics.intervals import as_list, wilson
 
     table: dict = {}
     for k in config.kinds:
@@ -105,7 +105,7 @@ def summarise(results: list[dict], config: Config) -> dict:
             rs = [r for r in results if r["kind"] == k and r["follower"] == f]
             wins = sum(bool(r["success"]) for r in rs)
             table[k][f] = {"episodes": len(rs), "success": _mean([float(r["success"]) for r in rs]),
-                           "success_interval": list(wilson(wins, len(rs))) if rs else None,
+                           "success_interval": as_list(wilson(wins, len(rs))),
                            "collisions": sum(bool(r["collision"]) for r in rs),
                            "contacts": sum(bool(r.get("contact")) for r in rs), "lost": sum(r["lost"] for r in rs),
                            "mean_distance_error_m": _mean([r["mean_distance_error_m"] for r in rs]),
@@ -118,8 +118,7 @@ def summarise(results: list[dict], config: Config) -> dict:
             rate = _mean([float(r["success"]) for r in rs])
             out["fused_success_unoccluded"] = rate
             out["fused_success_unoccluded_count"] = [sum(bool(r["success"]) for r in rs), len(rs)]
-            out["fused_success_unoccluded_interval"] = list(wilson(*out["fused_success_unoccluded_count"])) \
-                if rs else None
+            out["fused_success_unoccluded_interval"] = as_list(wilson(*out["fused_success_unoccluded_count"]))
             out["targets"]["fused_success_unoccluded_>=90pct"] = bool(rate is not None and rate >= TARGET_SUCCESS)
         occl = [k for k in config.kinds if k in OCCLUSION_KINDS]
         others = [f for f in ("ir_only", "camera_only") if f in config.followers]

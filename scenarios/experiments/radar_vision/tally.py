@@ -11,18 +11,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from algorithms.metrics.intervals import bootstrap_mean, wilson
+from algorithms.metrics.intervals import as_list, bootstrap_mean, wilson
 from scenarios.experiments.radar_vision.config import ERROR_KINDS, EXT_ERROR_KINDS, METHODS, SCENE_TYPES
-
-
-def _interval(lo_hi) -> list | None:
-    lo, hi = lo_hi
-    return None if not (np.isfinite(lo) and np.isfinite(hi)) else [float(lo), float(hi)]
 
 
 def wilson_interval(k: int, n: int) -> list | None:
     """95 % Wilson interval ``[low, high]`` of ``k`` of ``n`` (``None`` when ``n == 0``)."""
-    return _interval(wilson(int(k), int(n))) if n else None
+    return as_list(wilson(int(k), int(n))) if n else None
 
 
 def cluster_bootstrap(correct, total) -> list | None:
@@ -35,7 +30,7 @@ def cluster_bootstrap(correct, total) -> list | None:
     if not c.size or n.sum() <= 0:
         return None
     r, nbar = c.sum() / n.sum(), n.mean()
-    iv = _interval(bootstrap_mean(r + (c - r * n) / nbar))
+    iv = as_list(bootstrap_mean(r + (c - r * n) / nbar))
     return None if iv is None else [max(0.0, iv[0]), min(1.0, iv[1])]
 
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from algorithms.metrics.intervals import (bootstrap_mean, cluster_bootstrap_ratio, fmt_interval, point_only, spread,
+from algorithms.metrics.intervals import (as_list, bootstrap_mean, cluster_bootstrap_ratio, fmt_interval, point_only, spread,
                                          wilson)
 
 
@@ -71,3 +71,8 @@ def test_point_only_flags_a_verdict_its_interval_cannot_confirm():
     assert not point_only(0.90, (0.85, 0.96), 0.95)          # not met at all
     assert point_only(0.55, (0.4, 0.7), 0.6, higher_is_better=False)
     assert not point_only(0.55, None, 0.6) and not point_only(0.55, (float("nan"), 1.0), 0.6)
+
+
+def test_as_list_rounds_and_drops_undefined_intervals():
+    assert as_list((0.123456, 0.98765), 4) == [0.1235, 0.9877]
+    assert as_list(wilson(0, 0)) is None and as_list(None) is None and as_list((0.1, None)) is None
