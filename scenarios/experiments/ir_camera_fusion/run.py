@@ -104,11 +104,13 @@ def run(config: Config, progress: bool = True) -> dict:
     paths = scenario_paths(config.scenarios)
     out = {"seed": config.seed, "trackers": list(config.trackers), "params": _params_dict(params),
            "tuning": tuning, "sequences": {}, "per_frame": {}}
+    datasets: dict[str, Path] = {}
     bar = tqdm(total=len(paths) * len(config.trackers), desc=NAME, unit="run", disable=not progress)
     try:
         for p in paths:
             bar.set_postfix_str(f"{p.stem}: dataset")
-            seq = load_sequence(dataset_for(p, config.seed, root, config.workers), p.stem)
+            datasets[p.stem] = dataset_for(p, config.seed, root, config.workers)
+            seq = load_sequence(datasets[p.stem], p.stem)
             res, per = {}, {}
             for name in config.trackers:
                 bar.set_postfix_str(f"{p.stem}: {name}")
@@ -120,7 +122,7 @@ def run(config: Config, progress: bool = True) -> dict:
             per["truth"] = {"box_xyxy": [None if g is None or g.box_xyxy is None else list(g.box_xyxy)
                                          for g in seq.images],
                             "visible_fraction": [None if g is None else g.visible_fraction for g in seq.images],
-                            "fps": seq.fps, "dataset": str(dataset_for(p, config.seed, root, config.workers))}
+                            "fps": seq.fps, "dataset": str(datasets[p.stem])}
             out["sequences"][p.stem] = res
             out["per_frame"][p.stem] = per
     finally:
@@ -132,7 +134,7 @@ def run(config: Config, progress: bool = True) -> dict:
     trackers = [t for t in SEED_TRACKERS if t in config.trackers]
     if config.tracker_seeds > 1 and trackers:
         out["over_tracker_seeds"] = over_tracker_seeds(
-            {p.stem: dataset_for(p, config.seed, root, config.workers) for p in paths}, trackers, params,
+            datasets, trackers, params,
             [config.seed + j for j in range(config.tracker_seeds)], out["sequences"], config.workers, progress)
     return out
 
