@@ -8,8 +8,8 @@ the image and joined to the camera by one ``rayTestBatch``; the visible fraction
 inside the image whose ray first hits the target. The target's box is the projection of its links'
 axis-aligned boxes (px, clipped to the image).
 
-The image render skips PyBullet's segmentation mask (TinyRenderer is about a third faster without it);
-depth is the same render's optical-axis depth (:func:`sim.indoor.camera_base.depth_from_buffer`).
+The image and its optical-axis depth come from the colour camera's renderer (``params.renderer``; the
+ray caster by default, see :mod:`sim.indoor.camera_base`).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 from sensors.records import CameraFrame, ImageTruth, Pose
 from sensors.rig import Rig
 from sim._pybullet import p
-from sim.indoor.camera_base import depth_from_buffer, occlusion_level, projection_matrix, view_matrix
+from sim.indoor.camera_base import occlusion_level
 from sim.indoor.color_camera import ColorCamera
 from sim.indoor.ir import SharpIRArray
 from sim.indoor.scene import Scene
@@ -33,10 +33,6 @@ VIS_HEAD = 0.935
 """Height of the one more point, on the head's centre (fraction of the stature)."""
 VIS_POINTS = len(VIS_HEIGHTS) * len(VIS_ACROSS) + 1
 MAX_IMAGE_SIDE = 4096
-
-
-def _gl(m: np.ndarray) -> list[float]:
-    return [float(v) for v in m.T.reshape(-1)]  # OpenGL's column-major order
 
 
 def _size(value, name: str, spec) -> tuple[int, int]:
@@ -72,8 +68,6 @@ class FollowCamera:
             p.disconnect(physicsClientId=self.client)
             raise
         self.spec = spec
-        self._proj = _gl(projection_matrix(self.camera.intrinsics, self.camera.near, self.camera.far))
-        self._vproj = _gl(projection_matrix(self.viewer.intrinsics, self.viewer.near, self.viewer.far))
         h = np.asarray(VIS_HEIGHTS)[:, None] * np.ones(len(VIS_ACROSS))
         a = np.ones(len(VIS_HEIGHTS))[:, None] * np.asarray(VIS_ACROSS)
         self._vis_h, self._vis_a = np.append(h.reshape(-1), VIS_HEAD), np.append(a.reshape(-1), 0.0)
@@ -84,21 +78,18 @@ class FollowCamera:
         self.camera.set_rig_pose(pose)
         return self.ir.sample(self.client, t, rng)
 
-    def _render(self, cam: ColorCamera, proj) -> tuple[np.ndarray, np.ndarray]:
-        w, h = cam.intrinsics.width, cam.intrinsics.height
-        _, _, rgba, depth, _ = p.getCameraImage(w, h, _gl(view_matrix(cam.pose)), proj, renderer=p.ER_TINY_RENDERER,
-                                                shadow=0, flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=self.client)
-        return np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3], np.asarray(depth, np.float32).reshape(h, w)
+    def _render(self, cam: ColorCamera) -> tuple[np.ndarray, np.ndarray]:
+        r = cam.render(self.client)
+        return r.rgb, r.z
 
     def capture(self, pose: Pose, t: float, rng: np.random.Generator, want_depth: bool):
         """``(CameraFrame, depth uint16 mm or None)`` at ``t`` (s), the rig at ``pose``."""
         cam = self.camera
         cam.set_rig_pose(pose)
-        rgb, buf = self._render(cam, self._proj)
+        rgb, z = self._render(cam)
         frame = CameraFrame(float(t), cam.name, cam.lit_color(rgb, t, rng), cam.intrinsics, cam.extrinsics)
         if not want_depth:
             return frame, None
-        z = depth_from_buffer(buf, cam.near, cam.far)
         ok = (z >= self.spec.min_range_m) & (z <= self.spec.max_range_m)
         mm = np.where(ok, np.minimum(np.rint(z * 1000.0), np.iinfo(np.uint16).max), 0).astype(np.uint16)
         return frame, mm
@@ -106,7 +97,7 @@ class FollowCamera:
     def view(self, pose: Pose) -> np.ndarray:
         """The ``rgb_array`` render: the colour camera's view at ``render_size``, noise-free."""
         self.viewer.set_rig_pose(pose)
-        return np.ascontiguousarray(self._render(self.viewer, self._vproj)[0])
+        return np.ascontiguousarray(self._render(self.viewer)[0])
 
     def target_visibility(self, human) -> dict:
         """``fraction`` (0..1), ``px`` (u, v of the torso centre, NaN when behind the camera) and ``in_image``

@@ -20,15 +20,24 @@ down -z) and projection matrix; :func:`projection_matrix` builds the latter
 from the pinhole intrinsics so that a point at optical-frame ``(X, Y, Z)`` lands
 on pixel ``(fx X/Z + cx, fy Y/Z + cy)`` with pixel centres on integer
 coordinates (``cx = (W-1)/2``), exactly the convention of
-:class:`sensors.CameraIntrinsics`. The renderer is PyBullet's TinyRenderer
-(CPU, portable; the EGL plugin is not used -- it crashed on Mesa llvmpipe here).
-PyBullet's depth buffer ``d`` in [0, 1] is the non-linear OpenGL one; the
+:class:`sensors.CameraIntrinsics`.
+
+Renderers (``params.renderer``)
+-------------------------------
+``"raycast"`` (the default) ray casts the scene's primitives with numpy
+(:class:`sim.indoor.raycast.RayCaster`): exact depth, and for a camera that
+stands still only the moving bodies are re-cast each frame. ``"tiny"`` is
+PyBullet's TinyRenderer (CPU, portable; the EGL plugin is not used -- it
+crashed on Mesa llvmpipe here), the reference the ray caster is tested
+against; its depth buffer ``d`` in [0, 1] is the non-linear OpenGL one, and the
 metric distance along the optical axis is ``z = far*near / (far - (far -
-near) * d)`` (:func:`depth_from_buffer`; exactly the optical-frame Z).
+near) * d)`` (:func:`depth_from_buffer`; exactly the optical-frame Z). Both give
+the same colours for the same scene up to the rims of round shapes, which
+TinyRenderer draws as polygons.
 
 Colour
 ------
-TinyRenderer's RGB, multiplied by the lighting schedule of ``params.lighting``
+The renderer's RGB, multiplied by the lighting schedule of ``params.lighting``
 (:class:`sim.physics.lighting.LightingSchedule`), plus pixel noise ``round(N(0,
 color_noise))`` (8-bit units), clipped to uint8 (:func:`sim.physics.kinect_noise.lit_color`).
 
@@ -38,10 +47,10 @@ For every annotated body the frame's segmentation mask gives its *visible*
 pixels. Its *full* silhouette needs its unoccluded extent: the 8 corners of
 every link AABB are projected to get a window that surely contains the body;
 if no other body is seen in that window nearer than the body's far side,
-the full silhouette is the visible one; otherwise those nearer bodies are
-moved out of the way, the window alone is re-rendered (a sub-window
-projection matrix, so the cost is proportional to the window's area), and
-they are put back. ``visible_fraction`` = visible pixels / full-silhouette
+the full silhouette is the visible one; otherwise the window alone is
+re-rendered without those nearer bodies (the ray caster leaves them out; for
+TinyRenderer they are moved out of the way and put back), so the cost is
+proportional to the window's area. ``visible_fraction`` = visible pixels / full-silhouette
 pixels; ``occlusion`` = ``"none"`` / ``"partial"`` / ``"full"`` (visible fraction
 below :data:`PARTIAL_OCCLUSION_BELOW` / :data:`FULL_OCCLUSION_BELOW`) or
 ``"out_of_view"``. Boxes are ``[x0, y0, x1, y1]`` in pixel coordinates of the
@@ -79,6 +88,9 @@ PARTIAL_OCCLUSION_BELOW = 0.95
 """Visible fraction under which a body counts as partially occluded."""
 MIN_FPS, MAX_FPS = 0.1, 240.0
 """Range of a camera's frame rate (Hz, ``params.fps``)."""
+RENDERERS = ("raycast", "tiny")
+"""Values of a camera's ``params.renderer``: the numpy ray caster (the default) or PyBullet's TinyRenderer."""
+DEFAULT_RENDERER = RENDERERS[0]
 MIN_NEAR_M, MAX_FAR_M = 0.01, 1000.0
 """Closest near and farthest far clip plane (m, ``params.near_m`` / ``params.far_m``): a near plane at 0 leaves
 no depth resolution (every depth reads 0)."""
@@ -98,9 +110,11 @@ def projection_matrix(intr: CameraIntrinsics, near: float, far: float) -> np.nda
     w, h = intr.width, intr.height
     m = np.zeros((4, 4))
     m[0, 0] = 2.0 * intr.fx / w
-    m[0, 2] = 1.0 - (2.0 * intr.cx + 1.0) / w
+    # TinyRenderer samples a pixel at the integer corner of its viewport cell (x_vp = i, rows counted from
+    # the bottom), not at the cell's centre: these offsets put pixel (u, v) of ``intr`` exactly there
+    m[0, 2] = 1.0 - 2.0 * intr.cx / w
     m[1, 1] = 2.0 * intr.fy / h
-    m[1, 2] = (2.0 * intr.cy + 1.0) / h - 1.0
+    m[1, 2] = (2.0 * intr.cy + 2.0) / h - 1.0
     m[2, 2] = -(far + near) / (far - near)
     m[2, 3] = -2.0 * far * near / (far - near)
     m[3, 2] = -1.0
@@ -173,6 +187,11 @@ class RenderedCamera:
             raise InputError(f"camera {spec.name!r}", "params.fps",
                              f"expected {MIN_FPS} <= fps <= {MAX_FPS} (Hz), got {fps}")
         self.period_s = 1.0 / fps
+        self.renderer = self.params["renderer"]
+        if self.renderer not in RENDERERS:
+            raise InputError(f"camera {spec.name!r}", "params.renderer",
+                             f"expected one of {', '.join(map(repr, RENDERERS))}, got {self.renderer!r}")
+        self._casters: dict = {}
         self.lighting = LightingSchedule.from_params(self.params["lighting"], where=f"camera {spec.name!r}")
         self._proj = _gl(projection_matrix(self.intrinsics, self.near, self.far))
         self.set_rig_pose(rig_pose or Pose())
@@ -196,9 +215,21 @@ class RenderedCamera:
         self._world_to_rig = rig_pose.inverse()
 
     # --- rendering ---------------------------------------------------------------
-    def render(self, client: int, intr: CameraIntrinsics | None = None, *, color: bool = True) -> Render:
-        """Render the scene of ``client`` (whole image, or the window of ``intr``)."""
+    def render(self, client: int, intr: CameraIntrinsics | None = None, *, color: bool = True,
+               exclude=()) -> Render:
+        """Render the scene of ``client`` (whole image, or the window of ``intr``) without the bodies ``exclude``."""
         intr = intr or self.intrinsics
+        if self.renderer == "raycast":
+            caster = self._casters.get(client)
+            if caster is None:
+                from sim.indoor.raycast import RayCaster
+
+                caster = self._casters[client] = RayCaster(client)
+            rgb, z, seg = caster.render(self.pose.matrix, intr, self.near, self.far, color=color, exclude=exclude,
+                                        layer=intr is self.intrinsics)
+            return Render(rgb if color else np.zeros((0, 0, 3), np.uint8), z, seg)
+        if exclude:
+            return self._render_without(client, intr, list(exclude), color)
         proj = self._proj if intr is self.intrinsics else _gl(projection_matrix(intr, self.near, self.far))
         w, h, rgba, depth, seg = p.getCameraImage(
             intr.width, intr.height, self._view, proj,
@@ -208,6 +239,17 @@ class RenderedCamera:
         z = depth_from_buffer(np.asarray(depth, dtype=np.float32).reshape(h, w), self.near, self.far)
         seg = np.asarray(seg, dtype=np.int32).reshape(h, w)
         return Render(rgba[:, :, :3] if color else rgba[:0, :0, :3], z, seg)
+
+    def _render_without(self, client: int, intr: CameraIntrinsics, bodies: list[int], color: bool) -> Render:
+        """TinyRenderer's render with ``bodies`` moved out of the way for it (and put back)."""
+        saved = [(i, p.getBasePositionAndOrientation(i, physicsClientId=client)) for i in bodies]
+        try:
+            for i, _ in saved:
+                p.resetBasePositionAndOrientation(i, _FAR_AWAY, (0, 0, 0, 1), physicsClientId=client)
+            return self.render(client, intr, color=color)
+        finally:
+            for i, (pos, orn) in saved:
+                p.resetBasePositionAndOrientation(i, pos, orn, physicsClientId=client)
 
     def lit_color(self, rgb: np.ndarray, t: float, rng: np.random.Generator) -> np.ndarray:
         """Colour image under the lighting of time ``t`` (s), with pixel noise; uint8 RGB."""
@@ -309,19 +351,11 @@ class RenderedCamera:
         return info
 
     def _unoccluded(self, client: int, body: int, hiders: list[int], window) -> np.ndarray:
-        """``body``'s mask in ``window`` re-rendered with the ``hiders`` moved out of the way (and put back)."""
+        """``body``'s mask in ``window`` rendered without the ``hiders``."""
         u0, v0, u1, v1 = window
-        saved = [(i, p.getBasePositionAndOrientation(i, physicsClientId=client)) for i in hiders]
-        try:
-            for i, _ in saved:
-                p.resetBasePositionAndOrientation(i, _FAR_AWAY, (0, 0, 0, 1), physicsClientId=client)
-            sub = CameraIntrinsics(u1 - u0, v1 - v0, self.intrinsics.fx, self.intrinsics.fy,
-                                   self.intrinsics.cx - u0, self.intrinsics.cy - v0)
-            r = self.render(client, sub, color=False)
-        finally:
-            for i, (pos, orn) in saved:
-                p.resetBasePositionAndOrientation(i, pos, orn, physicsClientId=client)
-        return r.seg == body
+        sub = CameraIntrinsics(u1 - u0, v1 - v0, self.intrinsics.fx, self.intrinsics.fy,
+                               self.intrinsics.cx - u0, self.intrinsics.cy - v0)
+        return self.render(client, sub, color=False, exclude=hiders).seg == body
 
     def ground_truth(self, client: int, t: float, object_id: str, body: int, render: Render, cls: str = "person",
                      velocity_mps=None, heading_rad: float | None = None) -> GroundTruth:

@@ -8,7 +8,8 @@ ground truth of every annotated body (full and visible box, visible fraction,
 occlusion) are :class:`sim.indoor.camera_base.RenderedCamera`'s, exactly as for
 the Kinect-like camera; a frame is a :class:`sensors.CameraFrame`.
 
-``params`` (defaults in :data:`DEFAULT_PARAMS`): ``fps`` (Hz), ``near_m`` /
+``params`` (defaults in :data:`DEFAULT_PARAMS`): ``renderer`` (``"raycast"`` or ``"tiny"``,
+see :mod:`sim.indoor.camera_base`), ``fps`` (Hz), ``near_m`` /
 ``far_m`` (m; the far plane is 30 m so a long hallway's end wall is drawn),
 ``color_noise`` (standard deviation of the integer pixel noise, 8-bit units),
 ``noise`` (False: no pixel noise at all), ``lighting`` (the schedule).
@@ -19,9 +20,10 @@ from __future__ import annotations
 import numpy as np
 
 from sensors.records import CameraFrame
-from sim.indoor.camera_base import Render, RenderedCamera
+from sim.indoor.camera_base import DEFAULT_RENDERER, Render, RenderedCamera
 
 DEFAULT_PARAMS = {
+    "renderer": DEFAULT_RENDERER,
     "fps": 30.0,
     "near_m": 0.1,
     "far_m": 30.0,

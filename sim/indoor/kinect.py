@@ -5,8 +5,8 @@ Geometry
 512 x 424 pixels, about 70.6 x 60 deg field of view, depth registered to
 colour (one pinhole for both), valid range 0.5-4.5 m, 30 Hz -- all taken from
 the :class:`sensors.CameraSpec` (``kind = "rgbd"``) and its ``params``.
-Rendering (TinyRenderer, the pinhole projection, depth from the depth
-buffer), lighting and the image ground truth are
+Rendering (``params.renderer``: the ray caster by default, or TinyRenderer;
+the pinhole projection), lighting and the image ground truth are
 :class:`sim.indoor.camera_base.RenderedCamera`'s; this module adds the depth
 image. ``tests/sim/indoor/test_kinect.py`` checks the recovered depth on a plane.
 
@@ -17,7 +17,7 @@ random dropout, quantisation, range; lighting gains and pixel noise).
 
 Colour
 ------
-TinyRenderer's RGB, multiplied by the lighting schedule of ``params.lighting``
+The renderer's RGB, multiplied by the lighting schedule of ``params.lighting``
 (:class:`sim.physics.lighting.LightingSchedule`), plus pixel noise ``round(N(0,
 color_noise))`` (8-bit units, default 2), clipped to uint8. Depth is not
 touched by lighting.
@@ -29,6 +29,7 @@ import numpy as np
 
 from sensors.records import RGBDFrame
 from sim.indoor.camera_base import (  # noqa: F401  (the camera geometry and truth helpers, importable from here)
+    DEFAULT_RENDERER,
     FULL_OCCLUSION_BELOW,
     PARTIAL_OCCLUSION_BELOW,
     Render,
@@ -41,6 +42,7 @@ from sim.indoor.camera_base import (  # noqa: F401  (the camera geometry and tru
 from sim.physics.kinect_noise import noisy_depth
 
 DEFAULT_PARAMS = {
+    "renderer": DEFAULT_RENDERER,
     "fps": 30.0,
     "near_m": 0.1,
     "far_m": 12.0,
