@@ -64,15 +64,18 @@ def edge_mask(z: np.ndarray, min_jump_m: float, rel: float) -> np.ndarray:
 
     ``z`` (H, W) metres, ``inf`` where nothing was hit; returns a bool mask.
     """
-    zz = np.where(np.isfinite(z), z, np.float32(1e6)).astype(np.float32)
-    thr = np.maximum(np.float32(min_jump_m), np.float32(rel) * np.minimum(zz, 1e3))
-    m = np.zeros(z.shape, dtype=bool)
-    dv = np.abs(np.diff(zz, axis=0))
-    du = np.abs(np.diff(zz, axis=1))
-    m[:-1, :] |= dv > thr[:-1, :]
-    m[1:, :] |= dv > thr[1:, :]
-    m[:, :-1] |= du > thr[:, :-1]
-    m[:, 1:] |= du > thr[:, 1:]
+    zz = np.asarray(z, dtype=np.float32).copy()
+    zz[~np.isfinite(zz)] = np.float32(1e6)
+    thr = np.minimum(zz, np.float32(1e3))
+    thr *= np.float32(rel)
+    np.maximum(thr, np.float32(min_jump_m), out=thr)
+    m = np.zeros(zz.shape, dtype=bool)
+    for axis in (0, 1):
+        d = np.abs(np.diff(zz, axis=axis))
+        lo = (slice(None, -1), slice(None)) if axis == 0 else (slice(None), slice(None, -1))
+        hi = (slice(1, None), slice(None)) if axis == 0 else (slice(None), slice(1, None))
+        m[lo] |= d > thr[lo]
+        m[hi] |= d > thr[hi]
     return m
 
 
@@ -85,23 +88,38 @@ def noisy_depth(z: np.ndarray, params: dict, min_range_m: float, max_range_m: fl
     if prm["noise"] and prm["lateral_sigma_px"] > 0:
         table = rounded_normal_table(float(prm["lateral_sigma_px"]))
         dv, du = table[rng.integers(0, table.size, size=(2, h, w), dtype=np.uint16)]
-        vv = np.clip(np.arange(h, dtype=np.int32)[:, None] + dv, 0, h - 1)
-        uu = np.clip(np.arange(w, dtype=np.int32)[None, :] + du, 0, w - 1)
-        z = z[vv, uu]
+        dv += np.arange(h, dtype=np.int32)[:, None]
+        du += np.arange(w, dtype=np.int32)[None, :]
+        np.clip(dv, 0, h - 1, out=dv)
+        np.clip(du, 0, w - 1, out=du)
+        dv *= w
+        dv += du
+        z = np.take(z.ravel(), dv)  # z[v + dv, u + du], by flat index (several times faster)
     edge = edge_mask(z, float(prm["edge_min_m"]), float(prm["edge_rel"]))
+    finite = np.isfinite(z)
     out = z.copy()
-    finite = np.isfinite(out)
     if prm["noise"]:
-        sig = axial_sigma_m(np.where(finite, out, 0.0), prm["axial_sigma0_m"], prm["axial_k_per_m"], prm["axial_z0_m"])
-        out = out + (rng.standard_normal((h, w)) * sig).astype(np.float32)
+        zf = np.where(finite, out, np.float32(0.0)).astype(np.float64)
+        zf -= prm["axial_z0_m"]  # axial_sigma_m, in place
+        zf *= zf
+        zf *= prm["axial_k_per_m"]
+        zf += prm["axial_sigma0_m"]
+        n = rng.standard_normal((h, w))
+        n *= zf
+        out += n.astype(np.float32)
         if prm["dropout_probability"] > 0:
             edge |= rng.random((h, w)) < float(prm["dropout_probability"])
     q = float(prm["quantum_m"])
     if q > 0:
-        out = np.round(out / q) * q
-    bad = ~finite | edge | (out < min_range_m) | (out > max_range_m)
+        out /= np.float32(q)
+        np.round(out, out=out)
+        out *= np.float32(q)
+    bad = ~finite
+    bad |= edge
+    bad |= out < min_range_m
+    bad |= out > max_range_m
     out[bad] = 0.0
-    return out.astype(np.float32)
+    return out
 
 
 def lit_color(rgb: np.ndarray, factors: np.ndarray, params: dict, rng: np.random.Generator) -> np.ndarray:
@@ -115,8 +133,6 @@ def lit_color(rgb: np.ndarray, factors: np.ndarray, params: dict, rng: np.random
         img = cv2.transform(img, np.diag(f).astype(np.float32))
     if params["noise"] and params["color_noise"] > 0:
         table = rounded_normal_table(float(params["color_noise"])).astype(np.int16)
-        noisy = img.astype(np.int16)
-        noisy += table[rng.integers(0, table.size, size=img.shape, dtype=np.uint16)]
-        np.clip(noisy, 0, 255, out=noisy)
-        return noisy.astype(np.uint8)
+        noise = np.take(table, rng.integers(0, table.size, size=img.shape, dtype=np.uint16))
+        return cv2.add(img, noise, dtype=cv2.CV_8U)  # saturating: clipped to 0..255
     return img.copy() if img is rgb else img
