@@ -32,7 +32,7 @@ def _steps_per_s(env, steps: int, action) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def env_person_following_step(ir_steps: int = 600, camera_steps: int = 30) -> dict:
+def env_person_following_step(ir_steps: int = 600, camera_steps: int = 90) -> dict:
     """IR-only and 640x480-camera steps/s of PersonFollowing-v0 (see the module docstring)."""
     import cv2
 
@@ -63,7 +63,7 @@ def env_person_following_step(ir_steps: int = 600, camera_steps: int = 30) -> di
         "meets_target": bool(ir >= TARGET_IR_STEPS_S and cam >= TARGET_CAMERA_STEPS_S),
         "camera_steps_per_s": cam, "camera_320x240_steps_per_s": cam_small, "ratio": cam / ir,
         "note": f"IR only {ir:.0f} steps/s over {ir_steps} steps; with the 640x480 camera {cam:.1f} steps/s over "
-                f"{camera_steps} steps (PyBullet TinyRenderer, one render per step; {cam_small:.0f} steps/s at "
+                f"{camera_steps} steps (the ray caster, one render per step; {cam_small:.0f} steps/s at "
                 f"image_size=(320, 240)); ratio = camera / IR-only",
     }
 
