@@ -37,7 +37,7 @@ def register(sub) -> None:
 
 def _bench_section(out: Path) -> str:
     """Run every benchmark once and render them as a Markdown table (also bench.json)."""
-    from scenarios.bench import benchmarks
+    from scenarios.bench import benchmarks, plots
     from sensors.atomic import atomic_write_text
 
     results = {}
@@ -58,6 +58,11 @@ def _bench_section(out: Path) -> str:
         ratio = f"{ratio:.3g}" if isinstance(ratio, float) else str(ratio)
         lines.append(f"| `{name}` | {r['value']:.4g} | {r['unit']} | {r['target']} | "
                      f"{'yes' if r['meets_target'] else '**no**'} | {ratio} | {r.get('note', '')} |")
+    for name, fn in plots().items():
+        if name in results:
+            fig = fn(results[name], out)
+            if fig:
+                lines += ["", f"![{name}]({fig})"]
     return "\n".join(lines) + "\n"
 
 
