@@ -32,10 +32,9 @@ import numpy as np
 
 from scenarios import DATA_DIR
 from scenarios.datasets.loader import LoadedScenario, load_scenario
-from scenarios.datasets.rgbd import frame_chunks
+from scenarios.datasets.rgbd import ChunkSink, frame_chunks
 from scenarios.parallel import parallel_map
 from sensors.errors import InputError
-from sensors.records import GroundTruth
 from sensors.rig import Rig
 from sim.indoor.color_camera import DEFAULT_PARAMS
 from sim.indoor.config import IndoorScenario
@@ -86,15 +85,13 @@ def generate_ir_camera_dataset(scenario, out_dir: str | Path, seed: int | None =
     with atomic_dir(out_dir, overwrite=overwrite) as tmp:
         chunks = [(sc, rig, camera, camera_params, seed, ch, tmp, spec.name, workers > 1)
                   for ch in frame_chunks(items, workers)]
-        results = parallel_map(write_chunk, chunks, workers=workers, progress=progress, unit="frame",
-                               weights=[len(c[5]) for c in chunks], desc=f"generate {sc.scenario.name}")
         w = CameraStreamWriter(tmp, spec.name)
-        truth: list[GroundTruth] = []
-        for rows, intr, extr in results:
-            for i, t, tr in rows:
-                w.add(i, t, intr, extr)
-                truth.extend(tr)
-        truth.sort(key=lambda g: (g.t, g.object_id))
+        sink = ChunkSink(w, tmp)
+        try:
+            parallel_map(write_chunk, chunks, workers=workers, progress=progress, unit="frame",
+                         weights=[len(c[5]) for c in chunks], desc=f"generate {sc.scenario.name}", on_result=sink)
+        finally:
+            sink.close()
         entry = {**w.finish(), "target": TARGET_ID, "fps": float({**DEFAULT_PARAMS, **spec.params, **camera_params}["fps"])}
         ir = []
         if rig.ir_sensor:
@@ -103,8 +100,8 @@ def generate_ir_camera_dataset(scenario, out_dir: str | Path, seed: int | None =
             t_last = max((t for _, t in items), default=0.0)
             ir = [r for r in run_scenario(sc, rig, seed)[0] if r.t <= t_last + 1e-9]
         contents = DatasetContents(
-            rig=rig, seed=seed, scenario_text=text, scenario=sc.model_dump(mode="json"), truth=truth, ir=ir,
-            created_utc=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+            rig=rig, seed=seed, scenario_text=text, scenario=sc.model_dump(mode="json"), truth_written=sink.truth.count,
+            ir=ir, created_utc=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
             camera_streams={spec.name: {**entry, "camera_params": dict(camera_params)}},
             generator={"sim_source_sha256": source_fingerprint()},
         )

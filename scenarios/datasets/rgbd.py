@@ -74,6 +74,34 @@ def frame_chunks(items, workers: int, size: int = 8):
     return [items[i:i + size] for i in range(0, len(items), size)]
 
 
+class ChunkSink:
+    """Takes the chunk results of a stream's ``write_chunk`` as they finish (a ``parallel_map`` ``on_result``)
+    and, in chunk order, adds their frames to the stream's index writer ``stream`` and their ground truth to
+    ``groundtruth.csv`` (sorted by time, then object id) -- then drops them, so memory does not grow with
+    the recording's length. ``truth.count`` is the number of records written."""
+
+    def __init__(self, stream, directory: Path):
+        from sensors.formats.groundtruth import GroundTruthCSVWriter
+
+        self.stream = stream
+        self.truth = GroundTruthCSVWriter(Path(directory) / "groundtruth.csv")
+        self._pending: dict = {}
+        self._next = 0
+
+    def __call__(self, k: int, result) -> None:
+        self._pending[k] = result
+        while self._next in self._pending:
+            rows, intr, extr = self._pending.pop(self._next)
+            self._next += 1
+            for i, t, tr in rows:
+                self.stream.add(i, t, intr, extr)
+                self.truth.write(sorted(tr, key=lambda g: g.object_id))
+            rows.clear()  # parallel_map keeps the result object: empty it so its records can go
+
+    def close(self) -> None:
+        self.truth.close()
+
+
 def run_xz_scenario(
     scenario,
     seed: int | None = None,
@@ -150,15 +178,13 @@ def generate_xz_dataset(
     out_dir = Path(out_dir)
     with atomic_dir(out_dir, overwrite=overwrite) as tmp:
         chunks = [(sc, rig, camera, camera_params, seed, ch, tmp, spec.name, workers > 1) for ch in frame_chunks(items, workers)]
-        results = parallel_map(write_chunk, chunks, workers=workers, progress=progress, unit="frame",
-                               weights=[len(c[5]) for c in chunks], desc=f"generate {sc.scenario.name}")
         w = RGBDStreamWriter(tmp, spec.name)
-        truth: list[GroundTruth] = []
-        for rows, intr, extr in results:
-            for i, t, tr in rows:
-                w.add(i, t, intr, extr)
-                truth.extend(tr)
-        truth.sort(key=lambda g: (g.t, g.object_id))
+        sink = ChunkSink(w, tmp)
+        try:
+            parallel_map(write_chunk, chunks, workers=workers, progress=progress, unit="frame",
+                         weights=[len(c[5]) for c in chunks], desc=f"generate {sc.scenario.name}", on_result=sink)
+        finally:
+            sink.close()
         entry = w.finish()
         ir = []
         if rig.ir_sensor:
@@ -167,8 +193,8 @@ def generate_xz_dataset(
             t_last = max((t for _, t in items), default=0.0)
             ir = [r for r in run_scenario(sc, rig, seed)[0] if r.t <= t_last + 1e-9]
         contents = DatasetContents(
-            rig=rig, seed=seed, scenario_text=text, scenario=sc.model_dump(mode="json"), truth=truth, ir=ir,
-            created_utc=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+            rig=rig, seed=seed, scenario_text=text, scenario=sc.model_dump(mode="json"), truth_written=sink.truth.count,
+            ir=ir, created_utc=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
             rgbd_streams={spec.name: {**entry, "camera_params": {k: v for k, v in camera_params.items()}, "target": TARGET_ID}},
             generator={"sim_source_sha256": source_fingerprint()},
         )

@@ -56,6 +56,9 @@ class DatasetContents:
     scenario: dict = field(default_factory=dict)
     ir: list[IRReading] = field(default_factory=list)
     truth: list[GroundTruth] = field(default_factory=list)
+    truth_written: int | None = None
+    """When not None: ``groundtruth.csv`` is already in the directory, streamed there with this many records
+    (:class:`sensors.formats.groundtruth.GroundTruthCSVWriter`), and ``truth`` is ignored."""
     created_utc: str | None = None
     rgbd: list[RGBDFrame] = field(default_factory=list)
     """RGB-D frames to write (any number of cameras, told apart by ``sensor``)."""
@@ -77,9 +80,10 @@ class DatasetContents:
 def write_dataset_files(directory: Path, contents: DatasetContents) -> None:
     """Write the files of a dataset into an (empty, temporary) ``directory``."""
     directory = Path(directory)
-    (directory / "groundtruth.csv").write_text(format_groundtruth_csv(contents.truth), encoding="utf-8")
+    if contents.truth_written is None:
+        (directory / "groundtruth.csv").write_text(format_groundtruth_csv(contents.truth), encoding="utf-8")
     streams: dict = {"groundtruth": "groundtruth.csv"}
-    counts: dict = {"groundtruth": len(contents.truth)}
+    counts: dict = {"groundtruth": len(contents.truth) if contents.truth_written is None else contents.truth_written}
     if contents.rig.ir_sensor or contents.ir:
         # only a rig with IR sensors has an IR stream (a camera-only or radar rig gets no empty ir.csv)
         (directory / "ir.csv").write_text(format_ir_csv(contents.ir), encoding="utf-8")

@@ -126,22 +126,52 @@ def _json_scalar(x):
     raise TypeError(f"Object of type {type(x).__name__} is not JSON serializable")
 
 
+def _row(g: GroundTruth) -> list:
+    rig = g.position_rig_m or (None, None, None)
+    lo = g.bbox_min_m or (None, None, None)
+    hi = g.bbox_max_m or (None, None, None)
+    extra = extra_dict(g)
+    return [
+        repr(float(g.t)), g.object_id, g.cls,
+        *(_f(v) for v in g.position_m), _f(g.heading_rad), *(_f(v) for v in g.velocity_mps),
+        *(_f(v) for v in g.size_m), *(_f(v) for v in rig), *(_f(v) for v in lo), *(_f(v) for v in hi),
+        json.dumps(extra, sort_keys=True, separators=(",", ":"), default=_json_scalar) if extra else "",
+    ]
+
+
 def format_groundtruth_csv(truth: Iterable[GroundTruth]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(GT_COLUMNS)
     for g in truth:
-        rig = g.position_rig_m or (None, None, None)
-        lo = g.bbox_min_m or (None, None, None)
-        hi = g.bbox_max_m or (None, None, None)
-        extra = extra_dict(g)
-        w.writerow([
-            repr(float(g.t)), g.object_id, g.cls,
-            *(_f(v) for v in g.position_m), _f(g.heading_rad), *(_f(v) for v in g.velocity_mps),
-            *(_f(v) for v in g.size_m), *(_f(v) for v in rig), *(_f(v) for v in lo), *(_f(v) for v in hi),
-            json.dumps(extra, sort_keys=True, separators=(",", ":"), default=_json_scalar) if extra else "",
-        ])
+        w.writerow(_row(g))
     return buf.getvalue()
+
+
+class GroundTruthCSVWriter:
+    """``groundtruth.csv`` written as the records come (in the order given), so a long recording's truth
+    never has to sit in memory whole; the same bytes as :func:`format_groundtruth_csv` of all of them.
+    ``count`` is the number of records written; :meth:`close` (or the ``with`` block) finishes the file."""
+
+    def __init__(self, path: str | Path):
+        self._fh = open(path, "w", encoding="utf-8", newline="")
+        self._w = csv.writer(self._fh, lineterminator="\n")
+        self._w.writerow(GT_COLUMNS)
+        self.count = 0
+
+    def write(self, records: Iterable[GroundTruth]) -> None:
+        for g in records:
+            self._w.writerow(_row(g))
+            self.count += 1
+
+    def close(self) -> None:
+        self._fh.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
 
 def _triple(row: dict, names: Sequence[str], where: str, line: int):

@@ -179,3 +179,36 @@ def test_ptb_truth_boxes_mark_hidden_frames_like_the_benchmark():
         ptb_truth_boxes(truth, [0.5], "target", "kinect", "ds")          # no truth at that frame time
     with pytest.raises(InputError):
         ptb_truth_boxes(truth, [0.0], "target", "other_camera", "ds")
+
+
+def test_chunk_sink_writes_in_chunk_order_and_lets_results_go(tmp_path):
+    """Chunks finishing out of order still give index rows and truth in frame order; a chunk's rows are emptied
+    once written (parallel_map keeps the result, so its records would otherwise live to the end)."""
+    from scenarios.datasets.rgbd import ChunkSink
+    from sensors.formats.groundtruth import format_groundtruth_csv
+    from sensors.records import GroundTruth
+
+    class Index:
+        def __init__(self):
+            self.rows = []
+
+        def add(self, i, t, intr, extr):
+            self.rows.append(i)
+
+    def truth(i):
+        return [GroundTruth(t=i / 30, object_id=o, cls="person", position_m=(i, 0.0, 0.0), heading_rad=0.0,
+                            velocity_mps=(0.0, 0.0, 0.0), size_m=(0.3, 0.5, 1.7)) for o in ("b", "a")]
+
+    results = [([(i, i / 30, truth(i)) for i in range(3 * k, 3 * k + 3)], None, None) for k in range(3)]
+    index = Index()
+    sink = ChunkSink(index, tmp_path)
+    for k in (2, 0, 1):
+        sink(k, results[k])
+        if k == 2:
+            assert index.rows == []  # chunk 2 waits for chunks 0 and 1
+    sink.close()
+    assert index.rows == list(range(9))
+    assert all(r[0] == [] for r in results)
+    expect = sorted((g for i in range(9) for g in truth(i)), key=lambda g: (g.t, g.object_id))
+    assert (tmp_path / "groundtruth.csv").read_text(encoding="utf-8") == format_groundtruth_csv(expect)
+    assert sink.truth.count == 18

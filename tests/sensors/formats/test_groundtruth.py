@@ -13,7 +13,8 @@ from sensors.records import GroundTruth, ImageTruth, RadarTruth
 
 
 def _truth(**kw):
-    return GroundTruth(t=0.5, object_id="v1", cls="car", position_m=(1.0, 20.0, 0.0), heading_rad=0.0,
+    kw = {"t": 0.5, "object_id": "v1", **kw}
+    return GroundTruth(cls="car", position_m=(1.0, 20.0, 0.0), heading_rad=0.0,
                        velocity_mps=(0.0, 25.0, 0.0), size_m=(4.5, 1.8, 1.5), **kw)
 
 
@@ -69,3 +70,16 @@ def test_malformed_json_names_file_and_line(tmp_path):
         read_groundtruth_csv(path)
     assert str(path) in str(exc.value) and "line 2: extra" in str(exc.value) and "\n" not in str(exc.value)
     assert json.loads('{"lane":1}') == {"lane": 1}
+
+
+def test_streamed_writer_writes_what_format_writes(tmp_path):
+    from sensors.formats.groundtruth import GroundTruthCSVWriter
+
+    recs = [_truth(t=0.1 * i, object_id=f"p{i % 3}",
+                   image=ImageTruth(camera="cam", box_xyxy=(1.0, 2.0, 3.0, 4.0), visible_fraction=0.5))
+            for i in range(7)]
+    with GroundTruthCSVWriter(tmp_path / "g.csv") as w:
+        w.write(recs[:3])
+        w.write(recs[3:])
+    assert w.count == 7
+    assert (tmp_path / "g.csv").read_text(encoding="utf-8") == format_groundtruth_csv(recs)
