@@ -27,23 +27,26 @@ class GaussianPositionLikelihood:
     def __init__(self, columns=(0, 2), std=0.1):
         self.columns = tuple(columns)
         self.std = std
-        c = self.columns
-        step = c[1] - c[0] if len(c) > 1 else 1
-        evenly = step > 0 and all(b - a == step for a, b in zip(c, c[1:]))
-        # a slice reads the columns as a view; a tuple index would copy them first
-        self._index = slice(c[0], c[-1] + 1, step) if evenly else list(c)
 
     def log_likelihood(self, particles, observation):
         obs = np.asarray(observation, dtype=float)
-        if particles.ndim > 2 and obs.ndim == particles.ndim - 1:
-            obs = obs[..., None, :]
-        d = particles[..., self._index] - obs
-        if np.ndim(self.std) == 0:
+        batched = particles.ndim > 2 and obs.ndim == particles.ndim - 1
+        scalar = np.ndim(self.std) == 0
+        std = None if scalar else np.broadcast_to(np.asarray(self.std, dtype=float), (len(self.columns),))
+        # one column at a time: contiguous (N,) temporaries, no broadcast over a strided (N, k) view and no
+        # reduction along a short last axis (both cost more than the arithmetic here); same sums, same order
+        out = None
+        for i, c in enumerate(self.columns):
+            d = np.subtract(particles[..., c], obs[..., i, None] if batched else obs[..., i])
+            if not scalar:
+                d /= std[i]
             d *= d
-            return d.sum(axis=-1) * (-0.5 / float(self.std) ** 2)
-        d /= np.asarray(self.std, dtype=float)
-        d *= d
-        return -0.5 * d.sum(axis=-1)
+            if out is None:
+                out = d
+            else:
+                out += d
+        out *= (-0.5 / float(self.std) ** 2) if scalar else -0.5
+        return out
 
 
 class RobustPointLikelihood:

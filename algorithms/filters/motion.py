@@ -22,18 +22,32 @@ import numpy as np
 class ConstantVelocity:
     """``[x, vx, y, vy, ...]`` constant-velocity model with white acceleration noise.
 
-    ``accel_std`` (m/s^2) per axis; the state holds (position, velocity) pairs.
+    ``accel_std`` (m/s^2) per axis; the state holds (position, velocity) pairs. Particles may carry
+    leading batch axes, ``(..., N, D)`` (:mod:`algorithms.filters.batch`): the noise of all of them is one
+    draw into a buffer the model keeps per particle shape.
     """
 
     def __init__(self, accel_std=0.5):
         self.accel_std = accel_std
+        self._buffers: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _noise_buffers(self, shape: tuple) -> tuple[np.ndarray, np.ndarray]:
+        bufs = self._buffers.get(shape)
+        if bufs is None:
+            bufs = self._buffers[shape] = (np.empty(shape), np.empty(shape))
+        return bufs
 
     def propagate(self, particles, dt, rng):
         p = particles
-        a = rng.standard_normal(p.shape[:-1] + (p.shape[-1] // 2,))
-        a *= self.accel_std if np.ndim(self.accel_std) == 0 else np.asarray(self.accel_std, dtype=float)
+        a, step = self._noise_buffers(p.shape[:-1] + (p.shape[-1] // 2,))
+        rng.standard_normal(a.shape, out=a)
+        s = self.accel_std
+        np.multiply(a, s if np.ndim(s) == 0 else np.asarray(s, dtype=float), out=a)
         vel = p[..., 1::2]
-        p[..., 0::2] += (vel + (0.5 * dt) * a) * dt         # x + v dt + a dt^2 / 2
+        np.multiply(a, 0.5 * dt, out=step)
+        step += vel
+        step *= dt
+        p[..., 0::2] += step                                   # x + v dt + a dt^2 / 2
         a *= dt
         vel += a
         return p
@@ -164,7 +178,7 @@ class ScaleConstantVelocity(ConstantVelocity):
         self.scale_std = scale_std
 
     def propagate(self, particles, dt, rng):
-        particles[:, :4] = super().propagate(particles[:, :4], dt, rng)
+        super().propagate(particles[:, :4], dt, rng)           # in place on the view
         particles[:, 4] += self.scale_std * rng.standard_normal(len(particles))
         return particles
 

@@ -7,7 +7,13 @@ updater and resampler (:mod:`algorithms.filters.resampling`). Particles are an
 ``(N, D)`` float array whose columns the motion model defines; weights are
 kept as log-weights so that sharp likelihoods never underflow, and beside them as
 normalised linear weights, computed once per change (the ESS test, the resampler
-and the estimate all read that one array). Everything is vectorised over particles.
+and the estimate all read that one array). The normalised log-weights are only
+materialised when something reads them (the next update on non-uniform weights, a
+prior, a caller): a filter that resamples every step never pays for them.
+Everything is vectorised over particles and written into buffers made once per
+filter (weights, cumulative sums, resampling positions, a second particle array
+that resampling gathers into); the read-only views handed out are views of
+those buffers, valid until the next step.
 Trackers drive the filter through its methods only: its state is exposed read-only.
 :mod:`algorithms.filters.batch` runs many independent filters as one array.
 """
@@ -17,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from algorithms.filters.base import Likelihood, MotionModel
-from algorithms.filters.resampling import KERNELS, RESAMPLERS
+from algorithms.filters.resampling import KERNELS, RESAMPLERS, _grid
 
 
 class ParticleFilter:
@@ -60,9 +66,16 @@ class ParticleFilter:
         self._ess_threshold = float(ess_threshold)
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._kernel = KERNELS[resampler]
+        self._systematic = resampler == "systematic"
         self._particles: np.ndarray | None = None
-        self._log_weights: np.ndarray | None = None
+        self._spare: np.ndarray | None = None             # resampling gathers into it, then the two swap
+        self._log_weights: np.ndarray | None = None       # normalised; None until read (see _log_w)
+        self._raw_log_w: np.ndarray | None = None          # the last unnormalised log-weights ...
+        self._log_shift = 0.0                              # ... and what normalises them: log_w = raw - shift
         self._weights: np.ndarray | None = None
+        self._w = np.empty(self._n)                        # the weights buffer of every update
+        self._cum = np.empty(self._n)                      # resampling: cumulative weights, positions
+        self._pos = np.empty(self._n)
         self._uniform: tuple[np.ndarray, np.ndarray] | None = None
         self._is_uniform = False
 
@@ -97,6 +110,7 @@ class ParticleFilter:
         if p.ndim != 2 or p.shape[0] != self._n:
             raise ValueError(f"expected ({self._n}, D) particles, got {p.shape}")
         self._particles = p
+        self._spare = np.empty_like(p)
         self._set_uniform()
         return self
 
@@ -118,7 +132,7 @@ class ParticleFilter:
     @property
     def log_weights(self) -> np.ndarray | None:
         """The ``(N,)`` normalised log-weights, as a read-only view."""
-        return _read_only(self._log_weights)
+        return _read_only(self._log_w())
 
     @property
     def weights(self) -> np.ndarray | None:
@@ -128,28 +142,40 @@ class ParticleFilter:
     def add_log_prior(self, log_prior) -> None:
         """Multiply the weights by ``exp(log_prior)`` (``(N,)``, up to a constant) and renormalise:
         knowledge about the state that is not a measurement of the likelihood's kind."""
-        self._set_log_weights(self._log_weights + log_prior)
+        self._set_log_weights(self._log_w() + log_prior)
 
     def _set_uniform(self) -> None:
         # shared read-only arrays: every change of the weights makes new ones, never writes into these
         if self._uniform is None:
             self._uniform = (_frozen(np.full(self._n, -np.log(self._n))), _frozen(np.full(self._n, 1.0 / self._n)))
         self._log_weights, self._weights = self._uniform
+        self._raw_log_w = None
         self._is_uniform = True
 
     def _set_log_weights(self, log_w: np.ndarray) -> None:
-        """Normalise unnormalised log-weights (log-sum-exp) and keep both forms; all ``-inf`` or a NaN
-        makes them uniform (no particle is preferred)."""
+        """Normalise unnormalised log-weights (log-sum-exp; ``log_w`` is the filter's to overwrite) into the
+        weights buffer; all ``-inf`` or a NaN makes them uniform (no particle is preferred). The normalised
+        log-weights ``log_w - (max + log(sum))`` wait in :meth:`_log_w` until something reads them."""
         m = log_w.max()
         if not np.isfinite(m):
             self._set_uniform()
             return
-        w = np.exp(log_w - m)
+        w = self._w
+        np.subtract(log_w, m, out=w)
+        np.exp(w, out=w)
         total = w.sum()
         w /= total
-        log_w -= m + np.log(total)
-        self._log_weights, self._weights = log_w, w
+        self._raw_log_w, self._log_shift, self._log_weights = log_w, m + np.log(total), None
+        self._weights = w
         self._is_uniform = False
+
+    def _log_w(self) -> np.ndarray | None:
+        """The normalised log-weights, made from the last update's on first use."""
+        if self._log_weights is None and self._raw_log_w is not None:
+            raw, self._raw_log_w = self._raw_log_w, None
+            raw -= self._log_shift
+            self._log_weights = raw
+        return self._log_weights
 
     def set_column(self, column: int, values, rows=None) -> None:
         """Overwrite state column ``column`` of the particles ``rows`` (indices; default all) with
@@ -169,7 +195,9 @@ class ParticleFilter:
             return
         ll = np.asarray(self._likelihood.log_likelihood(self._particles, observation), dtype=float)
         # uniform prior weights (after every resampling) add a constant the normalisation removes
-        self._set_log_weights(ll if self._is_uniform else ll + self._log_weights)
+        if not self._is_uniform:
+            ll = np.add(ll, self._log_w(), out=ll if ll.flags.writeable else None)
+        self._set_log_weights(ll)
 
     def effective_sample_size(self) -> float:
         """Kish's ESS ``1 / sum(w_i^2)`` of the current weights (between 1 and N)."""
@@ -181,14 +209,25 @@ class ParticleFilter:
         if not force:
             if self._ess_threshold <= 0.0 or self.effective_sample_size() >= self._ess_threshold * self._n:
                 return False
-        idx = self._kernel(self._weights, self._rng, self._n)
-        self._particles = np.take(self._particles, idx, axis=0)
+        if self._systematic:
+            # the systematic kernel written into the filter's buffers (the same arithmetic, so the same draws)
+            np.add.accumulate(self._weights, out=self._cum)
+            np.add(_grid(self._n), self._rng.random() / self._n, out=self._pos)
+            idx = np.searchsorted(self._cum, self._pos, side="right")
+            np.minimum(idx, self._n - 1, out=idx)
+        else:
+            idx = self._kernel(self._weights, self._rng, self._n)
+        p = self._particles
+        if self._spare.shape != p.shape or self._spare.dtype != p.dtype:     # a motion model made a new array
+            self._spare = np.empty_like(p)
+        np.take(p, idx, axis=0, out=self._spare, mode="clip")   # "clip": unbuffered; the indices are valid
+        self._particles, self._spare = self._spare, p
         self._set_uniform()
         return True
 
     def estimate(self) -> np.ndarray:
         """The posterior mean ``(D,)``."""
-        return self._weights @ self._particles
+        return np.dot(self._weights, self._particles)
 
     def step(self, observation, dt: float) -> np.ndarray:
         """predict -> update -> resample -> estimate."""
