@@ -45,7 +45,8 @@ class BatchParticleFilter:
         self._particles: np.ndarray | None = None
         self._log_weights: np.ndarray | None = None
         self._weights: np.ndarray | None = None
-        self._rows = np.arange(self.n_filters)[:, None]
+        self._uniform_rows: np.ndarray | None = None      # (B,) rows whose weights are uniform
+        self._log_total: np.ndarray | None = None         # (B, 1) log-sums the log-weights still owe
 
     # state ---------------------------------------------------------------------
     def initialize(self, particles: np.ndarray) -> "BatchParticleFilter":
@@ -73,7 +74,7 @@ class BatchParticleFilter:
     @property
     def log_weights(self) -> np.ndarray | None:
         """``(B, N)`` normalised log-weights, read-only."""
-        return _read_only(self._log_weights)
+        return _read_only(self._log_w())
 
     @property
     def weights(self) -> np.ndarray | None:
@@ -84,8 +85,24 @@ class BatchParticleFilter:
         if self._log_weights is None:
             shape = (self.n_filters, self.n_particles)
             self._log_weights, self._weights = np.empty(shape), np.empty(shape)
+            self._uniform_rows = np.zeros(self.n_filters, dtype=bool)
+            self._log_total = None
+        if isinstance(rows, slice):
+            self._log_total = None               # every row is reset: nothing owed
+        else:
+            self._log_w()                        # rows not reset keep their (now finished) log-weights
         self._log_weights[rows] = -np.log(self.n_particles)
         self._weights[rows] = 1.0 / self.n_particles
+        self._uniform_rows[rows] = True
+
+    def _log_w(self) -> np.ndarray | None:
+        """The ``(B, N)`` normalised log-weights: the last full update leaves them unnormalised beside
+        their ``(B, 1)`` log-sums, and they are only finished when something reads them (a filter that
+        resamples every step never does)."""
+        if self._log_total is not None:
+            self._log_weights -= self._log_total
+            self._log_total = None
+        return self._log_weights
 
     # the four steps ------------------------------------------------------------
     def predict(self, dt: float) -> None:
@@ -103,11 +120,30 @@ class BatchParticleFilter:
         if not have.any():
             return
         if have.all():
-            ll = self.likelihood.log_likelihood(self._particles, obs)
-            self._normalise(self._log_weights + ll, slice(None))
+            ll = np.asarray(self.likelihood.log_likelihood(self._particles, obs), dtype=float)
+            if not self._uniform_rows.all():   # uniform rows' prior is a constant the normalisation removes
+                ll += self._log_w()
+            self._normalise_all(ll)
         else:
             ll = self.likelihood.log_likelihood(self._particles[have], obs[have])
-            self._normalise(self._log_weights[have] + ll, have)
+            self._normalise(self._log_w()[have] + ll, have)
+
+    def _normalise_all(self, log_w: np.ndarray) -> None:
+        """Every row at once, into the filter's buffers: ``log_w`` (``(B, N)``, the filter's to overwrite)
+        becomes the log-weights shifted by their row maxima, their exp the weights buffer."""
+        m = log_w.max(axis=1, keepdims=True)
+        bad = ~np.isfinite(m[:, 0])
+        if bad.any():
+            m[bad] = 0.0
+        log_w -= m
+        w = self._weights
+        np.exp(log_w, out=w)
+        total = w.sum(axis=1, keepdims=True)
+        w /= total
+        self._log_weights, self._log_total = log_w, np.log(total)
+        self._uniform_rows[:] = False
+        if bad.any():                              # all -inf or NaN: no particle is preferred
+            self._set_uniform(bad)
 
     def _normalise(self, log_w: np.ndarray, rows) -> None:
         m = log_w.max(axis=1, keepdims=True)
@@ -121,11 +157,12 @@ class BatchParticleFilter:
         if bad.any():                              # all -inf or NaN: no particle is preferred
             log_w[bad], w[bad] = -np.log(self.n_particles), 1.0 / self.n_particles
         self._log_weights[rows], self._weights[rows] = log_w, w
+        self._uniform_rows[rows] = bad
 
     def effective_sample_size(self) -> np.ndarray:
         """``(B,)`` Kish's ESS of each filter."""
         w = self._weights
-        return 1.0 / np.einsum("bn,bn->b", w, w)
+        return 1.0 / np.matmul(w[:, None, :], w[:, :, None])[:, 0, 0]
 
     def resample(self, force: bool = False) -> np.ndarray:
         """Resample every filter whose ESS < ``ess_threshold * N`` (all if ``force``); returns the
@@ -138,20 +175,29 @@ class BatchParticleFilter:
             which = self.effective_sample_size() < self.ess_threshold * self.n_particles
         if not which.any():
             return which
-        rows = np.flatnonzero(which)
-        idx = batch_indices(self.resampler, self._weights[rows], self.rng)
-        idx += rows[:, None] * self.n_particles           # flat row-major particle numbers
-        flat = self._particles.reshape(-1, self._particles.shape[-1])
-        if len(rows) == self.n_filters:
-            self._particles = np.take(flat, idx.ravel(), axis=0).reshape(self._particles.shape)
+        every = bool(which.all())
+        rows = slice(None) if every else np.flatnonzero(which)
+        p = self._particles
+        d = p.shape[-1]
+        if self.resampler == "systematic":
+            # counts, not indices: np.repeat gathers the resampled particles in one pass
+            counts = _systematic_counts(self._weights[rows], self.rng.random((self.n_filters if every else len(rows), 1)))
+            new = np.repeat(p[rows].reshape(-1, d), counts.ravel(), axis=0)
         else:
-            self._particles[rows] = np.take(flat, idx.ravel(), axis=0).reshape(len(rows), self.n_particles, -1)
+            sel = np.arange(self.n_filters)[rows]
+            idx = batch_indices(self.resampler, self._weights[rows], self.rng)
+            idx += sel[:, None] * self.n_particles           # flat row-major particle numbers
+            new = np.take(p.reshape(-1, d), idx.ravel(), axis=0)
+        if every:
+            self._particles = new.reshape(p.shape)
+        else:
+            self._particles[rows] = new.reshape(len(rows), self.n_particles, d)
         self._set_uniform(rows)
         return which
 
     def estimate(self) -> np.ndarray:
-        """``(B, D)`` posterior means."""
-        return np.einsum("bn,bnd->bd", self._weights, self._particles)
+        """``(B, D)`` posterior means (a batched matrix product: several times faster than einsum here)."""
+        return np.matmul(self._weights[:, None, :], self._particles)[:, 0]
 
     def step(self, observations, dt: float, mask=None) -> np.ndarray:
         """predict -> update -> resample -> estimate, for every filter."""
@@ -181,17 +227,31 @@ def batch_indices(name: str, weights: np.ndarray, rng: np.random.Generator) -> n
     return _search_rows(weights, u, offsets)
 
 
-def _systematic_rows(weights: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Systematic resampling of each row with its offset ``u`` (``(R, 1)`` in [0, 1)), in O(N): particle
-    ``i`` is drawn once for every position ``(u + j) / N`` in ``[c_(i-1), c_i)``, and the number of
-    positions below ``c_i`` is ``ceil(N c_i - u)``."""
+def _systematic_counts(weights: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``(R, N)`` int64 copies of each particle under systematic resampling of each row with its offset
+    ``u`` (``(R, 1)`` in [0, 1)), in O(N): particle ``i`` is drawn once for every position ``(u + j) / N``
+    in ``[c_(i-1), c_i)``, and the number of positions below ``c_i`` is ``ceil(N c_i - u)``. Each row's
+    counts sum to ``N``."""
     r, n = weights.shape
-    c = np.cumsum(weights, axis=1)
+    below = np.empty((r, n + 1))
+    below[:, 0] = 0.0
+    c = below[:, 1:]
+    np.cumsum(weights, axis=1, out=c)
     c[:, -1] = 1.0
-    below = np.ceil(c * n - u)
-    np.clip(below, 0, n, out=below)
-    counts = np.diff(below, axis=1, prepend=0.0).astype(np.int64)
-    return np.repeat(np.tile(np.arange(n), r), counts.ravel()).reshape(r, n)
+    c *= n
+    c -= u
+    np.ceil(c, out=c)                               # >= 0 already: N c - u > -1
+    np.minimum(c, n, out=c)                         # rounding may lift a cumulative sum above one
+    counts = np.empty((r, n), dtype=np.int64)
+    np.subtract(below[:, 1:], below[:, :-1], out=counts, casting="unsafe")
+    return counts
+
+
+def _systematic_rows(weights: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Systematic resampling of each row with its offset ``u`` (``(R, 1)`` in [0, 1)): the indices of
+    :func:`_systematic_counts`."""
+    r, n = weights.shape
+    return np.repeat(np.tile(np.arange(n), r), _systematic_counts(weights, u).ravel()).reshape(r, n)
 
 
 def _search_rows(weights: np.ndarray, u: np.ndarray, offsets: np.ndarray) -> np.ndarray:

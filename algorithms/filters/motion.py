@@ -42,7 +42,7 @@ class ConstantVelocity:
         a, step = self._noise_buffers(p.shape[:-1] + (p.shape[-1] // 2,))
         rng.standard_normal(a.shape, out=a)
         s = self.accel_std
-        np.multiply(a, s if np.ndim(s) == 0 else np.asarray(s, dtype=float), out=a)
+        np.multiply(a, s if isinstance(s, (float, int)) else np.asarray(s, dtype=float), out=a)
         vel = p[..., 1::2]
         np.multiply(a, 0.5 * dt, out=step)
         step += vel

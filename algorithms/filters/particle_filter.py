@@ -20,10 +20,12 @@ Trackers drive the filter through its methods only: its state is exposed read-on
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from algorithms.filters.base import Likelihood, MotionModel
-from algorithms.filters.resampling import KERNELS, RESAMPLERS, _grid
+from algorithms.filters.resampling import KERNELS, RESAMPLERS
 
 
 class ParticleFilter:
@@ -71,11 +73,11 @@ class ParticleFilter:
         self._spare: np.ndarray | None = None             # resampling gathers into it, then the two swap
         self._log_weights: np.ndarray | None = None       # normalised; None until read (see _log_w)
         self._raw_log_w: np.ndarray | None = None          # the last unnormalised log-weights ...
-        self._log_shift = 0.0                              # ... and what normalises them: log_w = raw - shift
+        self._log_shift = (0.0, 1.0)                       # ... and (max, sum of exp(raw - max)) that normalise them
         self._weights: np.ndarray | None = None
         self._w = np.empty(self._n)                        # the weights buffer of every update
-        self._cum = np.empty(self._n)                      # resampling: cumulative weights, positions
-        self._pos = np.empty(self._n)
+        self._cum = np.empty(self._n + 1)                  # systematic resampling: [0, cumulative weights]
+        self._counts = np.empty(self._n, dtype=np.intp)    # ... and each particle's number of copies
         self._uniform: tuple[np.ndarray, np.ndarray] | None = None
         self._is_uniform = False
 
@@ -156,16 +158,16 @@ class ParticleFilter:
         """Normalise unnormalised log-weights (log-sum-exp; ``log_w`` is the filter's to overwrite) into the
         weights buffer; all ``-inf`` or a NaN makes them uniform (no particle is preferred). The normalised
         log-weights ``log_w - (max + log(sum))`` wait in :meth:`_log_w` until something reads them."""
-        m = log_w.max()
-        if not np.isfinite(m):
+        m = np.maximum.reduce(log_w)        # the ufunc's reduce: what .max() calls, without its overhead
+        if not math.isfinite(m):
             self._set_uniform()
             return
         w = self._w
         np.subtract(log_w, m, out=w)
         np.exp(w, out=w)
-        total = w.sum()
+        total = np.add.reduce(w)
         w /= total
-        self._raw_log_w, self._log_shift, self._log_weights = log_w, m + np.log(total), None
+        self._raw_log_w, self._log_shift, self._log_weights = log_w, (m, total), None
         self._weights = w
         self._is_uniform = False
 
@@ -173,7 +175,8 @@ class ParticleFilter:
         """The normalised log-weights, made from the last update's on first use."""
         if self._log_weights is None and self._raw_log_w is not None:
             raw, self._raw_log_w = self._raw_log_w, None
-            raw -= self._log_shift
+            m, total = self._log_shift
+            raw -= m + np.log(total)
             self._log_weights = raw
         return self._log_weights
 
@@ -209,15 +212,14 @@ class ParticleFilter:
         if not force:
             if self._ess_threshold <= 0.0 or self.effective_sample_size() >= self._ess_threshold * self._n:
                 return False
-        if self._systematic:
-            # the systematic kernel written into the filter's buffers (the same arithmetic, so the same draws)
-            np.add.accumulate(self._weights, out=self._cum)
-            np.add(_grid(self._n), self._rng.random() / self._n, out=self._pos)
-            idx = np.searchsorted(self._cum, self._pos, side="right")
-            np.minimum(idx, self._n - 1, out=idx)
-        else:
-            idx = self._kernel(self._weights, self._rng, self._n)
         p = self._particles
+        if self._systematic:
+            # counts, not indices (O(N), no search), and np.repeat gathers the copies in one pass
+            self._particles = np.repeat(p, _systematic_counts(self._weights, self._rng.random(), self._cum,
+                                                              self._counts), axis=0)
+            self._set_uniform()
+            return True
+        idx = self._kernel(self._weights, self._rng, self._n)
         if self._spare.shape != p.shape or self._spare.dtype != p.dtype:     # a motion model made a new array
             self._spare = np.empty_like(p)
         np.take(p, idx, axis=0, out=self._spare, mode="clip")   # "clip": unbuffered; the indices are valid
@@ -235,6 +237,23 @@ class ParticleFilter:
         self.update(observation)
         self.resample()
         return self.estimate()
+
+
+def _systematic_counts(w: np.ndarray, u: float, cum: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Copies of each particle under systematic resampling of normalised weights ``w`` (``(N,)``) with
+    offset ``u`` in [0, 1): particle ``i`` is drawn once per position ``(u + j) / N`` in ``[c_(i-1), c_i)``,
+    and ``ceil(N c_i - u)`` positions lie below ``c_i`` -- the same particles as ``searchsorted`` on the
+    positions would pick, in O(N). ``cum`` (``(N + 1,)``) and ``out`` (``(N,)`` ints) are buffers."""
+    n = len(w)
+    cum[0] = 0.0
+    c = cum[1:]
+    np.add.accumulate(w, out=c)
+    c *= n
+    c -= u
+    np.ceil(c, out=c)                       # >= 0 already: N c - u > -1
+    c[-1] = n                               # every position lies below the last cumulative sum
+    np.minimum(c, n, out=c)                 # rounding may lift a cumulative sum above one
+    return np.subtract(c, cum[:-1], out=out, casting="unsafe")
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
