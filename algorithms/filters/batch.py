@@ -228,7 +228,7 @@ def batch_indices(name: str, weights: np.ndarray, rng: np.random.Generator) -> n
 
 
 def _systematic_counts(weights: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """``(R, N)`` int64 copies of each particle under systematic resampling of each row with its offset
+    """``(R, N)`` int copies of each particle under systematic resampling of each row with its offset
     ``u`` (``(R, 1)`` in [0, 1)), in O(N): particle ``i`` is drawn once for every position ``(u + j) / N``
     in ``[c_(i-1), c_i)``, and the number of positions below ``c_i`` is ``ceil(N c_i - u)``. Each row's
     counts sum to ``N``."""
@@ -237,14 +237,14 @@ def _systematic_counts(weights: np.ndarray, u: np.ndarray) -> np.ndarray:
     below[:, 0] = 0.0
     c = below[:, 1:]
     np.cumsum(weights, axis=1, out=c)
-    c[:, -1] = 1.0
     c *= n
     c -= u
     np.ceil(c, out=c)                               # >= 0 already: N c - u > -1
-    np.minimum(c, n, out=c)                         # rounding may lift a cumulative sum above one
-    counts = np.empty((r, n), dtype=np.int64)
-    np.subtract(below[:, 1:], below[:, :-1], out=counts, casting="unsafe")
-    return counts
+    c[:, -1] = n                                    # every position lies below the last cumulative sum
+    if u.min() < 1e-6:                              # only then can rounding (a cumulative sum ~1e-13 above
+        np.minimum(c, n, out=c)                     # one) push a count past N
+    whole = below.astype(np.intp)                   # exact: whole numbers
+    return np.subtract(whole[:, 1:], whole[:, :-1])
 
 
 def _systematic_rows(weights: np.ndarray, u: np.ndarray) -> np.ndarray:

@@ -31,7 +31,7 @@ class GaussianPositionLikelihood:
     def log_likelihood(self, particles, observation):
         obs = np.asarray(observation, dtype=float)
         batched = particles.ndim > 2 and obs.ndim == particles.ndim - 1
-        scalar = np.ndim(self.std) == 0
+        scalar = isinstance(self.std, (float, int)) or np.ndim(self.std) == 0
         std = None if scalar else np.broadcast_to(np.asarray(self.std, dtype=float), (len(self.columns),))
         # one column at a time: contiguous (N,) temporaries, no broadcast over a strided (N, k) view and no
         # reduction along a short last axis (both cost more than the arithmetic here); same sums, same order

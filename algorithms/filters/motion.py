@@ -29,18 +29,16 @@ class ConstantVelocity:
 
     def __init__(self, accel_std=0.5):
         self.accel_std = accel_std
-        self._buffers: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
-
-    def _noise_buffers(self, shape: tuple) -> tuple[np.ndarray, np.ndarray]:
-        bufs = self._buffers.get(shape)
-        if bufs is None:
-            bufs = self._buffers[shape] = (np.empty(shape), np.empty(shape))
-        return bufs
+        self._shape: tuple | None = None                 # the particle shape the buffers below are for
+        self._noise = self._step = None
 
     def propagate(self, particles, dt, rng):
         p = particles
-        a, step = self._noise_buffers(p.shape[:-1] + (p.shape[-1] // 2,))
-        rng.standard_normal(a.shape, out=a)
+        if p.shape != self._shape:                       # buffers made once per particle shape
+            k = p.shape[:-1] + (p.shape[-1] // 2,)
+            self._shape, self._noise, self._step = p.shape, np.empty(k), np.empty(k)
+        a, step = self._noise, self._step
+        rng.standard_normal(out=a)
         s = self.accel_std
         np.multiply(a, s if isinstance(s, (float, int)) else np.asarray(s, dtype=float), out=a)
         vel = p[..., 1::2]

@@ -77,7 +77,8 @@ class ParticleFilter:
         self._weights: np.ndarray | None = None
         self._w = np.empty(self._n)                        # the weights buffer of every update
         self._cum = np.empty(self._n + 1)                  # systematic resampling: [0, cumulative weights]
-        self._counts = np.empty(self._n, dtype=np.intp)    # ... and each particle's number of copies
+        self._below = np.empty(self._n + 1, dtype=np.intp)   # ... as whole numbers of positions below them
+        self._counts = np.empty(self._n, dtype=np.intp)      # ... and each particle's number of copies
         self._uniform: tuple[np.ndarray, np.ndarray] | None = None
         self._is_uniform = False
 
@@ -216,7 +217,7 @@ class ParticleFilter:
         if self._systematic:
             # counts, not indices (O(N), no search), and np.repeat gathers the copies in one pass
             self._particles = np.repeat(p, _systematic_counts(self._weights, self._rng.random(), self._cum,
-                                                              self._counts), axis=0)
+                                                              self._below, self._counts), axis=0)
             self._set_uniform()
             return True
         idx = self._kernel(self._weights, self._rng, self._n)
@@ -239,11 +240,12 @@ class ParticleFilter:
         return self.estimate()
 
 
-def _systematic_counts(w: np.ndarray, u: float, cum: np.ndarray, out: np.ndarray) -> np.ndarray:
+def _systematic_counts(w: np.ndarray, u: float, cum: np.ndarray, below: np.ndarray, out: np.ndarray) -> np.ndarray:
     """Copies of each particle under systematic resampling of normalised weights ``w`` (``(N,)``) with
     offset ``u`` in [0, 1): particle ``i`` is drawn once per position ``(u + j) / N`` in ``[c_(i-1), c_i)``,
     and ``ceil(N c_i - u)`` positions lie below ``c_i`` -- the same particles as ``searchsorted`` on the
-    positions would pick, in O(N). ``cum`` (``(N + 1,)``) and ``out`` (``(N,)`` ints) are buffers."""
+    positions would pick, in O(N). ``cum`` (``(N + 1,)`` floats), ``below`` (``(N + 1,)`` ints) and
+    ``out`` (``(N,)`` ints) are buffers; returns ``out``."""
     n = len(w)
     cum[0] = 0.0
     c = cum[1:]
@@ -252,8 +254,10 @@ def _systematic_counts(w: np.ndarray, u: float, cum: np.ndarray, out: np.ndarray
     c -= u
     np.ceil(c, out=c)                       # >= 0 already: N c - u > -1
     c[-1] = n                               # every position lies below the last cumulative sum
-    np.minimum(c, n, out=c)                 # rounding may lift a cumulative sum above one
-    return np.subtract(c, cum[:-1], out=out, casting="unsafe")
+    if u < 1e-6:                            # only then can rounding (a cumulative sum ~1e-13 above one)
+        np.minimum(c, n, out=c)             # push a count past N
+    np.copyto(below, cum, casting="unsafe")  # exact: whole numbers
+    return np.subtract(below[1:], below[:-1], out=out)
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:

@@ -8,7 +8,8 @@ import numpy as np
 
 from algorithms.tracking.ir_array import make_tracker
 
-TARGET_STEPS_PER_S = 10_000.0
+TARGET_STEPS_PER_S = 15_000.0
+"""Issue 13's target for a full tracker step (steps per second)."""
 SENSOR_RATE_HZ = 10.0
 
 
