@@ -67,9 +67,16 @@ class RobustPointLikelihood:
         self._inv_std = 1.0 / self.std_m
 
     def log_likelihood(self, particles: np.ndarray, observation) -> np.ndarray:
-        dx = particles[:, 0] - float(observation[0])
+        """``(N,)`` for ``(N, D)`` particles and an ``(x, y)`` observation, or ``(B, N)`` for a batch's
+        ``(B, N, D)`` particles and ``(B, 2)`` observations (:mod:`algorithms.filters.batch`)."""
+        if particles.ndim == 2:
+            ox, oy = float(observation[0]), float(observation[1])
+        else:
+            obs = np.asarray(observation, dtype=float)
+            ox, oy = obs[:, 0, None], obs[:, 1, None]
+        dx = particles[..., 0] - ox
         dx *= self._inv_std[0]
-        dy = particles[:, 2] - float(observation[1])
+        dy = particles[..., 2] - oy
         dy *= self._inv_std[1]
         dx *= dx
         dy *= dy

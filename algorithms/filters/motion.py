@@ -18,13 +18,15 @@ import math
 
 import numpy as np
 
+from algorithms.filters.base import standard_normal
+
 
 class ConstantVelocity:
     """``[x, vx, y, vy, ...]`` constant-velocity model with white acceleration noise.
 
     ``accel_std`` (m/s^2) per axis; the state holds (position, velocity) pairs. Particles may carry
-    leading batch axes, ``(..., N, D)`` (:mod:`algorithms.filters.batch`): the noise of all of them is one
-    draw into a buffer the model keeps per particle shape.
+    leading batch axes, ``(B, N, D)`` (:mod:`algorithms.filters.batch`): the noise of all of them is one
+    draw into a buffer the model keeps per particle shape (``rng`` one generator, or one per filter).
     """
 
     def __init__(self, accel_std=0.5):
@@ -38,7 +40,7 @@ class ConstantVelocity:
             k = p.shape[:-1] + (p.shape[-1] // 2,)
             self._shape, self._noise, self._step = p.shape, np.empty(k), np.empty(k)
         a, step = self._noise, self._step
-        rng.standard_normal(out=a)
+        standard_normal(rng, a)
         s = self.accel_std
         np.multiply(a, s if isinstance(s, (float, int)) else np.asarray(s, dtype=float), out=a)
         vel = p[..., 1::2]
