@@ -90,7 +90,8 @@ class FeedbackVelocityModel:
         return p
 
     def correction(self, observation, predicted) -> np.ndarray:
-        """The velocity change (m/s) Eqs. 5-7 make for ``observation`` vs ``predicted`` (x, y)."""
+        """The velocity change (m/s) Eqs. 5-7 make for ``observation`` vs ``predicted`` (x, y); scalar
+        code, the fastest for one filter (:func:`feedback_corrections` is the same rule for many)."""
         lag_x = float(observation[0]) - float(predicted[0])
         lag_y = float(observation[1]) - float(predicted[1])
         difference = math.hypot(lag_x, lag_y)                                  # Eq. 5
@@ -106,6 +107,19 @@ class FeedbackVelocityModel:
     def feedback(self, observation, predicted) -> None:
         """Apply Eqs. 5-7 to the model velocity."""
         self.velocity = self.velocity + self.correction(observation, predicted)
+
+
+def feedback_corrections(observations, predicted, v0, coeff, tau_s: float) -> np.ndarray:
+    """``(B, 2)`` velocity changes (m/s) Eqs. 5-7 make for B filters at once: ``observations`` and
+    ``predicted`` ``(B, 2)`` (x, y) m, initial velocities ``v0`` ``(B, 2)`` m/s, gains ``coeff`` ``(B,)``
+    1/s, the bound's time constant ``tau_s`` (s). Each row is what the per-axis rule gives (``math.hypot``
+    per row, so one filter's figure does not depend on the others')."""
+    lag = observations - predicted
+    difference = np.array([math.hypot(x, y) for x, y in lag.tolist()])          # Eq. 5
+    bound = 0.5 * np.abs(v0) * tau_s                                           # Eqs. 6-7
+    step = coeff * difference
+    out = np.where(lag > bound, step[:, None], 0.0)
+    return np.where(lag < -bound, -coeff[:, None] * difference[:, None], out)
 
 
 class FixedLinearModel:

@@ -23,12 +23,12 @@ import numpy as np
 from algorithms.metrics.intervals import bootstrap_mean, spread, wilson
 from algorithms.tracking.ir_array import IRArrayParams
 from scenarios.experiments.ir_feedback_pf.config import DEFAULT_COEFFICIENT, LOST_M
-from scenarios.experiments.ir_feedback_pf.scoring import _bar, run_errors, run_filter
+from scenarios.experiments.ir_feedback_pf.scoring import _bar, batch_errors, run_errors, run_filter
 from sensors.units import FT
 
 
 def _per_seed(tracks, kind, value, params, seed, tag, filter_seeds, bar) -> np.ndarray:
-    return np.array([run_errors(tracks, kind, value, params, seed, tag, fs, bar) for fs in range(filter_seeds)])
+    return batch_errors(tracks, kind, [(value, fs) for fs in range(filter_seeds)], params, seed, tag, bar)
 
 
 def _block(name: str, e: np.ndarray) -> dict:

@@ -29,6 +29,7 @@ import numpy as np
 
 from algorithms.detection.ir_peaks import PeakPipeline, select_and_fit
 from algorithms.tracking.ir_array import IRArrayParams, initial_pair, make_tracker
+from algorithms.tracking.ir_array_batch import run_trackers
 from scenarios import load_rig
 from scenarios.experiments.ir_feedback_pf.config import BODY_RADIUS_M
 from sim.indoor import walks
@@ -50,6 +51,14 @@ def _value_stream(v: float) -> int:
     return int(round(float(v) * 1_000_000))
 
 
+BATCH_FILTERS = 300
+"""Filters stepped as one batch (:func:`batch_errors`); ~2.4 MB of particles per 100 at 500 particles."""
+
+
+def _rng(seed: int, tag: int, k: int, kind: str, value: float, filter_seed: int) -> np.random.Generator:
+    return np.random.default_rng([seed, tag, k, MODELS[kind], _value_stream(value), filter_seed])
+
+
 def run_filter(track, k: int, kind: str, value: float, params: IRArrayParams, seed: int, tag: int,
                filter_seed: int = 0) -> np.ndarray:
     """One filter on track ``k`` = ``(t, obs, truth, (i, j))``: its ``(K, 4)`` estimates (NaN before ``j``).
@@ -61,8 +70,7 @@ def run_filter(track, k: int, kind: str, value: float, params: IRArrayParams, se
         p, coeff = dataclasses.replace(params, velocity_std_mps=float(value)), None
     else:
         p, coeff = params, float(value)
-    rng = np.random.default_rng([seed, tag, k, MODELS[kind], _value_stream(value), filter_seed])
-    return make_tracker(kind, p, coeff=coeff, rng=rng).run(t, obs, init=init)
+    return make_tracker(kind, p, coeff=coeff, rng=_rng(seed, tag, k, kind, value, filter_seed)).run(t, obs, init=init)
 
 
 def errors(est: np.ndarray, track) -> np.ndarray:
@@ -71,15 +79,29 @@ def errors(est: np.ndarray, track) -> np.ndarray:
     return np.hypot(est[start:, 0] - truth[start:, 0], est[start:, 2] - truth[start:, 1])
 
 
+def batch_errors(tracks, kind: str, jobs, params: IRArrayParams, seed: int, tag: int, bar=None) -> np.ndarray:
+    """``(J, R)`` each run's mean position error (m) under each job of ``jobs`` = ``[(value, filter_seed),
+    ...]``: the figures of :func:`run_filter` job by job and run by run (each filter keeps its own random
+    stream), but all ``J x R`` filters stepped together in batches of :data:`BATCH_FILTERS`
+    (:func:`algorithms.tracking.ir_array_batch.run_trackers`, bit-identical to the lone filters)."""
+    pairs = [(j, k) for j in range(len(jobs)) for k in range(len(tracks))]
+    out = np.empty((len(jobs), len(tracks)))
+    for lo in range(0, len(pairs), BATCH_FILTERS):
+        chunk = pairs[lo:lo + BATCH_FILTERS]
+        values = [float(jobs[j][0]) for j, _ in chunk]
+        streams = [(tracks[k][0], tracks[k][1], tracks[k][3]) for _, k in chunk]
+        rngs = [_rng(seed, tag, k, kind, jobs[j][0], jobs[j][1]) for j, k in chunk]
+        for (j, k), est in zip(chunk, run_trackers(kind, params, values, streams, rngs)):
+            out[j, k] = errors(est, tracks[k]).mean()
+        if bar is not None:
+            bar.update(len(chunk))
+    return out
+
+
 def run_errors(tracks, kind: str, value: float, params: IRArrayParams, seed: int, tag: int,
                filter_seed: int = 0, bar=None) -> np.ndarray:
-    """``(R,)`` each run's mean position error (m) under one filter."""
-    out = np.empty(len(tracks))
-    for k, tr in enumerate(tracks):
-        out[k] = errors(run_filter(tr, k, kind, value, params, seed, tag, filter_seed), tr).mean()
-        if bar is not None:
-            bar.update()
-    return out
+    """``(R,)`` each run's mean position error (m) under one filter (one job of :func:`batch_errors`)."""
+    return batch_errors(tracks, kind, [(value, filter_seed)], params, seed, tag, bar)[0]
 
 
 def synthetic_tracks(n_runs: int, seed: int, cfg: LineRunConfig):

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from algorithms.tracking.ir_array import IRArrayParams
-from scenarios.experiments.ir_feedback_pf.scoring import run_errors
+from scenarios.experiments.ir_feedback_pf.scoring import batch_errors
 
 CRITERION = "lowest mean position error over the tuning runs (filter seed 0)"
 TUNING_TAG = 3
@@ -22,7 +22,7 @@ TUNING_TAG = 3
 
 def _grid(tracks, kind: str, grid, params: IRArrayParams, tuning_seed: int, bar) -> dict:
     """One model over its grid: mean and median error (m) per value and the selected value."""
-    per = [run_errors(tracks, kind, v, params, tuning_seed, TUNING_TAG, 0, bar) for v in grid]
+    per = batch_errors(tracks, kind, [(v, 0) for v in grid], params, tuning_seed, TUNING_TAG, bar)
     means = [float(e.mean()) for e in per]
     best = int(np.argmin(means))
     return {"grid": [float(v) for v in grid], "mean_error_m": means,
