@@ -99,6 +99,15 @@ def batched_filter(truth: np.ndarray, z: np.ndarray, seed: int = 1) -> tuple[flo
     return time.perf_counter() - start, est
 
 
+def _draws_only(n_steps: int, n_filters: int, seed: int = 1) -> float:
+    """Seconds to draw the batched filter's motion noise alone: ``(B, N, 2)`` standard normals a step."""
+    rng, buf = np.random.default_rng(seed), np.empty((n_filters, N_PARTICLES, 2))
+    start = time.perf_counter()
+    for _ in range(n_steps):
+        rng.standard_normal(out=buf)
+    return time.perf_counter() - start
+
+
 def _error(truth: np.ndarray, est: np.ndarray) -> float:
     return float(np.mean(np.hypot(est[..., 0] - truth[..., 0], est[..., 2] - truth[..., 2])))
 
@@ -126,21 +135,25 @@ def pf_batched_speedup(n_steps: int = 300, n_filters: int = N_FILTERS, repeats: 
     """Wall time of ``n_filters`` sequential core filters over one :class:`BatchParticleFilter` of them,
     on ``n_filters`` different runs of the problem (best of ``repeats``), with both mean errors (m)."""
     truth, z = _problem(n_steps, n_filters)
-    t_seq = t_batch = np.inf
+    t_seq = t_batch = t_draws = np.inf
     for _ in range(repeats):
         start = time.perf_counter()
         seq = np.stack([core_filter(truth[i], z[i], seed=1 + i)[1] for i in range(n_filters)])
         t_seq = min(t_seq, time.perf_counter() - start)
         t, est = batched_filter(truth, z)
         t_batch = min(t_batch, t)
+        t_draws = min(t_draws, _draws_only(n_steps, n_filters))
     speedup = t_seq / t_batch
     return {"value": speedup, "unit": "x", "target": f">= {TARGET_BATCH_SPEEDUP:g}",
             "meets_target": bool(speedup >= TARGET_BATCH_SPEEDUP), "ratio": speedup,
             "batched_filter_steps_per_s": n_filters * n_steps / t_batch,
             "sequential_filter_steps_per_s": n_filters * n_steps / t_seq,
             "batched_error_m": _error(truth, est), "sequential_error_m": _error(truth, seq),
+            "draws_share_of_batched": t_draws / t_batch, "speedup_bound_from_draws": t_seq / t_draws,
             "note": f"B = {n_filters} filters of {N_PARTICLES} particles, {n_steps} steps; ratio = sequential "
-                    "wall time over batched, same run"}
+                    "wall time over batched, same run; speedup_bound_from_draws = sequential wall time over "
+                    "that of the batch's Gaussian draws alone (one per particle and axis, which batching "
+                    "cannot share)"}
 
 
 BENCHMARKS = {"pf_core_vs_numpy": pf_core_vs_numpy, "pf_batched_speedup": pf_batched_speedup}

@@ -14,3 +14,6 @@ def test_core_vs_numpy_and_batched_report_ratios_and_sane_errors():
     batch = BENCHMARKS["pf_batched_speedup"](n_steps=30, n_filters=4, repeats=1)
     assert batch["value"] > 0 and batch["meets_target"] == (batch["value"] >= 10)
     assert batch["batched_error_m"] < 0.05 and batch["sequential_error_m"] < 0.05
+    # the draws' bound and share come from the same timings as the speed-up (bound / speed-up = 1 / share)
+    assert batch["draws_share_of_batched"] > 0
+    assert np.isclose(batch["speedup_bound_from_draws"] / batch["value"], 1 / batch["draws_share_of_batched"])
