@@ -11,9 +11,9 @@ and the estimate all read that one array). The normalised log-weights are only
 materialised when something reads them (the next update on non-uniform weights, a
 prior, a caller): a filter that resamples every step never pays for them.
 Everything is vectorised over particles and written into buffers made once per
-filter (weights, cumulative sums, resampling positions, a second particle array
-that resampling gathers into); the read-only views handed out are views of
-those buffers, valid until the next step.
+filter (the weights, systematic resampling's cumulative sums and copy counts, a
+second particle array the other resamplers gather into); the read-only views
+handed out are views of those buffers, valid until the next step.
 Trackers drive the filter through its methods only: its state is exposed read-only.
 :mod:`algorithms.filters.batch` runs many independent filters as one array.
 """
@@ -148,7 +148,7 @@ class ParticleFilter:
         self._set_log_weights(self._log_w() + log_prior)
 
     def _set_uniform(self) -> None:
-        # shared read-only arrays: every change of the weights makes new ones, never writes into these
+        # shared read-only arrays: an update writes the weights buffer, never these
         if self._uniform is None:
             self._uniform = (_frozen(np.full(self._n, -np.log(self._n))), _frozen(np.full(self._n, 1.0 / self._n)))
         self._log_weights, self._weights = self._uniform
