@@ -78,15 +78,21 @@ class FeedbackVelocityModel:
     def propagate(self, particles: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
         p = particles
         vx, vy = float(self.velocity[0]), float(self.velocity[1])
+        # column by column: broadcasting a (2,) pair over (N, 2) rows runs numpy's inner loop two
+        # elements at a time and costs several times the arithmetic
         if dt > 0:
             if self.position_std_m > 0:
                 step = rng.standard_normal((p.shape[0], 2))
                 step *= self.position_std_m * math.sqrt(dt)
-                step += (vx * dt, vy * dt)
-                p[:, 0::2] += step
+                step[:, 0] += vx * dt
+                step[:, 1] += vy * dt
+                p[:, 0] += step[:, 0]
+                p[:, 2] += step[:, 1]
             else:
-                p[:, 0::2] += (vx * dt, vy * dt)
-        p[:, 1::2] = (vx, vy)
+                p[:, 0] += vx * dt
+                p[:, 2] += vy * dt
+        p[:, 1] = vx
+        p[:, 3] = vy
         return p
 
     def correction(self, observation, predicted) -> np.ndarray:
@@ -141,10 +147,15 @@ class FixedLinearModel:
     def propagate(self, particles: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
         p = particles
         noise = rng.standard_normal((p.shape[0], 4))
-        vel = self.v0 + self.velocity_std_mps * noise[:, :2]
-        p[:, 1::2] = vel
-        if dt > 0:
-            p[:, 0::2] += vel * dt + (self.position_std_m * math.sqrt(dt)) * noise[:, 2:]
+        c = self.position_std_m * math.sqrt(dt) if dt > 0 else 0.0
+        for axis in (0, 1):                     # column by column (see FeedbackVelocityModel.propagate)
+            vel = self.velocity_std_mps * noise[:, axis]
+            vel += float(self.v0[axis])
+            p[:, 2 * axis + 1] = vel
+            if dt > 0:
+                vel *= dt
+                vel += c * noise[:, 2 + axis]
+                p[:, 2 * axis] += vel
         return p
 
     def feedback(self, observation, predicted) -> None:  # the fixed model ignores it

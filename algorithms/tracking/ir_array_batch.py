@@ -46,17 +46,22 @@ class _FeedbackModels:
 
     def propagate(self, p: np.ndarray, dt: np.ndarray, rngs) -> np.ndarray:
         moving = dt > 0
-        shift = (self.velocity * dt[:, None])[:, None, :]                 # (vx dt, vy dt) per filter
+        shift = self.velocity * dt[:, None]                               # (vx dt, vy dt) per filter
+        # column by column, as the lone model: a (.., 2) pair broadcast over rows is numpy's slow case
         if self.position_std_m > 0:
             step = np.zeros(p.shape[:2] + (2,))
             for b in np.flatnonzero(moving):                              # a filter that does not move
                 rngs[b].standard_normal(out=step[b])                      # does not draw
             step *= (self.position_std_m * np.sqrt(dt))[:, None, None]
-            step += shift
-            p[..., 0::2] += step
+            for axis in (0, 1):
+                col = step[..., axis]
+                col += shift[:, axis, None]
+                p[..., 2 * axis] += col
         else:
-            p[..., 0::2] += shift
-        p[..., 1::2] = self.velocity[:, None, :]
+            for axis in (0, 1):
+                p[..., 2 * axis] += shift[:, axis, None]
+        for axis in (0, 1):
+            p[..., 2 * axis + 1] = self.velocity[:, axis, None]
         return p
 
     def feedback(self, observations: np.ndarray, predicted: np.ndarray) -> None:
@@ -86,15 +91,18 @@ class _FixedModels:
         noise = np.empty(p.shape[:2] + (4,))
         for g, row in zip(rngs, noise):                                   # drawn even when dt = 0, as
             g.standard_normal(out=row)                                    # the lone model does
-        vel = self.v0[:, None, :] + self.velocity_std_mps[:, None, None] * noise[..., :2]
-        p[..., 1::2] = vel
-        moving = np.flatnonzero(dt > 0)
-        if len(moving) == len(dt):
-            p[..., 0::2] += vel * dt[:, None, None] + (self.position_std_m * np.sqrt(dt))[:, None, None] * noise[..., 2:]
-        elif len(moving):
-            d = dt[moving]
-            p[moving, :, 0::2] += (vel[moving] * d[:, None, None]
-                                   + (self.position_std_m * np.sqrt(d))[:, None, None] * noise[moving, :, 2:])
+        moving = dt > 0
+        c = (self.position_std_m * np.sqrt(np.where(moving, dt, 0.0)))[:, None]
+        still = ~moving
+        for axis in (0, 1):                                               # the lone model's arithmetic
+            vel = self.velocity_std_mps[:, None] * noise[..., axis]
+            vel += self.v0[:, axis, None]
+            p[..., 2 * axis + 1] = vel
+            vel *= dt[:, None]
+            vel += c * noise[..., 2 + axis]
+            if still.any():
+                vel[still] = 0.0                                          # a filter that does not move
+            p[..., 2 * axis] += vel
         return p
 
     def feedback(self, observations, predicted) -> None:  # the fixed model ignores it
