@@ -116,19 +116,22 @@ def pf_core_vs_numpy(n_steps: int = 2000, repeats: int = 3) -> dict:
     """Steps/s of the core over the minimal numpy filter's on the same problem, alternated ``repeats``
     times in this run (best of each), with both filters' mean position errors (m) as a sanity check."""
     truth, z = _problem(n_steps)
-    t_min = t_core = np.inf
+    t_min = t_core = t_draws = np.inf
     for _ in range(repeats):
         t, est_min = minimal_numpy_filter(truth[0], z[0])
         t_min = min(t_min, t)
         t, est_core = core_filter(truth[0], z[0])
         t_core = min(t_core, t)
+        t_draws = min(t_draws, _draws_only(n_steps, 1))
     ratio = t_min / t_core
     return {"value": ratio, "unit": "x", "target": f">= {TARGET_CORE_RATIO:g}",
             "meets_target": bool(ratio >= TARGET_CORE_RATIO), "ratio": ratio,
             "core_steps_per_s": n_steps / t_core, "numpy_steps_per_s": n_steps / t_min,
             "core_error_m": _error(truth[0], est_core), "numpy_error_m": _error(truth[0], est_min),
+            "draws_share_of_core": t_draws / t_core,
             "note": f"{N_PARTICLES} particles, systematic resampling every step; ratio = core steps/s over "
-                    "the minimal numpy filter's, same run"}
+                    "the minimal numpy filter's, same run; draws_share_of_core = the share of the core's "
+                    "time its Gaussian motion noise alone takes (both filters draw the same number)"}
 
 
 def pf_batched_speedup(n_steps: int = 300, n_filters: int = N_FILTERS, repeats: int = 2) -> dict:

@@ -11,6 +11,7 @@ def test_core_vs_numpy_and_batched_report_ratios_and_sane_errors():
     assert np.isclose(core["ratio"], core["core_steps_per_s"] / core["numpy_steps_per_s"])
     # the same problem: both filters track to within the 5 cm measurement noise
     assert core["core_error_m"] < 0.05 and core["numpy_error_m"] < 0.05
+    assert core["draws_share_of_core"] > 0
     batch = BENCHMARKS["pf_batched_speedup"](n_steps=30, n_filters=4, repeats=1)
     assert batch["value"] > 0 and batch["meets_target"] == (batch["value"] >= 10)
     assert batch["batched_error_m"] < 0.05 and batch["sequential_error_m"] < 0.05
