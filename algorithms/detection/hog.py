@@ -13,17 +13,21 @@ coordinates: x right, y down; boxes ``(x0, y0, x1, y1)`` in pixels. (The
 ground-truth detector of the controlled ablations is a simulator:
 :class:`sim.highway.truth_detector.TruthBoxDetector`.)
 
-Sliding window, vectorised: for each pyramid level the HOG block features of the
-*whole* image are computed once (a ``HOGDescriptor`` whose window is the image),
-and the linear SVM's score of every window position is the correlation of that
-block map with the SVM weights laid out as a block template -- the same numbers
-as ``HOGDescriptor.compute`` per window, without materialising a descriptor per
-window. Training crops are described the same way (their block map with one
-cell of context on every side), so training and detection features agree exactly.
+Sliding window, vectorised: the linear SVM's score of every window of a pyramid level is
+the correlation of the level's HOG block map with the SVM weights laid out as a block
+template -- the same numbers as ``HOGDescriptor.compute`` per window, without
+materialising a descriptor per window. The block map is computed by
+:mod:`.hog_sparse` from the pixels that have a gradient only (a block without one has
+all-zero features and adds nothing to a score; a rendered highway frame is mostly flat),
+with OpenCV's numbers; :meth:`HOGVehicleDetector.score_windows_reference` is the dense
+per-level computation it replaces, kept as the reference. Training crops are described
+by OpenCV's block map of the crop with one cell of context on every side, so training
+and detection features agree (to float32 rounding, ~1e-7).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import zipfile
@@ -33,6 +37,7 @@ from typing import Sequence
 import cv2
 import numpy as np
 
+from algorithms.detection import hog_sparse
 from sensors.errors import InputError
 from sensors.records import Detection
 from sensors.validation import dumps_strict
@@ -44,6 +49,23 @@ def square_box(box_xyxy) -> tuple[float, float, float, float]:
     side = max(x1 - x0, y1 - y0)
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     return (cx - side / 2, cy - side / 2, cx + side / 2, cy + side / 2)
+
+
+def _one_blas_thread():
+    """A context in which BLAS runs on one thread: the matrices here are small and skinny, and a BLAS
+    thread pool costs more than it saves -- far more when other processes keep the cores busy."""
+    global _BLAS
+    if _BLAS is None:
+        try:
+            from threadpoolctl import ThreadpoolController  # scikit-learn's dependency
+
+            _BLAS = ThreadpoolController()
+        except ImportError:  # pragma: no cover - scikit-learn always brings it
+            _BLAS = False
+    return _BLAS.limit(limits=1, user_api="blas") if _BLAS else contextlib.nullcontext()
+
+
+_BLAS = None
 
 
 def _gray(image: np.ndarray) -> np.ndarray:
@@ -207,19 +229,68 @@ class HOGVehicleDetector:
         n = int(math.floor(math.log(self.max_side_px / self.min_side_px) / math.log(self.scale_step))) + 1
         return lo * self.scale_step ** np.arange(max(n, 1))
 
-    def score_windows(self, image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Every window of the pyramid: ``boxes (n, 4)`` xyxy in image pixels and SVM ``scores (n,)``."""
-        self._check_fitted()
-        gray = _gray(image)
+    def _levels(self, gray: np.ndarray):
+        """The pyramid: ``(scale, level image)`` for every level the window fits in."""
         h, w = gray.shape
-        nb, bd, bs = self._blocks_per_window, self._block_dim, self.block_stride_px
-        template = self.coef_.reshape(nb, nb, bd)
-        boxes, scores = [], []
         for scale in self._scales():
             sw, sh = int(round(w / scale)), int(round(h / scale))
             if sw < self.window_px or sh < self.window_px:
                 break
-            level = cv2.resize(gray, (sw, sh), interpolation=cv2.INTER_AREA if scale > 1 else cv2.INTER_LINEAR)
+            yield scale, cv2.resize(gray, (sw, sh), interpolation=cv2.INTER_AREA if scale > 1 else cv2.INTER_LINEAR)
+
+    def _score_map(self, level: np.ndarray) -> np.ndarray:
+        """SVM score of every window of one pyramid level, ``(ny, nx)`` float32 (window ``(jy, jx)`` at block
+        ``(jy, jx)``): :mod:`.hog_sparse` on the blocks with a gradient; OpenCV's block map where most pixels
+        have one (or the layout is not one :mod:`.hog_sparse` handles) -- the same numbers either way."""
+        nb = self._blocks_per_window
+        template = self.coef_.reshape(nb, nb, self._block_dim)
+        sparse = None
+        if hog_sparse.supported(self.cell_px, self.block_px, self.block_stride_px):
+            sparse = hog_sparse.level_blocks(level, self.cell_px, self.block_px // self.cell_px, self.nbins)
+        if sparse is None:
+            fmap = self._block_map(level)
+            sparse = (fmap.shape[:2], np.arange(fmap.shape[0] * fmap.shape[1]), fmap.reshape(-1, self._block_dim))
+        return hog_sparse.sparse_scores(*sparse, template, self.intercept_)
+
+    def _window_boxes(self, scale: float, jy: np.ndarray, jx: np.ndarray) -> np.ndarray:
+        """Boxes ``(n, 4)`` xyxy (image px) of the windows at block ``(jy, jx)`` of the level of ``scale``."""
+        x0 = jx * self.block_stride_px * scale
+        y0 = jy * self.block_stride_px * scale
+        side = self.window_px * scale
+        return np.stack([x0, y0, x0 + side, y0 + side], axis=1)
+
+    def _scored_windows(self, image: np.ndarray, threshold: float | None):
+        """``(boxes, scores)`` of the windows scoring above ``threshold`` (every window: ``None``), levels
+        fine to coarse, each level's windows row by row."""
+        self._check_fitted()
+        boxes, scores = [], []
+        with _one_blas_thread():
+            for scale, level in self._levels(_gray(image)):
+                acc = self._score_map(level)
+                if acc.size == 0:
+                    continue
+                if threshold is None:
+                    jy, jx = np.divmod(np.arange(acc.size), acc.shape[1])
+                else:
+                    jy, jx = np.nonzero(acc > threshold)
+                boxes.append(self._window_boxes(scale, jy, jx))
+                scores.append(acc[jy, jx])
+        if not boxes:
+            return np.zeros((0, 4)), np.zeros(0, np.float32)
+        return np.vstack(boxes), np.concatenate(scores)
+
+    def score_windows(self, image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Every window of the pyramid: ``boxes (n, 4)`` xyxy in image pixels and SVM ``scores (n,)``."""
+        return self._scored_windows(image, None)
+
+    def score_windows_reference(self, image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`score_windows` as first written (OpenCV's block map of every whole level, the template
+        correlated block by block): the reference the sparse path is tested and benchmarked against."""
+        self._check_fitted()
+        nb, bd = self._blocks_per_window, self._block_dim
+        template = self.coef_.reshape(nb, nb, bd)
+        boxes, scores = [], []
+        for scale, level in self._levels(_gray(image)):
             fmap = self._block_map(level)
             ny, nx = fmap.shape[0] - nb + 1, fmap.shape[1] - nb + 1
             if ny <= 0 or nx <= 0:
@@ -229,10 +300,7 @@ class HOGVehicleDetector:
                 for b in range(nb):
                     acc += fmap[a:a + ny, b:b + nx] @ template[a, b]
             jy, jx = np.mgrid[0:ny, 0:nx]
-            x0 = jx.ravel() * bs * scale
-            y0 = jy.ravel() * bs * scale
-            side = self.window_px * scale
-            boxes.append(np.stack([x0, y0, x0 + side, y0 + side], axis=1))
+            boxes.append(self._window_boxes(scale, jy.ravel(), jx.ravel()))
             scores.append(acc.ravel())
         if not boxes:
             return np.zeros((0, 4)), np.zeros(0)
@@ -240,7 +308,7 @@ class HOGVehicleDetector:
 
     def detect(self, image: np.ndarray) -> list[Detection]:
         """Vehicles in an RGB (or grey) image, strongest first, after NMS."""
-        boxes, scores = self.score_windows(image)
+        boxes, scores = self._scored_windows(image, self.threshold)
         return self.detections_from_scores(boxes, scores, np.asarray(image).shape[:2])
 
     def detections_from_scores(self, boxes: np.ndarray, scores: np.ndarray, image_hw: tuple[int, int],
