@@ -244,13 +244,11 @@ class HOGVehicleDetector:
         have one (or the layout is not one :mod:`.hog_sparse` handles) -- the same numbers either way."""
         nb = self._blocks_per_window
         template = self.coef_.reshape(nb, nb, self._block_dim)
-        sparse = None
         if hog_sparse.supported(self.cell_px, self.block_px, self.block_stride_px):
             sparse = hog_sparse.level_blocks(level, self.cell_px, self.block_px // self.cell_px, self.nbins)
-        if sparse is None:
-            fmap = self._block_map(level)
-            sparse = (fmap.shape[:2], np.arange(fmap.shape[0] * fmap.shape[1]), fmap.reshape(-1, self._block_dim))
-        return hog_sparse.sparse_scores(*sparse, template, self.intercept_)
+            if sparse is not None:
+                return hog_sparse.sparse_scores(*sparse, template, self.intercept_)
+        return hog_sparse.dense_scores(self._block_map(level), template, self.intercept_)
 
     def _window_boxes(self, scale: float, jy: np.ndarray, jx: np.ndarray) -> np.ndarray:
         """Boxes ``(n, 4)`` xyxy (image px) of the windows at block ``(jy, jx)`` of the level of ``scale``."""

@@ -64,26 +64,36 @@ def _pixel_weights(cell: int, ncell: int) -> np.ndarray:
     return out
 
 
-def _gradients(img: np.ndarray, nbins: int):
+@lru_cache(maxsize=4)
+def _bin_tables(nbins: int) -> tuple[np.ndarray, np.ndarray]:
+    """Bins ``(q0, q1)`` of ``floor(a) + 1`` for ``floor(a)`` in ``[-1, 2 nbins - 1]`` (unsigned gradients:
+    angles in ``[0, 2 pi)`` fold onto ``[0, pi)``), as ``computeGradient`` wraps them."""
+    h = np.arange(-1, 2 * nbins)
+    q0 = h % nbins
+    return q0, (q0 + 1) % nbins
+
+
+def _gradients(img: np.ndarray, nbins: int, max_fraction: float = 1.0):
     """Pixels of ``img`` (uint8) with a gradient, as ``HOGDescriptor::computeGradient`` computes it (central
-    differences, reflect-101 border): their ``y, x`` (px), bins ``q0, q1`` and weighted magnitudes ``g0, g1``."""
+    differences, reflect-101 border): their ``y, x`` (px), bins ``q0, q1`` and weighted magnitudes ``g0, g1``;
+    ``None`` if more than ``max_fraction`` of the pixels have one."""
     h, w = img.shape
+    pad = cv2.copyMakeBorder(img, 1, 1, 1, 1, cv2.BORDER_REFLECT_101)
     # which pixels have a gradient: uint8 comparisons over the image, arithmetic over those pixels only
-    mask = np.zeros((h, w), np.uint8)
-    if w > 2:
-        mask[:, 1:-1] = cv2.absdiff(img[:, 2:], img[:, :-2])  # reflect-101: x = 0 and x = w-1 have dx = 0
-    if h > 2:
-        mask[1:-1] |= cv2.absdiff(img[2:], img[:-2])
+    mask = cv2.bitwise_or(cv2.absdiff(pad[1:-1, 2:], pad[1:-1, :-2]), cv2.absdiff(pad[2:, 1:-1], pad[:-2, 1:-1]))
+    n = cv2.countNonZero(mask)
+    if n > max_fraction * mask.size:
+        return None
     pts = cv2.findNonZero(mask)
     if pts is None:
         e = np.zeros(0, np.intp)
         return e, e, e, e, np.zeros(0, np.float32), np.zeros(0, np.float32)
-    x, y = pts[:, 0, 0].astype(np.intp), pts[:, 0, 1].astype(np.intp)
-    xp, xm = np.minimum(x + 1, w - 1), np.maximum(x - 1, 0)
-    yp, ym = np.minimum(y + 1, h - 1), np.maximum(y - 1, 0)
-    # at a border the reflected neighbour equals the other one, so the difference is 0 either way
-    fx = (img[y, xp].astype(np.float32) - img[y, xm]) * (x > 0) * (x < w - 1)
-    fy = (img[yp, x].astype(np.float32) - img[ym, x]) * (y > 0) * (y < h - 1)
+    x, y = pts[:, 0, 0], pts[:, 0, 1]
+    w2 = w + 2
+    at = (y + 1) * w2 + (x + 1)
+    flat = pad.ravel()
+    fx = flat[at + 1].astype(np.float32) - flat[at - 1]
+    fy = flat[at + w2].astype(np.float32) - flat[at - w2]
     mag, ang = cv2.cartToPolar(fx, fy)  # OpenCV's own atan approximation, as computeGradient uses
     a = ang.ravel() * np.float32(nbins / math.pi) - np.float32(0.5)
     hidx = np.floor(a)
@@ -91,10 +101,9 @@ def _gradients(img: np.ndarray, nbins: int):
     mag = mag.ravel()
     g0 = mag * (np.float32(1.0) - fr)
     g1 = mag * fr
-    q0 = hidx.astype(np.intp) % nbins
-    q1 = q0 + 1
-    q1[q1 == nbins] = 0
-    return y, x, q0, q1, g0, g1
+    t0, t1 = _bin_tables(nbins)
+    k = hidx.astype(np.intp) + 1
+    return y, x, t0[k], t1[k], g0, g1
 
 
 def level_blocks(level: np.ndarray, cell: int, ncell: int, nbins: int):
@@ -109,9 +118,10 @@ def level_blocks(level: np.ndarray, cell: int, ncell: int, nbins: int):
     nbx, nby = (w - bp) // cell + 1, (h - bp) // cell + 1
     hh, ww = bp + (nby - 1) * cell, bp + (nbx - 1) * cell
     img = np.ascontiguousarray(level[:hh, :ww])  # HOGDescriptor sees the window only (its border too)
-    y, x, q0, q1, g0, g1 = _gradients(img, nbins)
-    if len(y) > DENSE_FRACTION * img.size:
+    grads = _gradients(img, nbins, DENSE_FRACTION)
+    if grads is None:
         return None
+    y, x, q0, q1, g0, g1 = grads
     dim = ncell * ncell * nbins
     if not len(y):
         return (nby, nbx), np.zeros(0, np.intp), np.zeros((0, dim), np.float32)
@@ -185,3 +195,19 @@ def sparse_scores(shape, ids: np.ndarray, feats: np.ndarray, template: np.ndarra
     idx = ((by + nb - 1) * pw + bx + nb - 1)[:, None] - (a * pw + b)[None, :]
     acc = np.bincount(idx.ravel(), weights=r.ravel(), minlength=(nby + nb - 1) * pw).reshape(nby + nb - 1, pw)
     return (acc[nb - 1:nb - 1 + ny, nb - 1:nb - 1 + nx] + intercept).astype(np.float32)
+
+
+def dense_scores(fmap: np.ndarray, template: np.ndarray, intercept: float) -> np.ndarray:
+    """:func:`sparse_scores` of a whole block map ``(n_blocks_y, n_blocks_x, dim)``: each block's dot with every
+    template block in one matrix product, then the ``nb * nb`` shifted sums."""
+    nby, nbx, dim = fmap.shape
+    nb = template.shape[0]
+    ny, nx = nby - nb + 1, nbx - nb + 1
+    if ny <= 0 or nx <= 0:
+        return np.zeros((max(ny, 0), max(nx, 0)), np.float32)
+    r = (template.reshape(nb * nb, dim) @ fmap.reshape(-1, dim).T).reshape(nb * nb, nby, nbx)
+    acc = np.full((ny, nx), intercept, np.float32)
+    for a in range(nb):
+        for b in range(nb):
+            acc += r[a * nb + b, a:a + ny, b:b + nx]
+    return acc
