@@ -3,6 +3,7 @@ rendered frames, box regression, model files."""
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
@@ -124,3 +125,67 @@ def test_box_regression_moves_jittered_windows_towards_the_true_box(rendered, tm
     np.testing.assert_allclose(again.refine(timgs[0], twins[:1]), det.refine(timgs[0], twins[:1]))
     with pytest.raises(InputError, match="at least 2"):
         det.fit_box_regressor(crops[:1], wins[:1], boxes[:1])
+
+
+def _scenes():
+    """Grey test images: flat with a few rectangles and a blurred blob (a gradient at few pixels, the sparse
+    path), uniform noise (a gradient everywhere, the dense path), and odd sizes (partial cells at the border)."""
+    rng = np.random.default_rng(7)
+    img = np.full((150, 203), 90, np.uint8)
+    img[30:70, 40:110] = 160
+    img[90:140, 150:190] = 20
+    img[5:9, 0:3] = 250  # touches the image border
+    blob = np.zeros_like(img)
+    blob[60:120, 60:140] = 255
+    soft = cv2.addWeighted(img, 1.0, cv2.GaussianBlur(blob, (0, 0), 3), 0.3, 0)
+    return [img, soft, rng.integers(0, 256, (61, 77), dtype=np.uint8), img[:45, :33]]
+
+
+def test_sparse_hog_blocks_equal_opencvs_block_map(monkeypatch):
+    """hog_sparse's gradients are computeGradient's bit for bit, its blocks HOGDescriptor.compute's to float32
+    rounding, and every block it leaves out is all zero."""
+    from algorithms.detection import hog_sparse
+
+    det = HOGVehicleDetector()
+    monkeypatch.setattr(hog_sparse, "DENSE_FRACTION", 1.0)  # the sparse path even on the noise image
+    hog = cv2.HOGDescriptor((32, 32), (8, 8), (4, 4), (4, 4), 9)
+    for img in _scenes():
+        for level in (img, cv2.resize(img, None, fx=1.7, fy=1.7)):
+            ref = det._block_map(level)
+            shape, ids, feats = hog_sparse.level_blocks(level, 4, 2, 9)
+            assert shape == ref.shape[:2]
+            dense = np.zeros((shape[0] * shape[1], 36), np.float32)
+            dense[ids] = feats
+            np.testing.assert_allclose(dense.reshape(ref.shape), ref, rtol=0, atol=1e-6)
+            assert np.count_nonzero(ref.reshape(-1, 36).any(axis=1)) == len(ids)
+            h, w = (np.array(level.shape) - 8) // 4 * 4 + 8
+            win = np.ascontiguousarray(level[:h, :w])
+            grad, qangle = hog.computeGradient(win, None, None)
+            y, x, q0, q1, g0, g1 = hog_sparse._gradients(win, 9)
+            assert np.array_equal(np.flatnonzero(grad.sum(axis=2)), y * w + x)
+            assert np.array_equal(qangle[y, x, 0], q0) and np.array_equal(qangle[y, x, 1], q1)
+            assert np.array_equal(grad[y, x, 0], g0) and np.array_equal(grad[y, x, 1], g1)
+
+
+@pytest.mark.parametrize("layout", [{}, {"block_stride_px": 8}], ids=["sparse", "unsupported-layout"])
+def test_score_windows_and_detect_equal_the_per_level_reference(layout):
+    """The fast scores are the reference's (OpenCV's block map of every whole level) to float32 rounding on
+    sparse and dense images and on a layout hog_sparse does not handle, and detect thresholds them before NMS
+    as detections_from_scores does. (Detections themselves can differ where two windows' scores tie to within
+    rounding -- common on these flat synthetic images, rare on rendered frames; the experiment's frames are
+    checked in tests/scenarios/experiments/radar_vision/test_hog_fast.py.)"""
+    det = HOGVehicleDetector(min_side_px=20, max_side_px=120, threshold=0.2, **layout)
+    rng = np.random.default_rng(3)
+    det.coef_ = rng.normal(0, 0.1, det._blocks_per_window ** 2 * det._block_dim).astype(np.float32)
+    det.intercept_ = -0.1
+    n_dets = 0
+    for img in _scenes():
+        boxes, scores = det.score_windows(img)
+        ref_boxes, ref_scores = det.score_windows_reference(img)
+        assert len(scores) and np.array_equal(boxes, ref_boxes)
+        np.testing.assert_allclose(scores, ref_scores, rtol=0, atol=1e-5)
+        fast = [(d.box_xyxy, d.score) for d in det.detect(img)]
+        assert fast == [(d.box_xyxy, d.score) for d in det.detections_from_scores(boxes, scores, img.shape)]
+        n_dets += len(fast)
+    assert n_dets > 0
+    assert det.score_windows(np.zeros((16, 16), np.uint8))[0].shape == (0, 4)  # smaller than the window
