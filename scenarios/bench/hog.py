@@ -32,16 +32,16 @@ def _frames(n: int) -> list[np.ndarray]:
         sim.close()
 
 
-def _seconds_per_frame(fn, frames, rounds: int) -> float:
-    """Best over ``rounds`` of the mean seconds ``fn(frame)`` takes over ``frames``."""
-    fn(frames[0])  # warm-up
-    best = float("inf")
+def _seconds_per_frame(fn, frames, rounds: int, warm_up: bool = True) -> tuple[float, list]:
+    """Best over ``rounds`` of the mean seconds ``fn(frame)`` takes over ``frames``, and the last round's results."""
+    if warm_up:
+        fn(frames[0])
+    best, out = float("inf"), []
     for _ in range(rounds):
         t0 = time.perf_counter()
-        for f in frames:
-            fn(f)
+        out = [fn(f) for f in frames]
         best = min(best, (time.perf_counter() - t0) / len(frames))
-    return best
+    return best, out
 
 
 def _boxes(dets) -> np.ndarray:
@@ -59,11 +59,11 @@ def hog_detect_frame(n_frames: int = 4, rounds: int = 5, reference_rounds: int =
     def reference(img):
         return det.detections_from_scores(*det.score_windows_reference(img), img.shape[:2])
 
-    agree = all(np.allclose(_boxes(det.detect(f)), _boxes(reference(f))) for f in frames)
-    sec = _seconds_per_frame(det.detect, frames, rounds)
-    sec_ref = _seconds_per_frame(reference, frames, reference_rounds)
+    sec, fast = _seconds_per_frame(det.detect, frames, rounds)
+    sec_ref, ref = _seconds_per_frame(reference, frames, reference_rounds)
+    agree = all(np.allclose(_boxes(a), _boxes(b)) for a, b in zip(fast, ref))
     noise = [np.random.default_rng(0).integers(0, 256, frames[0].shape, dtype=np.uint8)]
-    sec_noise = _seconds_per_frame(det.detect, noise, 1)
+    sec_noise, _ = _seconds_per_frame(det.detect, noise, 1, warm_up=False)
     h, w = frames[0].shape[:2]
     return {
         "value": float(sec),
