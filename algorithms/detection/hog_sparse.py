@@ -51,17 +51,11 @@ def _pixel_weights(cell: int, ncell: int) -> np.ndarray:
             w1[t, i0] = np.float32(1.0) - fr
         if 0 <= i0 + 1 < ncell:
             w1[t, i0 + 1] = fr
-    out = np.zeros((ncell * ncell, ncell * ncell, cell * cell), np.float32)
-    for qy in range(ncell):
-        for qx in range(ncell):
-            for cx in range(ncell):
-                for cy in range(ncell):
-                    for py in range(cell):
-                        for px in range(cell):
-                            i, j = py + cell * qy, px + cell * qx
-                            out[qy * ncell + qx, cx * ncell + cy, py * cell + px] = (
-                                gauss[i, j] * (w1[j, cx] * w1[i, cy]))
-    return out
+    g = gauss.reshape(ncell, cell, ncell, cell).transpose(0, 2, 1, 3)  # (qy, qx, py, px)
+    w = w1.reshape(ncell, cell, ncell).transpose(0, 2, 1)  # (q, cell of the block, p) along one axis
+    cells = w[None, :, :, None, None, :] * w[:, None, None, :, :, None]  # (qy, qx, cx, cy, py, px)
+    out = g[:, :, None, None, :, :] * cells
+    return out.reshape(ncell * ncell, ncell * ncell, cell * cell).astype(np.float32)
 
 
 @lru_cache(maxsize=4)

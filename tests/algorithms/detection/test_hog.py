@@ -141,27 +141,31 @@ def _scenes():
     return [img, soft, rng.integers(0, 256, (61, 77), dtype=np.uint8), img[:45, :33]]
 
 
-def test_sparse_hog_blocks_equal_opencvs_block_map(monkeypatch):
+@pytest.mark.parametrize("layout", [{}, {"window_px": 27, "cell_px": 3, "block_px": 9, "block_stride_px": 3},
+                                    {"cell_px": 8, "block_px": 16, "block_stride_px": 8}, {"nbins": 12}],
+                         ids=["detector", "3x3-cells-of-3", "cells-of-8", "12-bins"])
+def test_sparse_hog_blocks_equal_opencvs_block_map(monkeypatch, layout):
     """hog_sparse's gradients are computeGradient's bit for bit, its blocks HOGDescriptor.compute's to float32
     rounding, and every block it leaves out is all zero."""
     from algorithms.detection import hog_sparse
 
-    det = HOGVehicleDetector()
+    det = HOGVehicleDetector(**layout)
+    c, bp, nbins = det.cell_px, det.block_px, det.nbins
     monkeypatch.setattr(hog_sparse, "DENSE_FRACTION", 1.0)  # the sparse path even on the noise image
-    hog = cv2.HOGDescriptor((32, 32), (8, 8), (4, 4), (4, 4), 9)
+    hog = cv2.HOGDescriptor((bp, bp), (bp, bp), (c, c), (c, c), nbins)
     for img in _scenes():
         for level in (img, cv2.resize(img, None, fx=1.7, fy=1.7)):
             ref = det._block_map(level)
-            shape, ids, feats = hog_sparse.level_blocks(level, 4, 2, 9)
+            shape, ids, feats = hog_sparse.level_blocks(level, c, bp // c, nbins)
             assert shape == ref.shape[:2]
-            dense = np.zeros((shape[0] * shape[1], 36), np.float32)
+            dense = np.zeros((shape[0] * shape[1], det._block_dim), np.float32)
             dense[ids] = feats
             np.testing.assert_allclose(dense.reshape(ref.shape), ref, rtol=0, atol=1e-6)
-            assert np.count_nonzero(ref.reshape(-1, 36).any(axis=1)) == len(ids)
-            h, w = (np.array(level.shape) - 8) // 4 * 4 + 8
+            assert np.count_nonzero(ref.reshape(-1, det._block_dim).any(axis=1)) == len(ids)
+            h, w = (np.array(level.shape) - bp) // c * c + bp
             win = np.ascontiguousarray(level[:h, :w])
             grad, qangle = hog.computeGradient(win, None, None)
-            y, x, q0, q1, g0, g1 = hog_sparse._gradients(win, 9)
+            y, x, q0, q1, g0, g1 = hog_sparse._gradients(win, nbins)
             assert np.array_equal(np.flatnonzero(grad.sum(axis=2)), y * w + x)
             assert np.array_equal(qangle[y, x, 0], q0) and np.array_equal(qangle[y, x, 1], q1)
             assert np.array_equal(grad[y, x, 0], g0) and np.array_equal(grad[y, x, 1], g1)
