@@ -240,8 +240,8 @@ class HOGVehicleDetector:
 
     def _score_map(self, level: np.ndarray) -> np.ndarray:
         """SVM score of every window of one pyramid level, ``(ny, nx)`` float32 (window ``(jy, jx)`` at block
-        ``(jy, jx)``): :mod:`.hog_sparse` on the blocks with a gradient; OpenCV's block map where most pixels
-        have one (or the layout is not one :mod:`.hog_sparse` handles) -- the same numbers either way."""
+        ``(jy, jx)``): :mod:`.hog_sparse` on the blocks with a gradient; OpenCV's block map where many pixels
+        or cells have one (or the layout is not one :mod:`.hog_sparse` handles) -- the same numbers either way."""
         nb = self._blocks_per_window
         template = self.coef_.reshape(nb, nb, self._block_dim)
         if hog_sparse.supported(self.cell_px, self.block_px, self.block_stride_px):

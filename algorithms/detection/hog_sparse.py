@@ -6,8 +6,8 @@ aside), computed only where the image has a gradient. A block whose pixels all h
 an all-zero histogram, so its normalised features are exactly zero and it adds nothing to a window's
 score; rendered frames are mostly flat (a few per cent of the pixels of a highway frame have a
 gradient), so working on the non-zero pixels, cells and blocks only does a small fraction of
-OpenCV's per-block work. Levels where many pixels have a gradient (``DENSE_FRACTION``) are left to
-the caller's dense path.
+OpenCV's per-block work. Levels where many pixels or cells have a gradient (``DENSE_FRACTION``,
+``DENSE_CELL_FRACTION``) are left to the caller's dense path.
 
 Layout supported: square cells of ``cell`` px, square blocks of ``ncell x ncell`` cells, block stride
 = one cell (the detector's 8/4/4 layout). Pixel coordinates: x right, y down.
@@ -22,7 +22,12 @@ import cv2
 import numpy as np
 
 DENSE_FRACTION = 0.25
-"""Above this share of pixels with a gradient a level is cheaper to describe densely (OpenCV)."""
+"""Above this share of pixels with a gradient a level is described densely (OpenCV), without looking further."""
+DENSE_CELL_FRACTION = 0.3
+"""Above this share of cells with a gradient a level is described densely (OpenCV). The sparse path's cost
+grows with the cells and blocks it touches: on a 640x480 level measured here ~25 ms times the share of cells
+with a gradient, OpenCV's 7-12 ms whatever the content (scattered salt noise touching 47 % of the cells:
+10 vs 7 ms; a rendered highway frame, 3-5 % of the cells: 1-3 ms vs 12-42 ms at 1x-2x)."""
 
 
 def supported(cell_px: int, block_px: int, block_stride_px: int) -> bool:
@@ -127,6 +132,8 @@ def level_blocks(level: np.ndarray, cell: int, ncell: int, nbins: int):
     used = np.zeros(hc * wc, bool)
     used[cell_id] = True
     cells = np.flatnonzero(used)
+    if len(cells) > DENSE_CELL_FRACTION * used.size:
+        return None
     lut = np.empty(hc * wc, np.intp)
     lut[cells] = np.arange(len(cells))
     nph = cell * cell

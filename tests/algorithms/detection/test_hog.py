@@ -152,6 +152,7 @@ def test_sparse_hog_blocks_equal_opencvs_block_map(monkeypatch, layout):
     det = HOGVehicleDetector(**layout)
     c, bp, nbins = det.cell_px, det.block_px, det.nbins
     monkeypatch.setattr(hog_sparse, "DENSE_FRACTION", 1.0)  # the sparse path even on the noise image
+    monkeypatch.setattr(hog_sparse, "DENSE_CELL_FRACTION", 1.0)
     hog = cv2.HOGDescriptor((bp, bp), (bp, bp), (c, c), (c, c), nbins)
     for img in _scenes():
         for level in (img, cv2.resize(img, None, fx=1.7, fy=1.7)):
@@ -169,6 +170,18 @@ def test_sparse_hog_blocks_equal_opencvs_block_map(monkeypatch, layout):
             assert np.array_equal(np.flatnonzero(grad.sum(axis=2)), y * w + x)
             assert np.array_equal(qangle[y, x, 0], q0) and np.array_equal(qangle[y, x, 1], q1)
             assert np.array_equal(grad[y, x, 0], g0) and np.array_equal(grad[y, x, 1], g1)
+
+
+def test_sparse_hog_leaves_levels_with_gradients_everywhere_to_the_dense_path():
+    from algorithms.detection import hog_sparse
+
+    flat, _, noise, _ = _scenes()
+    assert hog_sparse.level_blocks(flat, 4, 2, 9) is not None
+    assert hog_sparse.level_blocks(noise, 4, 2, 9) is None  # most pixels have a gradient
+    salt = np.full((96, 128), 100, np.uint8)
+    salt.reshape(-1)[np.random.default_rng(0).choice(salt.size, salt.size // 50, replace=False)] = 200
+    assert (cv2.absdiff(salt[:, 2:], salt[:, :-2]) > 0).mean() < hog_sparse.DENSE_FRACTION  # few pixels ...
+    assert hog_sparse.level_blocks(salt, 4, 2, 9) is None  # ... but in most cells
 
 
 @pytest.mark.parametrize("layout", [{}, {"block_stride_px": 8}], ids=["sparse", "unsupported-layout"])
