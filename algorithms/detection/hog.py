@@ -51,6 +51,10 @@ def square_box(box_xyxy) -> tuple[float, float, float, float]:
     return (cx - side / 2, cy - side / 2, cx + side / 2, cy + side / 2)
 
 
+_BLAS = None
+"""threadpoolctl's controller, made on first use (``False``: threadpoolctl is not installed)."""
+
+
 def _one_blas_thread():
     """A context in which BLAS runs on one thread: the matrices here are small and skinny, and a BLAS
     thread pool costs more than it saves -- far more when other processes keep the cores busy."""
@@ -63,9 +67,6 @@ def _one_blas_thread():
         except ImportError:  # pragma: no cover - scikit-learn always brings it
             _BLAS = False
     return _BLAS.limit(limits=1, user_api="blas") if _BLAS else contextlib.nullcontext()
-
-
-_BLAS = None
 
 
 def _gray(image: np.ndarray) -> np.ndarray:
