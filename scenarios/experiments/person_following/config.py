@@ -22,11 +22,12 @@ FOLLOWERS: tuple[str, ...] = typing.get_args(FollowerName)
 TARGET_SUCCESS = 0.9
 """Target: the fused follower succeeds (no collision, never loses the target) in at least this share of the
 episodes of the unoccluded kinds."""
-DEFAULT_EPISODES = 2
-"""Episodes per kind by default: a closed-loop episode with the 320-px camera costs 5-15 s of rendering and
-tracking on one core (the defaults, 6 kinds x 3 followers x 2 episodes, took 4 min 14 s with 2 workers on
-a shared 2-core machine), so ``reproduce`` runs this many; the issue's 50 per kind is ``--episodes 50``,
-900 episodes, about 1 h 45 min at that rate."""
+DEFAULT_EPISODES = 10
+"""Episodes per kind by default: with the ray-cast camera a closed-loop episode at 320 px costs about 1.5 s of
+rendering and tracking on one core (36 episodes took 27 s with 2 workers on the shared 2-core machine), so
+``reproduce`` runs 10 per kind (180 episodes, about 2-3 min) -- enough that 40 successes in 40 unoccluded
+episodes would put the Wilson interval's lower end above the 90 % target. The issue's 50 per kind is
+``--episodes 50``, 900 episodes, about 11 min at that rate."""
 
 
 def episode_seed(seed: int, index: int) -> int:
