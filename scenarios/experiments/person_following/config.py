@@ -27,7 +27,7 @@ DEFAULT_EPISODES = 10
 rendering and tracking on one core (36 episodes took 27 s with 2 workers on the shared 2-core machine), so
 ``reproduce`` runs 10 per kind (180 episodes, about 2-3 min) -- enough that 40 successes in 40 unoccluded
 episodes would put the Wilson interval's lower end above the 90 % target. The issue's 50 per kind is
-``--episodes 50``, 900 episodes, about 11 min at that rate."""
+``--episodes 50``, 900 episodes, about 13 min at the 153 s that 180 took in the reference run."""
 
 
 def episode_seed(seed: int, index: int) -> int:
