@@ -1,6 +1,6 @@
 """``generate_batch_speedup``: a batch of RGB-D datasets on a Dask cluster of 2 workers against 1.
 
-Measured in one run on this machine: the same batch -- :data:`DATASETS` short
+Measured in one run on this machine: the same batch -- :data:`DATASETS`
 (:data:`DURATION_S` s) copies of the section 3 scenario ``fig21_short_full`` at
 different seeds, 512x424 RGB-D at 30 Hz -- made by
 :func:`scenarios.datasets.batch.run_batch` on a ``LocalCluster`` of one
@@ -21,8 +21,9 @@ from pathlib import Path
 
 DATASETS = 4
 """Datasets in the batch (seeds 0..DATASETS-1)."""
-DURATION_S = 1.0
-"""Simulated seconds per dataset (30 RGB-D frames each)."""
+DURATION_S = 5.0
+"""Simulated seconds per dataset (150 RGB-D frames each: the scenario's own length). With the ray-cast camera a
+1-s dataset was mostly fixed costs (building the scene, writing the manifest), not the generation a batch is for."""
 TARGET = 1.8
 
 
