@@ -74,15 +74,19 @@ def _fork_unsafe() -> bool:
     return threading.active_count() > 1 or "cv2" in sys.modules
 
 
-def mp_context():
-    """The multiprocessing context of the next pool (see the module docstring)."""
+def mp_context(fresh: bool = False, preload: Sequence[str] = ()):
+    """The multiprocessing context of the next pool (see the module docstring); ``fresh``: always the
+    forkserver, whose workers fork from a server that has run nothing but imports (``PRELOAD`` and
+    ``preload``)."""
     methods = mp.get_all_start_methods()
     if "fork" not in methods:  # pragma: no cover - Windows
         return mp.get_context("spawn")
-    if _fork_unsafe() and "forkserver" in methods:
+    if (fresh or _fork_unsafe()) and "forkserver" in methods:
         ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(list(PRELOAD))
+        ctx.set_forkserver_preload([*PRELOAD, *preload])
         return ctx
+    if fresh:  # pragma: no cover - a platform with fork but no forkserver
+        return mp.get_context("spawn")
     return mp.get_context("fork")
 
 
@@ -114,7 +118,7 @@ def _watch_parent(ppid: int) -> None:  # pragma: no cover - only where prctl is 
 
 def parallel_map(fn: Callable[..., R], items: Iterable[Sequence], *, workers: int = 1, progress: bool = False,
                  desc: str | None = None, unit: str = "task", weights: Sequence[int] | None = None,
-                 on_result: Callable[[int, R], None] | None = None, retries: int = 0) -> list[R]:
+                 on_result: Callable[[int, R], None] | None = None, retries: int = 0, fresh: bool = False) -> list[R]:
     """``[fn(*item) for item in items]``, in up to ``workers`` processes.
 
     ``items`` are argument tuples; ``weights`` (one per item, default 1) is how
@@ -123,7 +127,11 @@ def parallel_map(fn: Callable[..., R], items: Iterable[Sequence], *, workers: in
     order), e.g. to check the first result early or to save it -- an exception
     it raises cancels the rest like a failing task. ``retries``: how many more
     times an item may run after a worker process died under it (0: the pool's
-    ``BrokenProcessPool`` propagates).
+    ``BrokenProcessPool`` propagates). ``fresh``: every item runs in a process of its own, forked from a
+    server that has only imported modules -- even with ``workers=1`` -- for tasks whose libraries keep
+    hidden state from one call to the next (OpenCV's MIL tracker gives a different track the second time it
+    runs in a process, whatever ``cv2.setRNGSeed`` says), so that a result depends on its item alone, not
+    on the worker count or on what ran before it.
     """
     from tqdm import tqdm
 
@@ -133,7 +141,7 @@ def parallel_map(fn: Callable[..., R], items: Iterable[Sequence], *, workers: in
         raise ValueError(f"{len(weights)} weights for {len(items)} items")
     bar = tqdm(total=sum(weights), desc=desc, unit=unit, disable=not progress, leave=False, dynamic_ncols=True)
     try:
-        if workers <= 1:
+        if workers <= 1 and not fresh:
             out = []
             for k, (item, w) in enumerate(zip(items, weights)):
                 out.append(fn(*item))
@@ -146,7 +154,8 @@ def parallel_map(fn: Callable[..., R], items: Iterable[Sequence], *, workers: in
         runs = [0] * len(items)
         while todo:
             try:
-                _pool_pass(fn, items, todo, results, workers, on_result, lambda k: bar.update(weights[k]))
+                _pool_pass(fn, items, todo, results, max(1, workers), on_result, lambda k: bar.update(weights[k]),
+                           fresh)
                 todo = []
             except cf.process.BrokenProcessPool:
                 todo = [k for k in todo if not _done(results, k)]
@@ -168,13 +177,14 @@ def _done(results: list, k: int) -> bool:
     return results[k] is not _PENDING
 
 
-def _pool_pass(fn, items, todo, results, workers, on_result, advance) -> None:
+def _pool_pass(fn, items, todo, results, workers, on_result, advance, fresh: bool = False) -> None:
     """Run the items ``todo`` in one pool; each finished result lands in ``results`` at once."""
     for k in todo:
         results[k] = _PENDING
-    ctx = mp_context()
+    ctx = mp_context(fresh, (fn.__module__,) if fresh else ())
+    extra = {"max_tasks_per_child": 1} if fresh else {}
     with cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx, initializer=_worker_init,
-                                initargs=(os.getpid(),)) as ex:
+                                initargs=(os.getpid(),), **extra) as ex:
         futs = {ex.submit(_call, fn, items[k]): k for k in todo}
         try:
             for fu in cf.as_completed(futs):

@@ -107,3 +107,24 @@ def test_a_dead_worker_has_its_unfinished_tasks_run_again(tmp_path, capsys):
         p.unlink()
     with pytest.raises(cf.process.BrokenProcessPool):      # without retries the broken pool propagates
         parallel_map(_die_once, [(k, str(tmp_path)) for k in range(6)], workers=2)
+
+
+_CALLS = {"n": 0}
+"""Hidden state a task leaves behind in its process (what OpenCV's MIL tracker does)."""
+
+
+def _count_calls(x):
+    _CALLS["n"] += 1
+    return x, os.getpid(), _CALLS["n"]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_fresh_gives_every_item_a_process_of_its_own(workers):
+    _CALLS["n"] = 0
+    out = parallel_map(_count_calls, [(k,) for k in range(4)], workers=workers, fresh=True)
+    assert [x for x, _, _ in out] == [0, 1, 2, 3]
+    assert len({pid for _, pid, _ in out} | {os.getpid()}) == 5      # four new processes, none of them this one
+    assert [n for _, _, n in out] == [1, 1, 1, 1]                     # no task sees another's state
+    assert _CALLS["n"] == 0
+    shared = parallel_map(_count_calls, [(k,) for k in range(3)], workers=1)
+    assert [n for _, _, n in shared] == [1, 2, 3]                     # in one process the state carries over

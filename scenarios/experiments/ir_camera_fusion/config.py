@@ -80,7 +80,7 @@ class Config(ExperimentConfig):
         "tracker seeds (seed, seed+1, ...) for the spread of the fused and camera-only trackers over their "
         "random draws; the first seed gives the per-sequence tables"))
     datasets: Path = pydantic.Field(DEFAULT_ROOT, description="where rendered datasets are cached")
-    workers: int = pydantic.Field(2, ge=1, description="render (and extra-seed tracking) processes")
+    workers: int = pydantic.Field(2, ge=1, description="processes for rendering and tracking")
 
 
 def make_tracker(name: str, rig, params=None, seed: int = 0, camera: str = CAMERA):

@@ -93,10 +93,10 @@ def tune(seed: int, root: Path, workers: int, progress: bool = False) -> dict:
 
 
 def run(config: Config, progress: bool = True) -> dict:
-    """Tune (unless ``config.tune`` is off), render or reuse every selected scenario and run every tracker."""
-    from tqdm import tqdm
-
+    """Tune (unless ``config.tune`` is off), render or reuse every selected scenario and run every tracker
+    (each sequence in a fresh process, ``config.workers`` at a time)."""
     from algorithms.tracking.ir_camera import IRCameraParams
+    from scenarios.parallel import parallel_map
 
     root = Path(config.datasets)
     tuning = tune(config.seed, root, config.workers) if config.tune else None
@@ -104,29 +104,14 @@ def run(config: Config, progress: bool = True) -> dict:
     paths = scenario_paths(config.scenarios)
     out = {"seed": config.seed, "trackers": list(config.trackers), "params": _params_dict(params),
            "tuning": tuning, "sequences": {}, "per_frame": {}}
-    datasets: dict[str, Path] = {}
-    bar = tqdm(total=len(paths) * len(config.trackers), desc=NAME, unit="run", disable=not progress)
-    try:
-        for p in paths:
-            bar.set_postfix_str(f"{p.stem}: dataset")
-            datasets[p.stem] = dataset_for(p, config.seed, root, config.workers)
-            seq = load_sequence(datasets[p.stem], p.stem)
-            res, per = {}, {}
-            for name in config.trackers:
-                bar.set_postfix_str(f"{p.stem}: {name}")
-                ev = run_tracker(name, seq, params if name in ("fused", "camera_only", "ir_only") else None,
-                                 config.seed)
-                per[name] = {**{k: ev.pop(k) for k in PER_FRAME_KEYS}, "start_frame": ev["start_frame"]}
-                res[name] = ev
-                bar.update(1)
-            per["truth"] = {"box_xyxy": [None if g is None or g.box_xyxy is None else list(g.box_xyxy)
-                                         for g in seq.images],
-                            "visible_fraction": [None if g is None else g.visible_fraction for g in seq.images],
-                            "fps": seq.fps, "dataset": str(datasets[p.stem])}
-            out["sequences"][p.stem] = res
-            out["per_frame"][p.stem] = per
-    finally:
-        bar.close()
+    datasets = {p.stem: dataset_for(p, config.seed, root, config.workers, progress) for p in paths}
+    # one fresh process per sequence: OpenCV's MIL carries hidden state from one run to the next in a process
+    runs = parallel_map(_sequence_runs, [(str(datasets[p.stem]), p.stem, tuple(config.trackers), params, config.seed)
+                                         for p in paths],
+                        workers=config.workers, progress=progress, desc=NAME, unit="sequence", fresh=True)
+    for p, (res, per) in zip(paths, runs):
+        out["sequences"][p.stem] = res
+        out["per_frame"][p.stem] = per
     out["summary"] = summarise(out["sequences"])
     unseen = {n: r for n, r in out["sequences"].items() if n not in TUNING_SCENARIOS}
     if tuning and unseen and len(unseen) < len(out["sequences"]):
@@ -137,6 +122,21 @@ def run(config: Config, progress: bool = True) -> dict:
             datasets, trackers, params,
             [config.seed + j for j in range(config.tracker_seeds)], out["sequences"], config.workers, progress)
     return out
+
+
+def _sequence_runs(ds_dir: str, name: str, trackers: tuple, params, seed: int) -> tuple[dict, dict]:
+    """Every tracker on one sequence (a worker's task): ``(scores by tracker, per-frame outputs by tracker and
+    the truth)``."""
+    seq = load_sequence(Path(ds_dir), name)
+    res, per = {}, {}
+    for t in trackers:
+        ev = run_tracker(t, seq, params if t in ("fused", "camera_only", "ir_only") else None, seed)
+        per[t] = {**{k: ev.pop(k) for k in PER_FRAME_KEYS}, "start_frame": ev["start_frame"]}
+        res[t] = ev
+    per["truth"] = {"box_xyxy": [None if g is None or g.box_xyxy is None else list(g.box_xyxy) for g in seq.images],
+                    "visible_fraction": [None if g is None else g.visible_fraction for g in seq.images],
+                    "fps": seq.fps, "dataset": ds_dir}
+    return res, per
 
 
 def _seed_scores(ds_dir: str, name: str, trackers: tuple, params, seeds: tuple) -> dict:

@@ -70,7 +70,7 @@ def run_split(config: Config, split: str, n: int, progress: bool = True) -> dict
     tasks = [(str(p), seeds[i % len(seeds)], config.seed, str(config.datasets), config.frames,
               list(config.trackers)) for i, p in enumerate(paths)]
     rows = parallel_map(heldout_task, tasks, workers=config.workers, progress=progress, desc=f"{split} scenarios",
-                        unit="scenario")
+                        unit="scenario", fresh=True)  # MIL carries hidden state from run to run in a process
     return {p.stem: r for p, r in zip(paths, rows)}
 
 

@@ -37,8 +37,9 @@ def run(config: Config, progress: bool = True) -> dict:
            "full_occlusion_fraction": FULL_OCCLUSION_FRACTION, "scenarios": {}, "per_frame": {}}
     # one scenario per worker process (rendered there if not cached): the trackers are single-threaded
     tasks = [(str(p), config.seed, str(config.datasets), config.frames, trackers, seeds) for p in paths]
+    # (fresh: each in a process of its own, because OpenCV's MIL carries hidden state from run to run)
     for p, (res, per) in zip(paths, parallel_map(scenario_task, tasks, workers=config.workers, progress=progress,
-                                                 desc=NAME, unit="scenario")):
+                                                 desc=NAME, unit="scenario", fresh=True)):
         out["scenarios"][p.stem] = res
         out["per_frame"][p.stem] = per
     # speed is machine-dependent: it stays out of the (deterministic) result; see the xz_tracker_frame benchmark

@@ -62,7 +62,8 @@ def select(config: Config, progress: bool = True) -> dict:
     cands = {t: candidates(t) for t in config.trackers}
     tasks = [(str(p), seeds[j % len(seeds)], config.seed, str(config.datasets), config.frames, cands)
              for j, p in enumerate(paths)]
-    rows = parallel_map(select_task, tasks, workers=config.workers, progress=progress, desc="select", unit="scenario")
+    rows = parallel_map(select_task, tasks, workers=config.workers, progress=progress, desc="select", unit="scenario",
+                        fresh=True)  # MIL carries hidden state from run to run in a process
     succ = {t: np.array([[r[t][i][0] for r in rows] for i in range(len(cands[t]))]) for t in cands}
     sw = {t: np.array([[r[t][i][1] for r in rows] for i in range(len(cands[t]))]) for t in cands}
     out = {}
