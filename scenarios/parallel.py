@@ -35,6 +35,7 @@ function, so there is one policy for worker processes:
 from __future__ import annotations
 
 import concurrent.futures as cf
+import concurrent.futures.process  # noqa: F401  (so cf.process.BrokenProcessPool resolves even before a pool is made)
 import ctypes
 import multiprocessing as mp
 import os
@@ -181,7 +182,7 @@ def _pool_pass(fn, items, todo, results, workers, on_result, advance, fresh: boo
     """Run the items ``todo`` in one pool; each finished result lands in ``results`` at once."""
     for k in todo:
         results[k] = _PENDING
-    ctx = mp_context(fresh, (fn.__module__,) if fresh else ())
+    ctx = mp_context(fresh=True, preload=(fn.__module__,)) if fresh else mp_context()
     extra = {"max_tasks_per_child": 1} if fresh else {}
     with cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx, initializer=_worker_init,
                                 initargs=(os.getpid(),), **extra) as ex:
