@@ -32,8 +32,7 @@ import numpy as np
 
 from scenarios import DATA_DIR
 from scenarios.datasets.loader import LoadedScenario, load_scenario
-from scenarios.datasets.rgbd import ChunkSink, frame_chunks
-from scenarios.parallel import parallel_map
+from scenarios.datasets.rgbd import frame_chunks, write_chunks
 from sensors.errors import InputError
 from sensors.rig import Rig
 from sim.indoor.color_camera import DEFAULT_PARAMS
@@ -86,12 +85,8 @@ def generate_ir_camera_dataset(scenario, out_dir: str | Path, seed: int | None =
         chunks = [(sc, rig, camera, camera_params, seed, ch, tmp, spec.name, workers > 1)
                   for ch in frame_chunks(items, workers)]
         w = CameraStreamWriter(tmp, spec.name)
-        sink = ChunkSink(w, tmp)
-        try:
-            parallel_map(write_chunk, chunks, workers=workers, progress=progress, unit="frame",
-                         weights=[len(c[5]) for c in chunks], desc=f"generate {sc.scenario.name}", on_result=sink)
-        finally:
-            sink.close()
+        n_truth = write_chunks(write_chunk, chunks, w, tmp, workers=workers, progress=progress,
+                               desc=f"generate {sc.scenario.name}")
         entry = {**w.finish(), "target": TARGET_ID, "fps": float({**DEFAULT_PARAMS, **spec.params, **camera_params}["fps"])}
         ir = []
         if rig.ir_sensor:
@@ -100,7 +95,7 @@ def generate_ir_camera_dataset(scenario, out_dir: str | Path, seed: int | None =
             t_last = max((t for _, t in items), default=0.0)
             ir = [r for r in run_scenario(sc, rig, seed)[0] if r.t <= t_last + 1e-9]
         contents = DatasetContents(
-            rig=rig, seed=seed, scenario_text=text, scenario=sc.model_dump(mode="json"), truth_written=sink.truth.count,
+            rig=rig, seed=seed, scenario_text=text, scenario=sc.model_dump(mode="json"), truth_written=n_truth,
             ir=ir, created_utc=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
             camera_streams={spec.name: {**entry, "camera_params": dict(camera_params)}},
             generator={"sim_source_sha256": source_fingerprint()},

@@ -102,6 +102,20 @@ class ChunkSink:
         self.truth.close()
 
 
+def write_chunks(write_chunk, chunks: list, stream, directory: Path, *, workers: int, progress: bool,
+                 desc: str) -> int:
+    """Run a stream's ``write_chunk`` over ``chunks`` (argument tuples whose 6th item is the chunk's frames) in
+    ``workers`` processes, streaming the index rows into ``stream`` and the truth into ``directory``'s
+    ``groundtruth.csv`` as they finish (:class:`ChunkSink`); returns the number of truth records written."""
+    sink = ChunkSink(stream, directory)
+    try:
+        parallel_map(write_chunk, chunks, workers=workers, progress=progress, unit="frame",
+                     weights=[len(c[5]) for c in chunks], desc=desc, on_result=sink)
+    finally:
+        sink.close()
+    return sink.truth.count
+
+
 def run_xz_scenario(
     scenario,
     seed: int | None = None,
@@ -179,12 +193,8 @@ def generate_xz_dataset(
     with atomic_dir(out_dir, overwrite=overwrite) as tmp:
         chunks = [(sc, rig, camera, camera_params, seed, ch, tmp, spec.name, workers > 1) for ch in frame_chunks(items, workers)]
         w = RGBDStreamWriter(tmp, spec.name)
-        sink = ChunkSink(w, tmp)
-        try:
-            parallel_map(write_chunk, chunks, workers=workers, progress=progress, unit="frame",
-                         weights=[len(c[5]) for c in chunks], desc=f"generate {sc.scenario.name}", on_result=sink)
-        finally:
-            sink.close()
+        n_truth = write_chunks(write_chunk, chunks, w, tmp, workers=workers, progress=progress,
+                               desc=f"generate {sc.scenario.name}")
         entry = w.finish()
         ir = []
         if rig.ir_sensor:
@@ -193,7 +203,7 @@ def generate_xz_dataset(
             t_last = max((t for _, t in items), default=0.0)
             ir = [r for r in run_scenario(sc, rig, seed)[0] if r.t <= t_last + 1e-9]
         contents = DatasetContents(
-            rig=rig, seed=seed, scenario_text=text, scenario=sc.model_dump(mode="json"), truth_written=sink.truth.count,
+            rig=rig, seed=seed, scenario_text=text, scenario=sc.model_dump(mode="json"), truth_written=n_truth,
             ir=ir, created_utc=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
             rgbd_streams={spec.name: {**entry, "camera_params": {k: v for k, v in camera_params.items()}, "target": TARGET_ID}},
             generator={"sim_source_sha256": source_fingerprint()},

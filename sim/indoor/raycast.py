@@ -216,13 +216,15 @@ def _window(uv: np.ndarray, intr: CameraIntrinsics):
     return None if u1 <= u0 or v1 <= v0 else (u0, v0, u1, v1)
 
 
-def _project_window(pts_cam: np.ndarray, intr: CameraIntrinsics, near: float):
-    """Window of the convex hull of optical-frame points ``pts_cam`` (N, 3) clipped to ``z >= near``."""
+def _project_window(pts_cam: np.ndarray, intr: CameraIntrinsics, near: float, polygon: bool = False):
+    """Window of the convex hull of optical-frame points ``pts_cam`` (N, 3) clipped to ``z >= near``:
+    ``polygon`` -- the points are a planar convex polygon, in order, which is clipped exactly; otherwise
+    (a box's corners) a hull that straddles the near plane takes the whole image."""
     z = pts_cam[:, 2]
     if np.all(z < near):
         return None
     if np.any(z < near):
-        if len(pts_cam) == 8:  # a box's corners: straddling the near plane, take the whole image
+        if not polygon:
             return (0, 0, intr.width, intr.height)
         pts_cam = _clip_near(pts_cam, near)
         z = pts_cam[:, 2]
@@ -283,7 +285,7 @@ def _draw_box(buf, q: _Prim, to_cam: np.ndarray, light: np.ndarray, intr, near, 
             corners[:, j] = (-a[j], a[j], a[j], -a[j])
             corners[:, l] = (-a[l], -a[l], a[l], a[l])
             cam = corners @ R.T + t
-            win = _project_window(cam, intr, near)
+            win = _project_window(cam, intr, near, polygon=True)
             if win is None:
                 continue
             U, V = _grid(intr, win)
