@@ -42,8 +42,12 @@ import numpy as np
 
 def axial_sigma_m(z, sigma0_m=0.0012, k_per_m=0.0019, z0_m=0.4):
     """Axial depth noise (m) at depth ``z`` (m), Nguyen et al. 2012 Eq. 3."""
-    z = np.asarray(z, dtype=float)
-    return sigma0_m + k_per_m * (z - z0_m) ** 2
+    s = np.array(z, dtype=float)  # a copy, worked on in place
+    s -= z0_m
+    s *= s
+    s *= k_per_m
+    s += sigma0_m
+    return s
 
 
 @functools.lru_cache(maxsize=8)
@@ -99,13 +103,10 @@ def noisy_depth(z: np.ndarray, params: dict, min_range_m: float, max_range_m: fl
     finite = np.isfinite(z)
     out = z.copy()
     if prm["noise"]:
-        zf = np.where(finite, out, np.float32(0.0)).astype(np.float64)
-        zf -= prm["axial_z0_m"]  # axial_sigma_m, in place
-        zf *= zf
-        zf *= prm["axial_k_per_m"]
-        zf += prm["axial_sigma0_m"]
+        sig = axial_sigma_m(np.where(finite, out, np.float32(0.0)), prm["axial_sigma0_m"], prm["axial_k_per_m"],
+                            prm["axial_z0_m"])
         n = rng.standard_normal((h, w))
-        n *= zf
+        n *= sig
         out += n.astype(np.float32)
         if prm["dropout_probability"] > 0:
             edge |= rng.random((h, w)) < float(prm["dropout_probability"])
