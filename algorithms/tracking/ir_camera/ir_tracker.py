@@ -65,6 +65,11 @@ class IRTracker:
         """The posterior mean as ``(x_right, y_forward)`` (m, rig frame)."""
         return float(self._estimate[1]), float(self._estimate[0])
 
+    @property
+    def last_gated_s(self) -> float:
+        """Time (s) of the last round with a point through the gate (or of :meth:`init`)."""
+        return self._t_gated
+
     def fresh(self, t: float) -> bool:
         """Whether a point passed the gate within ``ir_stale_s`` before ``t`` (s) (or the user's point did)."""
         return t - self._t_gated <= self.params.ir_stale_s

@@ -17,17 +17,21 @@ KINDS: tuple[str, ...] = typing.get_args(Kind)
 OCCLUSION_KINDS = ("crossing", "pillars")
 """The kinds where something comes between the robot and the target; the others are unoccluded."""
 FollowerName = Literal["fused", "ir_only", "camera_only"]
+IRPoint = Literal["selected", "tracker", "carried", "ray"]
 FOLLOWERS: tuple[str, ...] = typing.get_args(FollowerName)
 
 TARGET_SUCCESS = 0.9
 """Target: the fused follower succeeds (no collision, never loses the target) in at least this share of the
 episodes of the unoccluded kinds."""
-DEFAULT_EPISODES = 10
-"""Episodes per kind by default: with the ray-cast camera a closed-loop episode at 320 px costs about 1.5 s of
-rendering and tracking on one core (36 episodes took 27 s with 2 workers on the shared 2-core machine), so
-``reproduce`` runs 10 per kind (180 episodes, about 2-3 min) -- enough that 40 successes in 40 unoccluded
-episodes would put the Wilson interval's lower end above the 90 % target. The issue's 50 per kind is
-``--episodes 50``, 900 episodes, about 13 min at the 153 s that 180 took in the reference run."""
+DEFAULT_EPISODES = 50
+"""Episodes per kind by default (the issue's 50): 900 closed-loop episodes, each about 1.5 s of rendering and
+tracking at 320 px on one core, so about 9 min with 2 workers on the 2-core machine; the IR-point selection
+before them (``select_episodes``) adds 300 development episodes, about 3 min."""
+
+
+SELECT_SEED_OFFSET = 8
+"""The development episodes that select the followers' IR-point modes use seed ``seed + 8`` (see
+:func:`scenarios.experiments.person_following.run.select_seed`)."""
 
 
 def episode_seed(seed: int, index: int) -> int:
@@ -49,4 +53,20 @@ class Config(ExperimentConfig):
     max_steps: int | None = pydantic.Field(None, ge=1, description=(
         "cut every episode after this many 0.1 s steps"),
         json_schema_extra={"default_text": "the scenario's time limit"})
+    ir_point: IRPoint = pydantic.Field("selected", description=(
+        "how the IR-using followers keep the target's IR point: 'tracker' (the IR tracker's estimate as it "
+        "is), 'carried' (carried by odometry between gated rounds), 'ray' (fused only: also the IR points on "
+        "the camera box's ray), 'selected' (each follower's selected default)"))
+    select_episodes: int = pydantic.Field(30, ge=0, le=10_000, description=(
+        "development episodes per selection kind (seed + 8, never the reported episodes) that choose each "
+        "IR-using follower's --ir-point mode when it is 'selected'; 0 uses the modes chosen by the reference "
+        "run"))
+    select_kinds: tuple[Kind, ...] = pydantic.Field(("pillars", "random_walk"), min_length=1, description=(
+        "scenario kinds of the selection episodes"), json_schema_extra={"metavar": "KIND"})
     workers: int = pydantic.Field(2, ge=1, description="episodes run in parallel processes")
+
+    @pydantic.model_validator(mode="after")
+    def _ray_needs_camera(self):
+        if self.ir_point == "ray" and "ir_only" in self.followers:
+            raise ValueError("ir_point 'ray' needs the camera: run it with --followers fused (camera_only ignores it)")
+        return self

@@ -10,13 +10,27 @@ centre) and bearing ``b`` (rad, rig frame, positive = left), then commands
 While the tracker has lost the target it stops and turns towards the last bearing (a search).
 
 * ``fused`` -- :class:`IRCameraTracker`: bearing from the camera box's centre column, range from the IR
-  estimate (the IR point the fusion keeps even while the camera part searches) -- or, when the camera's
-  flat-floor range (below) is under the IR sensors' minimum range, that one: the Sharp sensor folds back
-  there and reads a person at 0.5 m as farther than 1 m;
-* ``ir_only`` -- :class:`IROnlyTracker`: range and bearing from the IR estimate;
+  point (below) -- or, when the camera's flat-floor range (below) is under the IR sensors' minimum range,
+  that one: the Sharp sensor folds back there and reads a person at 0.5 m as farther than 1 m;
+* ``ir_only`` -- :class:`IROnlyTracker`: range and bearing from the IR point, while the IR estimate is fresh;
 * ``camera_only`` -- :class:`CameraOnlyTracker`: bearing from the box centre column, range from the flat
   floor: the box centre's pixel ray cut at the height the initial box centre had (measured once at the
   start from the user's point), a monocular range.
+
+The *IR point* (``(x_right, y_forward)``, m, rig frame) is the range source of ``fused`` and ``ir_only``;
+``ir_point`` selects how it is kept (:data:`IR_POINT` has each follower's default):
+
+* ``tracker`` -- the IR tracker's posterior mean as it is (the section 2.5 tracker's own output);
+* ``carried`` -- the tracker's estimate after a round with a reading through its gate, carried between such
+  rounds by the robot's own motion (odometry: the commands the follower gave, integrated along their
+  arcs). The tracker works in the rig frame and, while no reading passes its gate, does not know that the
+  robot moved, so its estimate rides along with the robot: a fused follower driving on that stale range
+  closes in on the person, a stale bearing turns with the robot. A new estimate replaces the carried point
+  only if it passes a speed gate (a person cannot have moved farther since the point was last measured);
+* ``ray`` (``fused`` only; our extension) -- ``carried``, and each step the valid IR points that lie on the
+  tracked box's camera ray (within a person's radius of it in the ground plane) are candidates too: the
+  beam meets what the camera sees in that direction, so the range stays measured while the IR tracker's
+  gate has lost the target (it walked out of the gate's reach, or sideways off the forward beams' line).
 
 All start like the dissertation's trackers: on the first frame, from the target's true box and point.
 The pixel parameters of :class:`IRCameraParams` are for the 640-px C920; they are scaled by
@@ -40,9 +54,37 @@ K_W = 1.5
 """Turn gain (1/s): rad/s per rad of bearing."""
 SEARCH_TURN = 0.6
 """Turn rate (rad/s) while searching for a lost target (towards its last bearing)."""
+V_MAX_MPS = 2.5
+"""Speed gate (m/s): the most a person can move (relative to the carried IR point) per second -- the same
+a-priori bound the feedback PF's two-reading start uses."""
+GATE_M = 0.3
+"""Speed gate at zero age (m): the IR tracker's sigma plus a person's radius."""
+RAY_GATE_M = 0.25
+"""Largest distance (m) of an IR point from the box centre's camera ray for ``fused`` to take it as the
+target's: a person's radius."""
+IR_POINTS = ("tracker", "carried", "ray")
+"""How a follower gets its *IR point* (see the module docstring)."""
+IR_POINT = {"fused": "ray", "ir_only": "tracker", "camera_only": "tracker"}
+"""Each follower's IR-point mode when none is given (``camera_only`` uses no IR). The experiment selects them
+afresh in every run (:func:`scenarios.experiments.person_following.run.select_ir_points`); these are the
+modes that selection chose in the reference run (seed 0: development seed 8, 30 episodes each of
+``pillars`` and ``random_walk``)."""
 PX_FIELDS = ("init_std_px", "position_noise_px", "velocity_noise_pxps", "acceleration_noise_pxps2",
              "sigma_ir_px", "search_std_px")
 """The :class:`IRCameraParams` fields in pixels, scaled with the image width."""
+
+
+def carried(point_rig_m, v_mps: float, w_rad_s: float, dt_s: float) -> np.ndarray:
+    """A fixed point ``(x_right, y_forward)`` (m, rig frame) in the rig frame after the robot drove ``v_mps``
+    (m/s, forward) and ``w_rad_s`` (rad/s, positive = left) for ``dt_s`` (s) along the exact arc."""
+    th = w_rad_s * dt_s
+    if abs(th) < 1e-9:
+        fwd, left = v_mps * dt_s, 0.0
+    else:
+        fwd, left = v_mps / w_rad_s * math.sin(th), v_mps / w_rad_s * (1.0 - math.cos(th))
+    dx, dy = float(point_rig_m[0]) + left, float(point_rig_m[1]) - fwd   # x_right: a left shift is -x
+    c, s = math.cos(th), math.sin(th)
+    return np.array([c * dx + s * dy, -s * dx + c * dy])
 
 
 def scaled_params(width_px: int, params: ic.IRCameraParams | None = None) -> ic.IRCameraParams:
@@ -58,22 +100,35 @@ class Follower:
     ``start(frame, box_xyxy, point_rig_m)`` then ``act(frame, ir) -> (v, w)`` every step; ``limits`` =
     ``(v_min, v_max, w_max)`` (m/s, rad/s); ``follow_distance_m`` the distance to keep (m)."""
 
-    def __init__(self, kind: str, rig, camera: str, limits, follow_distance_m: float, seed: int = 0):
+    def __init__(self, kind: str, rig, camera: str, limits, follow_distance_m: float, seed: int = 0,
+                 ir_point: str | None = None):
         if kind not in FOLLOWERS:
             raise ValueError(f"unknown follower {kind!r}; known: {', '.join(FOLLOWERS)}")
         self.kind, self.rig, self.camera = kind, rig, camera
         self.v_min, self.v_max, self.w_max = (float(x) for x in limits)
         self.follow = float(follow_distance_m)
         self.seed = int(seed)
+        ir_point = IR_POINT[kind] if ir_point is None else ir_point
+        if ir_point not in IR_POINTS:
+            raise ValueError(f"ir_point {ir_point!r} is not one of {', '.join(IR_POINTS)}")
+        if ir_point == "ray" and kind != "fused":
+            raise ValueError(f"ir_point 'ray' needs the camera's box: fused only, not {kind!r}")
+        self.ir_point_mode = ir_point
+        self.keeper: IRPointKeeper | None = None
         self.tracker = None
         self.bearing = 0.0
         self.last_state = None
+        self._command = (0.0, 0.0)      # the last (v m/s, w rad/s) given
+        self._t = math.nan              # the last frame's time (s)
 
     def start(self, frame, box_xyxy, point_rig_m) -> None:
         cls = {"fused": ic.IRCameraTracker, "ir_only": ic.IROnlyTracker, "camera_only": ic.CameraOnlyTracker}[self.kind]
         self.tracker = cls(self.rig, camera=self.camera, params=scaled_params(frame.image.shape[1]), seed=self.seed)
         self.tracker.init(frame, box_xyxy, point_rig_m=point_rig_m)
         self.bearing = math.atan2(-point_rig_m[0], point_rig_m[1])
+        self._t = float(frame.t)
+        self.keeper = IRPointKeeper(self.ir_point_mode, point_rig_m,
+                                    getattr(getattr(self.tracker, "ir", None), "last_gated_s", math.nan))
         self.height_m = self._centre_height(frame, box_xyxy, point_rig_m)
 
     def _centre_height(self, frame, box, point) -> float:
@@ -92,7 +147,7 @@ class Follower:
 
     def estimate(self, frame, state) -> tuple[float, float] | None:
         """``(range m, bearing rad)`` of the target from a tracker state, or ``None`` when it has none."""
-        ir = state.ir_point_rig_m
+        ir = self.ir_point if state.ir_point_rig_m is not None else None
         box = state.box_xyxy if state.status != "lost" else None
         if self.kind == "ir_only" or (self.kind == "fused" and box is None):
             if ir is None or state.ir_fresh is False:
@@ -122,11 +177,84 @@ class Follower:
         """The command ``(v m/s, w rad/s)`` after the tracker's update on ``frame`` and the step's ``ir``."""
         state = self.tracker.update(frame, ir)
         self.last_state = state
+        self._carry(frame, ir, state)
         est = self.estimate(frame, state)
         if est is None:
             w = math.copysign(SEARCH_TURN, self.bearing)
-            return 0.0, float(np.clip(w, -self.w_max, self.w_max))
+            self._command = (0.0, float(np.clip(w, -self.w_max, self.w_max)))
+            return self._command
         r, b = est
         self.bearing = b
         v = K_V * (r - self.follow) * max(0.0, math.cos(b)) ** 2
-        return float(np.clip(v, self.v_min, self.v_max)), float(np.clip(K_W * b, -self.w_max, self.w_max))
+        self._command = (float(np.clip(v, self.v_min, self.v_max)), float(np.clip(K_W * b, -self.w_max, self.w_max)))
+        return self._command
+
+    def _carry(self, frame, readings, state) -> None:
+        """Update the IR point at ``frame``'s time from the tracker, the step's ``readings`` and ``state``."""
+        ir = getattr(self.tracker, "ir", None)
+        dt, self._t = float(frame.t) - self._t, float(frame.t)
+        if ir is None:
+            return
+        ray = ()
+        if self.keeper.mode == "ray" and state.box_xyxy is not None and state.status == "tracking":
+            _, pts = self.tracker.sensors.points(readings)
+            _, d = self._box_bearing(frame, state.box_xyxy)
+            ray = points_on_ray(pts, np.asarray(frame.extrinsics.position_m, dtype=float)[:2], d[:2], RAY_GATE_M)
+        self.keeper.step(dt, self._command, ir.estimate_rig_m, ir.last_gated_s, ray)
+
+    @property
+    def ir_point(self) -> np.ndarray | None:
+        """The IR point ``(x_right, y_forward)`` (m, rig frame), or ``None`` before :meth:`start`."""
+        return None if self.keeper is None else self.keeper.point
+
+
+def points_on_ray(points_rig_m, origin_xy_m, direction_xy, radius_m: float) -> np.ndarray:
+    """The points ``(K, 2)`` ``(x_right, y_forward)`` (m) within ``radius_m`` (m) of the ground-plane ray from
+    ``origin_xy_m`` along ``direction_xy`` (any length), and in front of its origin."""
+    pts = np.asarray(points_rig_m, dtype=float).reshape(-1, 2)
+    u = np.asarray(direction_xy, dtype=float)[:2]
+    u = u / max(float(np.hypot(*u)), 1e-12)
+    rel = pts - np.asarray(origin_xy_m, dtype=float)[:2]
+    off = np.abs(rel[:, 0] * u[1] - rel[:, 1] * u[0])
+    return pts[(rel @ u > 0) & (off <= radius_m)]
+
+
+class IRPointKeeper:
+    """The *IR point* of a follower (see the module docstring): ``mode`` in :data:`IR_POINTS`, starting at
+    ``point_rig_m`` ``(x_right, y_forward)`` (m, rig frame), measured at the tracker's gated time
+    ``gated_s`` (s).
+
+    :meth:`step` each frame: in ``tracker`` mode the point is the tracker's estimate. Otherwise the point is
+    carried by the last command over ``dt``, then replaced by the mean of the step's *candidates* that pass
+    the speed gate -- within ``GATE_M + V_MAX_MPS * age`` of the carried point, ``age`` (s) the time since it
+    was last measured: a person cannot have moved farther. Candidates: the tracker's estimate if its gated
+    time changed (a reading passed its gate) and, in ``ray`` mode, the points on the camera box's ray."""
+
+    def __init__(self, mode: str, point_rig_m, gated_s: float):
+        if mode not in IR_POINTS:
+            raise ValueError(f"ir_point {mode!r} is not one of {', '.join(IR_POINTS)}")
+        self.mode = mode
+        self.point = np.asarray(point_rig_m, dtype=float).copy()
+        self.gated_s = float(gated_s)
+        self.age_s = 0.0
+
+    def step(self, dt_s: float, command, estimate_rig_m, gated_s: float, ray_points=()) -> np.ndarray:
+        """Advance by ``dt_s`` (s) under ``command`` ``(v m/s, w rad/s)`` (the one given for that interval);
+        ``estimate_rig_m`` the tracker's estimate and ``gated_s`` its last gated time (s); ``ray_points``
+        ``(K, 2)`` (m) the ray's IR points. Returns the point."""
+        if self.mode == "tracker":
+            self.point = np.asarray(estimate_rig_m, dtype=float).copy()
+            return self.point
+        if dt_s > 0:
+            self.point = carried(self.point, command[0], command[1], dt_s)
+            self.age_s += dt_s
+        cands = [np.asarray(p, dtype=float) for p in ray_points] if self.mode == "ray" else []
+        if gated_s != self.gated_s:
+            self.gated_s = float(gated_s)
+            cands.append(np.asarray(estimate_rig_m, dtype=float))
+        if cands:
+            c = np.array(cands).reshape(-1, 2)
+            ok = np.hypot(*(c - self.point).T) <= GATE_M + V_MAX_MPS * self.age_s
+            if ok.any():
+                self.point, self.age_s = c[ok].mean(axis=0), 0.0
+        return self.point

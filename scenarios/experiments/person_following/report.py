@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from scenarios.experiments.person_following.config import OCCLUSION_KINDS, TARGET_SUCCESS
+from scenarios.experiments.person_following.policy import GATE_M, V_MAX_MPS
 
 
 def _pct(v) -> str:
@@ -34,6 +35,25 @@ def summary(result: dict) -> str:
     return "\n".join(lines)
 
 
+def _selection(result: dict) -> list[str]:
+    """The paragraph on how this run chose each follower's IR-point mode."""
+    sel = result.get("selection")
+    modes = result.get("ir_points") or {}
+    used = ", ".join(f"{f} `{m}`" for f, m in modes.items() if f != "camera_only")
+    if not sel:
+        how = ("given on the command line" if result.get("ir_point") not in (None, "selected")
+               else "the reference run's selection (no selection episodes in this run)")
+        return [f"IR-point modes used: {used} ({how}).", ""] if used else []
+    scores = "; ".join(f"{f}: " + ", ".join(f"`{m}` {v['successes']} of {v['episodes']}" for m, v in row.items())
+                       for f, row in sel["scores"].items())
+    return [f"**Selection.** Each IR-using follower's mode was chosen in this run by one rule -- most successes, "
+            f"then the smaller mean distance error -- on development episodes the reported ones never include "
+            f"(seed {sel['seed']}, {sel['episodes']} episodes each of {', '.join(sel['kinds'])}): {scores}. "
+            f"Chosen: {used}. `depthfusion experiment person-following --seed {result['seed']}` re-derives them "
+            f"(`--ir-point MODE` runs one mode for every IR-using follower; `--select-episodes 0` skips the "
+            f"selection).", ""]
+
+
 def report(result: dict, outdir: Path) -> str:
     from scenarios.experiments.person_following.plots import success_bars
 
@@ -50,9 +70,18 @@ def report(result: dict, outdir: Path) -> str:
              "no contact (a scripted person, who never gives way, walked into the robot) and the target never "
              "out of the camera's view for 1 s; the failures are counted in brackets. Distance error = mean "
              "|robot-target distance - 1.5 m| over the episode; out of view = mean time the target was not "
-             "visible (s). Truth enters only at reset (the tracker is initialised on the target's box and rig-frame point, the user's "
-             "input) and in the scoring. "
-             "`depthfusion experiment person-following --episodes 50` runs the full 50 per kind.", "",
+             "visible (s). Truth enters only at reset (the tracker is initialised on the target's box and rig-frame "
+             "point, the user's input) and in the scoring.", "",
+             "Range: `fused` takes its bearing from the camera box and its range from an *IR point*; "
+             "`ir_only` takes both from its IR point while the IR tracker's estimate is fresh. The IR point is "
+             "kept in one of three modes: `tracker` -- the IR tracker's estimate as it is; `carried` -- the "
+             "tracker's estimate after a round with a reading through its gate, carried by the robot's "
+             "odometry between such rounds (the tracker works in the rig frame and would ride along with the "
+             "robot); `ray` (fused only, our extension) -- `carried`, plus every IR reading on the tracked box's "
+             "camera ray (the beam meets what the camera sees there). In both latter modes a new point is "
+             f"accepted only within a speed gate ({GATE_M:g} m + {V_MAX_MPS:g} m/s times the time since the point "
+             "was last measured). The controller's gains are the same fixed values for every follower and were "
+             "not tuned.", "", *_selection(result),
              "| kind | " + " | ".join(f"{f}: success / dist. err. (m) / out of view (s)" for f in followers) + " |",
              "| --- |" + " --- |" * len(followers)]
     for kind, row in s["table"].items():
@@ -77,5 +106,18 @@ def report(result: dict, outdir: Path) -> str:
         per = ", ".join(f"{k}: {'yes' if v else 'no'}" for k, v in s["fused_beats_single_sensor_on"].items())
         lines.append(f"- Fused follower beats both single-sensor followers (success, then distance error) on the "
                      f"occlusion kinds ({per}) -- **{'met' if t['fused_beats_both_on_occlusion_kinds'] else 'missed'}**"
-                     f" (on {result['episodes']} episodes per kind: a comparison of point estimates, without a test).")
+                     f" (on {result['episodes']} episodes per kind, by the point estimates).")
+        diffs = s.get("fused_minus_single_success", {})
+        cells = []
+        for kind, row in diffs.items():
+            for other, d in row.items():
+                iv = d.get("interval")
+                if d.get("difference") is None or not iv:
+                    continue
+                sure = "excludes 0" if iv[0] > 0 or iv[1] < 0 else "contains 0"
+                cells.append(f"{kind} vs {other} {100 * d['difference']:+.0f} points [{100 * iv[0]:+.0f}, "
+                             f"{100 * iv[1]:+.0f}] ({sure})")
+        if cells:
+            lines.append("- Fused minus single-sensor success, paired by episode seed (95 % bootstrap over "
+                         "episodes): " + "; ".join(cells) + ".")
     return "\n".join(lines) + "\n"

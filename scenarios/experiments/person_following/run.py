@@ -10,6 +10,7 @@ import numpy as np
 from scenarios import DATA_DIR
 from scenarios.experiments.person_following.config import (
     NAME,
+    SELECT_SEED_OFFSET,
     OCCLUSION_KINDS,
     TARGET_SUCCESS,
     Config,
@@ -29,7 +30,8 @@ def scenario_path(kind: str) -> Path:
     return path
 
 
-def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps: int | None = None) -> dict:
+def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps: int | None = None,
+                ir_point: str = "selected") -> dict:
     """One closed-loop episode of ``follower`` on scenario ``kind`` from ``reset(seed=seed)``: success (the
     episode ran to its time limit without a collision or contact and the target was never lost), collision,
     contact, lost, mean |distance - follow distance| (m), time out of view (s) and steps."""
@@ -49,7 +51,8 @@ def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps
             raise RuntimeError(f"{kind} seed {seed}: the target starts out of view")
         pol = Follower(follower, env.rig, env.cam.camera.name, (env.robot.min_speed_mps, env.robot.max_speed_mps,
                                                                  env.robot.max_yaw_rate_rad_s),
-                       env.task.follow_distance_m, seed=seed)
+                       env.task.follow_distance_m, seed=seed,
+                       ir_point=None if ir_point == "selected" or follower == "camera_only" else ir_point)
         pol.start(rec["frame"], box, tuple(float(v) for v in info["target_rig_m"]))
         errors, unseen, lost, hit, touch, steps = [], 0, False, "", "", 0
         limit = env.max_steps if max_steps is None else min(env.max_steps, int(max_steps))
@@ -64,7 +67,7 @@ def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps
                 hit, touch = info["collision"], info["contact"]
             if term or trunc:
                 break
-        return {"kind": kind, "follower": follower, "seed": int(seed), "success": bool(not hit and not touch and not lost),
+        return {"kind": kind, "follower": follower, "ir_point": None if follower == "camera_only" else pol.ir_point_mode, "seed": int(seed), "success": bool(not hit and not touch and not lost),
                 "collision": hit, "contact": touch, "lost": bool(lost), "mean_distance_error_m": float(np.mean(errors)),
                 "out_of_view_s": float(unseen * env.dt), "steps": steps, "duration_s": float(steps * env.dt)}
     finally:
@@ -77,14 +80,59 @@ def run(config: Config, progress: bool = True) -> dict:
 
     for k in config.kinds:
         scenario_path(k)
-    jobs = [(k, f, episode_seed(config.seed, i), config.image_width, config.max_steps)
+    selection = select_ir_points(config, progress) if config.ir_point == "selected" else None
+    modes = {f: (selection["chosen"].get(f, "selected") if selection else config.ir_point) for f in config.followers}
+    jobs = [(k, f, episode_seed(config.seed, i), config.image_width, config.max_steps, modes[f])
             for k in config.kinds for i in range(config.episodes) for f in config.followers]
     results = parallel_map(run_episode, jobs, workers=config.workers, progress=progress, desc=NAME, unit="episode")
     out = {"seed": config.seed, "episodes": config.episodes, "kinds": list(config.kinds),
-           "followers": list(config.followers), "image_width": config.image_width, "options": config.options(),
+           "followers": list(config.followers), "image_width": config.image_width,
+           "ir_point": config.ir_point, "ir_points": modes, "selection": selection, "options": config.options(),
            "runs": results}
     out["summary"] = summarise(results, config)
     return out
+
+
+SELECT_CANDIDATES = {"fused": ("tracker", "carried", "ray"), "ir_only": ("tracker", "carried")}
+"""The IR-point modes each IR-using follower is selected from (``camera_only`` uses no IR)."""
+
+
+def select_seed(seed: int) -> int:
+    """The seed of the development episodes of a run seeded ``seed``: their episode seeds never meet the
+    reported ones (:func:`episode_seed` keeps runs of different seeds apart)."""
+    return int(seed) + SELECT_SEED_OFFSET
+
+
+def select_ir_points(config: Config, progress: bool = True) -> dict | None:
+    """Each IR-using follower's IR-point mode, chosen by one rule on development episodes: most successes
+    over ``config.select_episodes`` episodes of each of ``config.select_kinds`` from :func:`select_seed`,
+    then the smaller mean distance error, then the earlier mode of :data:`SELECT_CANDIDATES`. ``None``
+    with ``select_episodes = 0`` (then :data:`policy.IR_POINT` applies)."""
+    from scenarios.parallel import parallel_map
+
+    n = config.select_episodes
+    cands = {f: SELECT_CANDIDATES[f] for f in config.followers if f in SELECT_CANDIDATES}
+    if not n or not cands:
+        return None
+    seed = select_seed(config.seed)
+    jobs = [(k, f, episode_seed(seed, i), config.image_width, config.max_steps, m)
+            for f, modes in cands.items() for m in modes for k in config.select_kinds for i in range(n)]
+    runs = parallel_map(run_episode, jobs, workers=config.workers, progress=progress, desc=f"{NAME} select",
+                        unit="episode")
+    scores: dict = {}
+    for (_, f, _, _, _, m), r in zip(jobs, runs):
+        sc = scores.setdefault(f, {}).setdefault(m, {"successes": 0, "episodes": 0, "errors": []})
+        sc["successes"] += int(bool(r["success"]))
+        sc["episodes"] += 1
+        sc["errors"].append(r["mean_distance_error_m"])
+    chosen = {}
+    for f, modes in cands.items():
+        for m in modes:
+            scores[f][m]["mean_distance_error_m"] = _mean(scores[f][m].pop("errors"))
+        chosen[f] = min(modes, key=lambda m: (-scores[f][m]["successes"], scores[f][m]["mean_distance_error_m"]
+                                              if scores[f][m]["mean_distance_error_m"] is not None else math.inf,
+                                              modes.index(m)))
+    return {"seed": seed, "episodes": n, "kinds": list(config.select_kinds), "scores": scores, "chosen": chosen}
 
 
 def _mean(v) -> float | None:
@@ -123,10 +171,22 @@ def summarise(results: list[dict], config: Config) -> dict:
         occl = [k for k in config.kinds if k in OCCLUSION_KINDS]
         others = [f for f in ("ir_only", "camera_only") if f in config.followers]
         if occl and others:
+            out["fused_minus_single_success"] = {k: {o: _paired_difference(results, k, o) for o in others}
+                                                 for k in occl}
             better = {k: all(_better(table[k]["fused"], table[k][o]) for o in others) for k in occl}
             out["fused_beats_single_sensor_on"] = better
             out["targets"]["fused_beats_both_on_occlusion_kinds"] = bool(all(better.values()))
     return out
+
+
+def _paired_difference(results: list[dict], kind: str, other: str) -> dict:
+    """Fused minus ``other`` success rate on ``kind``, paired by episode seed (both drove the same seeds), with
+    the seeded percentile-bootstrap 95 % interval of the mean per-seed difference."""
+    from algorithms.metrics.intervals import as_list, bootstrap_mean
+
+    by = {(r["follower"], r["seed"]): float(r["success"]) for r in results if r["kind"] == kind}
+    d = [by[("fused", s)] - by[(other, s)] for (f, s) in sorted(by) if f == "fused" and (other, s) in by]
+    return {"difference": _mean(d), "interval": as_list(bootstrap_mean(d)) if d else None, "episodes": len(d)}
 
 
 def _better(a: dict, b: dict) -> bool:

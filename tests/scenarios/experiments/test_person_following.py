@@ -18,9 +18,16 @@ def test_every_kind_has_its_scenario_file():
 
 def test_short_run_summarises_and_reports(tmp_path):
     cfg = pf.Config(episodes=1, kinds=("stop_and_go", "crossing"), followers=("fused", "ir_only"), max_steps=12,
-                    image_width=128, workers=1)
+                    image_width=128, workers=1, select_episodes=1, select_kinds=("stop_and_go",))
     result = pf.run(cfg, progress=False)
     assert len(result["runs"]) == 4
+    sel = result["selection"]
+    assert sel["seed"] == cfg.seed + 8 and set(sel["scores"]) == {"fused", "ir_only"}
+    assert set(sel["scores"]["fused"]) == {"tracker", "carried", "ray"}
+    assert all(v["episodes"] == 1 for row in sel["scores"].values() for v in row.values())
+    # nothing separates the modes in 1.2 s, so the tie-break picks the first: the tracker's own estimate
+    assert sel["chosen"] == {"fused": "tracker", "ir_only": "tracker"} == result["ir_points"]
+    assert {r["ir_point"] for r in result["runs"]} == {"tracker"}
     fused = [r for r in result["runs"] if r["follower"] == "fused"]
     assert all(r["steps"] == 12 and r["success"] for r in fused)           # nothing happens in 1.2 s
     assert all(0 <= r["mean_distance_error_m"] < 1.0 for r in fused)
@@ -28,7 +35,8 @@ def test_short_run_summarises_and_reports(tmp_path):
     assert table["stop_and_go"]["fused"]["episodes"] == 1
     assert "fused_success_unoccluded_>=90pct" in result["summary"]["targets"]
     text = pf.report(result, tmp_path)
-    assert "| crossing (occlusion) |" in text and "--episodes 50" in text
+    assert "| crossing (occlusion) |" in text and "**Selection.**" in text and "seed 8, 1 episodes" in text
+    assert "crossing vs ir_only" in text
     assert (tmp_path / "person_following_success.png").stat().st_size > 1000
     assert "person-following" in pf.summary(result)
 
