@@ -81,7 +81,8 @@ def run(config: Config, progress: bool = True) -> dict:
     for k in config.kinds:
         scenario_path(k)
     selection = select_ir_points(config, progress) if config.ir_point == "selected" else None
-    modes = {f: (selection["chosen"].get(f, "selected") if selection else config.ir_point) for f in config.followers}
+    modes = {f: None if f not in SELECT_CANDIDATES else selection["chosen"][f] if selection else config.ir_point
+             for f in config.followers}
     jobs = [(k, f, episode_seed(config.seed, i), config.image_width, config.max_steps, modes[f])
             for k in config.kinds for i in range(config.episodes) for f in config.followers]
     results = parallel_map(run_episode, jobs, workers=config.workers, progress=progress, desc=NAME, unit="episode")

@@ -27,6 +27,8 @@ def test_short_run_summarises_and_reports(tmp_path):
     assert all(v["episodes"] == 1 for row in sel["scores"].values() for v in row.values())
     # nothing separates the modes in 1.2 s, so the tie-break picks the first: the tracker's own estimate
     assert sel["chosen"] == {"fused": "tracker", "ir_only": "tracker"} == result["ir_points"]
+    assert pf.run(pf.Config(episodes=1, kinds=("zigzag",), followers=("camera_only",), max_steps=3, image_width=128,
+                            workers=1), progress=False)["ir_points"] == {"camera_only": None}   # it has no IR point
     assert {r["ir_point"] for r in result["runs"]} == {"tracker"}
     fused = [r for r in result["runs"] if r["follower"] == "fused"]
     assert all(r["steps"] == 12 and r["success"] for r in fused)           # nothing happens in 1.2 s
