@@ -24,9 +24,9 @@ TARGET_SUCCESS = 0.9
 """Target: the fused follower succeeds (no collision, never loses the target) in at least this share of the
 episodes of the unoccluded kinds."""
 DEFAULT_EPISODES = 50
-"""Episodes per kind by default (the issue's 50): 900 closed-loop episodes, each about 1.5 s of rendering and
-tracking at 320 px on one core, so about 9 min with 2 workers on the 2-core machine; the IR-point selection
-before them (``select_episodes``) adds 300 development episodes, about 3 min."""
+"""Episodes per kind by default (the issue's 50): 900 closed-loop episodes at 320 px, plus the 300 development
+episodes of the IR-point selection (``select_episodes``) before them -- 1,216 s in all with 2 workers on the
+2-core machine in the reference run."""
 
 
 SELECT_SEED_OFFSET = 8
