@@ -35,6 +35,21 @@ def summary(result: dict) -> str:
     return "\n".join(lines)
 
 
+def _differences(diffs: dict, scale: float, unit: str) -> list[str]:
+    """``kind vs other +d [lo, hi] (excludes 0)`` for every paired difference (``scale`` times its value)."""
+    nd = 0 if scale == 100 else 3
+    cells = []
+    for kind, row in diffs.items():
+        for other, d in row.items():
+            iv = d.get("interval")
+            if d.get("difference") is None or not iv:
+                continue
+            sure = "excludes 0" if iv[0] > 0 or iv[1] < 0 else "contains 0"
+            cells.append(f"{kind} vs {other} {scale * d['difference']:+.{nd}f}{unit} [{scale * iv[0]:+.{nd}f}, "
+                         f"{scale * iv[1]:+.{nd}f}] ({sure})")
+    return cells
+
+
 def _selection(result: dict) -> list[str]:
     """The paragraph on how this run chose each follower's IR-point mode."""
     sel = result.get("selection")
@@ -107,17 +122,10 @@ def report(result: dict, outdir: Path) -> str:
         lines.append(f"- Fused follower beats both single-sensor followers (success, then distance error) on the "
                      f"occlusion kinds ({per}) -- **{'met' if t['fused_beats_both_on_occlusion_kinds'] else 'missed'}**"
                      f" (on {result['episodes']} episodes per kind, by the point estimates).")
-        diffs = s.get("fused_minus_single_success", {})
-        cells = []
-        for kind, row in diffs.items():
-            for other, d in row.items():
-                iv = d.get("interval")
-                if d.get("difference") is None or not iv:
-                    continue
-                sure = "excludes 0" if iv[0] > 0 or iv[1] < 0 else "contains 0"
-                cells.append(f"{kind} vs {other} {100 * d['difference']:+.0f} points [{100 * iv[0]:+.0f}, "
-                             f"{100 * iv[1]:+.0f}] ({sure})")
-        if cells:
-            lines.append("- Fused minus single-sensor success, paired by episode seed (95 % bootstrap over "
-                         "episodes): " + "; ".join(cells) + ".")
+        for key, what, scale, unit in (("fused_minus_single_success", "success", 100, " points"),
+                                       ("fused_minus_single_distance_error_m", "mean distance error", 1, " m")):
+            cells = _differences(s.get(key, {}), scale, unit)
+            if cells:
+                lines.append(f"- Fused minus single-sensor {what}, paired by episode seed (95 % bootstrap over "
+                             "episodes): " + "; ".join(cells) + ".")
     return "\n".join(lines) + "\n"

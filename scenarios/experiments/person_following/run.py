@@ -174,18 +174,21 @@ def summarise(results: list[dict], config: Config) -> dict:
         if occl and others:
             out["fused_minus_single_success"] = {k: {o: _paired_difference(results, k, o) for o in others}
                                                  for k in occl}
+            out["fused_minus_single_distance_error_m"] = {
+                k: {o: _paired_difference(results, k, o, "mean_distance_error_m") for o in others} for k in occl}
             better = {k: all(_better(table[k]["fused"], table[k][o]) for o in others) for k in occl}
             out["fused_beats_single_sensor_on"] = better
             out["targets"]["fused_beats_both_on_occlusion_kinds"] = bool(all(better.values()))
     return out
 
 
-def _paired_difference(results: list[dict], kind: str, other: str) -> dict:
-    """Fused minus ``other`` success rate on ``kind``, paired by episode seed (both drove the same seeds), with
-    the seeded percentile-bootstrap 95 % interval of the mean per-seed difference."""
+def _paired_difference(results: list[dict], kind: str, other: str, field: str = "success") -> dict:
+    """Fused minus ``other`` mean of ``field`` (``success``, or ``mean_distance_error_m`` in m) on ``kind``,
+    paired by episode seed (both drove the same seeds), with the seeded percentile-bootstrap 95 % interval of
+    the mean per-seed difference."""
     from algorithms.metrics.intervals import as_list, bootstrap_mean
 
-    by = {(r["follower"], r["seed"]): float(r["success"]) for r in results if r["kind"] == kind}
+    by = {(r["follower"], r["seed"]): float(r[field]) for r in results if r["kind"] == kind}
     d = [by[("fused", s)] - by[(other, s)] for (f, s) in sorted(by) if f == "fused" and (other, s) in by]
     return {"difference": _mean(d), "interval": as_list(bootstrap_mean(d)) if d else None, "episodes": len(d)}
 

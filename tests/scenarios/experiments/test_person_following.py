@@ -38,7 +38,11 @@ def test_short_run_summarises_and_reports(tmp_path):
     assert "fused_success_unoccluded_>=90pct" in result["summary"]["targets"]
     text = pf.report(result, tmp_path)
     assert "| crossing (occlusion) |" in text and "**Selection.**" in text and "seed 8, 1 episodes" in text
-    assert "crossing vs ir_only" in text
+    assert "crossing vs ir_only" in text and "mean distance error, paired by episode seed" in text
+    d = result["summary"]["fused_minus_single_distance_error_m"]["crossing"]["ir_only"]
+    run = {r["follower"]: r for r in result["runs"] if r["kind"] == "crossing"}      # one episode each
+    assert d["difference"] == pytest.approx(run["fused"]["mean_distance_error_m"]
+                                            - run["ir_only"]["mean_distance_error_m"], abs=1e-4)
     assert (tmp_path / "person_following_success.png").stat().st_size > 1000
     assert "person-following" in pf.summary(result)
 
