@@ -24,7 +24,7 @@ import numpy as np
 
 from algorithms.filters.base import Likelihood, MotionModel, standard_normal
 from algorithms.filters.particle_filter import _read_only
-from algorithms.filters.resampling import KERNELS, RESAMPLERS
+from algorithms.filters.resampling import KERNELS, RESAMPLERS, systematic_counts
 
 
 class BatchParticleFilter:
@@ -222,7 +222,7 @@ class BatchParticleFilter:
             # counts, not indices: np.repeat gathers the resampled particles in one pass
             u = (np.array([[self.rng[r].random()] for r in np.arange(self.n_filters)[rows]]) if self.streams
                  else self.rng.random((len(w), 1)))
-            new = np.repeat(p[rows].reshape(-1, d), _systematic_counts(w, u).ravel(), axis=0)
+            new = np.repeat(p[rows].reshape(-1, d), systematic_counts(w, u).ravel(), axis=0)
         else:
             if self.streams:
                 idx = np.stack([KERNELS[self.resampler](w[i], self.rng[r], self.n_particles)
@@ -271,31 +271,11 @@ def batch_indices(name: str, weights: np.ndarray, rng: np.random.Generator) -> n
     return _search_rows(weights, u, offsets)
 
 
-def _systematic_counts(weights: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """``(R, N)`` int copies of each particle under systematic resampling of each row with its offset
-    ``u`` (``(R, 1)`` in [0, 1)), in O(N): particle ``i`` is drawn once for every position ``(u + j) / N``
-    in ``[c_(i-1), c_i)``, and the number of positions below ``c_i`` is ``ceil(N c_i - u)``. Each row's
-    counts sum to ``N``."""
-    r, n = weights.shape
-    below = np.empty((r, n + 1))
-    below[:, 0] = 0.0
-    c = below[:, 1:]
-    np.cumsum(weights, axis=1, out=c)
-    c *= n
-    c -= u
-    np.ceil(c, out=c)                               # >= 0 already: N c - u > -1
-    c[:, -1] = n                                    # every position lies below the last cumulative sum
-    if u.min() < 1e-6:                              # only then can rounding (a cumulative sum ~1e-13 above
-        np.minimum(c, n, out=c)                     # one) push a count past N
-    whole = below.astype(np.intp)                   # exact: whole numbers
-    return np.subtract(whole[:, 1:], whole[:, :-1])
-
-
 def _systematic_rows(weights: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Systematic resampling of each row with its offset ``u`` (``(R, 1)`` in [0, 1)): the indices of
-    :func:`_systematic_counts`."""
+    :func:`~algorithms.filters.resampling.systematic_counts`."""
     r, n = weights.shape
-    return np.repeat(np.tile(np.arange(n), r), _systematic_counts(weights, u).ravel()).reshape(r, n)
+    return np.repeat(np.tile(np.arange(n), r), systematic_counts(weights, u).ravel()).reshape(r, n)
 
 
 def _search_rows(weights: np.ndarray, u: np.ndarray, offsets: np.ndarray) -> np.ndarray:

@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from algorithms.filters.base import Likelihood, MotionModel
-from algorithms.filters.resampling import KERNELS, RESAMPLERS
+from algorithms.filters.resampling import KERNELS, RESAMPLERS, systematic_counts
 
 
 class ParticleFilter:
@@ -216,7 +216,7 @@ class ParticleFilter:
         p = self._particles
         if self._systematic:
             # counts, not indices (O(N), no search), and np.repeat gathers the copies in one pass
-            self._particles = np.repeat(p, _systematic_counts(self._weights, self._rng.random(), self._cum,
+            self._particles = np.repeat(p, systematic_counts(self._weights, self._rng.random(), self._cum,
                                                               self._below, self._counts), axis=0)
             self._set_uniform()
             return True
@@ -238,26 +238,6 @@ class ParticleFilter:
         self.update(observation)
         self.resample()
         return self.estimate()
-
-
-def _systematic_counts(w: np.ndarray, u: float, cum: np.ndarray, below: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """Copies of each particle under systematic resampling of normalised weights ``w`` (``(N,)``) with
-    offset ``u`` in [0, 1): particle ``i`` is drawn once per position ``(u + j) / N`` in ``[c_(i-1), c_i)``,
-    and ``ceil(N c_i - u)`` positions lie below ``c_i`` -- the same particles as ``searchsorted`` on the
-    positions would pick, in O(N). ``cum`` (``(N + 1,)`` floats), ``below`` (``(N + 1,)`` ints) and
-    ``out`` (``(N,)`` ints) are buffers; returns ``out``."""
-    n = len(w)
-    cum[0] = 0.0
-    c = cum[1:]
-    np.add.accumulate(w, out=c)
-    c *= n
-    c -= u
-    np.ceil(c, out=c)                       # >= 0 already: N c - u > -1
-    c[-1] = n                               # every position lies below the last cumulative sum
-    if u < 1e-6:                            # only then can rounding (a cumulative sum ~1e-13 above one)
-        np.minimum(c, n, out=c)             # push a count past N
-    np.copyto(below, cum, casting="unsafe")  # exact: whole numbers
-    return np.subtract(below[1:], below[:-1], out=out)
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:

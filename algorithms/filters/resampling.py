@@ -117,3 +117,30 @@ def log_normalise(log_w: np.ndarray) -> np.ndarray:
     if not np.isfinite(m):
         return np.full_like(log_w, -np.log(len(log_w)))
     return log_w - (m + np.log(np.sum(np.exp(log_w - m))))
+
+
+def systematic_counts(weights: np.ndarray, u, cum: np.ndarray | None = None, below: np.ndarray | None = None,
+                      out: np.ndarray | None = None) -> np.ndarray:
+    """Copies of each particle under systematic resampling of normalised weights ``(..., N)`` (one filter,
+    or a row per filter) with offset ``u`` in [0, 1) (a float, or ``(R, 1)`` one per row), in O(N): particle
+    ``i`` is drawn once for every position ``(u + j) / N`` in ``[c_(i-1), c_i)``, and ``ceil(N c_i - u)``
+    positions lie below ``c_i`` -- the particles ``searchsorted`` on the positions would pick. Every row's
+    counts sum to ``N``. ``cum`` (``(..., N + 1)`` floats), ``below`` (``(..., N + 1)`` ints) and ``out``
+    (``(..., N)`` ints) are optional buffers (a filter stepping many times keeps its own)."""
+    n = weights.shape[-1]
+    if cum is None:
+        cum = np.empty(weights.shape[:-1] + (n + 1,))
+    if below is None:
+        below = np.empty(cum.shape, dtype=np.intp)
+    cum[..., 0] = 0.0
+    c = cum[..., 1:]
+    np.add.accumulate(weights, axis=-1, out=c)
+    c *= n
+    c -= u
+    np.ceil(c, out=c)                                # >= 0 already: N c - u > -1
+    c[..., -1] = n                                   # every position lies below the last cumulative sum
+    if (u if isinstance(u, float) else float(np.min(u))) < 1e-6:   # only then can rounding (a cumulative sum
+        np.minimum(c, n, out=c)                      # ~1e-13 above one) push a count past N
+    np.copyto(below, cum, casting="unsafe")          # exact: whole numbers
+    return np.subtract(below[..., 1:], below[..., :-1], out=out)
+

@@ -5,10 +5,12 @@ likelihood column by column vs the (N, k) formula, constant-velocity noise drawn
 import numpy as np
 import pytest
 
-from algorithms.filters.batch import BatchParticleFilter, _systematic_counts as batch_counts
+from algorithms.filters.batch import BatchParticleFilter
 from algorithms.filters.likelihoods import GaussianPositionLikelihood, RobustPointLikelihood
 from algorithms.filters.motion import ConstantVelocity
-from algorithms.filters.particle_filter import ParticleFilter, _systematic_counts
+from algorithms.filters.particle_filter import ParticleFilter
+from algorithms.filters.resampling import systematic_counts as _systematic_counts
+from algorithms.filters.resampling import systematic_counts as batch_counts  # the same function on (R, N) rows
 from algorithms.filters.resampling import KERNELS, log_normalise
 
 
