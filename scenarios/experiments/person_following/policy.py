@@ -64,8 +64,8 @@ RAY_GATE_M = 0.25
 target's: a person's radius."""
 IR_POINTS = ("tracker", "carried", "ray")
 """How a follower gets its *IR point* (see the module docstring)."""
-IR_POINT = {"fused": "ray", "ir_only": "tracker", "camera_only": "tracker"}
-"""Each follower's IR-point mode when none is given (``camera_only`` uses no IR). The experiment selects them
+IR_POINT = {"fused": "ray", "ir_only": "tracker", "camera_only": None}
+"""Each follower's IR-point mode when none is given (``camera_only`` uses no IR: ``None``). The experiment selects them
 afresh in every run (:func:`scenarios.experiments.person_following.run.select_ir_points`); these are the
 modes that selection chose in the reference run (seed 0: development seed 8, 30 episodes each of
 ``pillars`` and ``random_walk``)."""
@@ -108,11 +108,12 @@ class Follower:
         self.v_min, self.v_max, self.w_max = (float(x) for x in limits)
         self.follow = float(follow_distance_m)
         self.seed = int(seed)
-        ir_point = IR_POINT[kind] if ir_point is None else ir_point
-        if ir_point not in IR_POINTS:
-            raise ValueError(f"ir_point {ir_point!r} is not one of {', '.join(IR_POINTS)}")
-        if ir_point == "ray" and kind != "fused":
-            raise ValueError(f"ir_point 'ray' needs the camera's box: fused only, not {kind!r}")
+        if kind == "camera_only":
+            ir_point = None                 # it has no IR point to keep
+        else:
+            ir_point = IR_POINT[kind] if ir_point is None else check_ir_point(ir_point)
+            if ir_point == "ray" and kind != "fused":
+                raise ValueError(f"ir_point 'ray' needs the camera's box: fused only, not {kind!r}")
         self.ir_point_mode = ir_point
         self.keeper: IRPointKeeper | None = None
         self.tracker = None
@@ -127,8 +128,8 @@ class Follower:
         self.tracker.init(frame, box_xyxy, point_rig_m=point_rig_m)
         self.bearing = math.atan2(-point_rig_m[0], point_rig_m[1])
         self._t = float(frame.t)
-        self.keeper = IRPointKeeper(self.ir_point_mode, point_rig_m,
-                                    getattr(getattr(self.tracker, "ir", None), "last_gated_s", math.nan))
+        if self.ir_point_mode is not None:
+            self.keeper = IRPointKeeper(self.ir_point_mode, point_rig_m, self.tracker.ir.last_gated_s)
         self.height_m = self._centre_height(frame, box_xyxy, point_rig_m)
 
     def _centre_height(self, frame, box, point) -> float:
@@ -191,10 +192,10 @@ class Follower:
 
     def _carry(self, frame, readings, state) -> None:
         """Update the IR point at ``frame``'s time from the tracker, the step's ``readings`` and ``state``."""
-        ir = getattr(self.tracker, "ir", None)
         dt, self._t = float(frame.t) - self._t, float(frame.t)
-        if ir is None:
+        if self.keeper is None:
             return
+        ir = self.tracker.ir
         ray = ()
         if self.keeper.mode == "ray" and state.box_xyxy is not None and state.status == "tracking":
             _, pts = self.tracker.sensors.points(readings)
@@ -206,6 +207,13 @@ class Follower:
     def ir_point(self) -> np.ndarray | None:
         """The IR point ``(x_right, y_forward)`` (m, rig frame), or ``None`` before :meth:`start`."""
         return None if self.keeper is None else self.keeper.point
+
+
+def check_ir_point(mode: str) -> str:
+    """``mode`` if it is one of :data:`IR_POINTS`, else a ``ValueError``."""
+    if mode not in IR_POINTS:
+        raise ValueError(f"ir_point {mode!r} is not one of {', '.join(IR_POINTS)}")
+    return mode
 
 
 def points_on_ray(points_rig_m, origin_xy_m, direction_xy, radius_m: float) -> np.ndarray:
@@ -231,9 +239,7 @@ class IRPointKeeper:
     time changed (a reading passed its gate) and, in ``ray`` mode, the points on the camera box's ray."""
 
     def __init__(self, mode: str, point_rig_m, gated_s: float):
-        if mode not in IR_POINTS:
-            raise ValueError(f"ir_point {mode!r} is not one of {', '.join(IR_POINTS)}")
-        self.mode = mode
+        self.mode = check_ir_point(mode)
         self.point = np.asarray(point_rig_m, dtype=float).copy()
         self.gated_s = float(gated_s)
         self.age_s = 0.0

@@ -54,7 +54,7 @@ def _selection(result: dict) -> list[str]:
     """The paragraph on how this run chose each follower's IR-point mode."""
     sel = result.get("selection")
     modes = result.get("ir_points") or {}
-    used = ", ".join(f"{f} `{m}`" for f, m in modes.items() if f != "camera_only")
+    used = ", ".join(f"{f} `{m}`" for f, m in modes.items() if m is not None)
     if not sel:
         how = ("given on the command line" if result.get("ir_point") not in (None, "selected")
                else "the reference run's selection (no selection episodes in this run)")

@@ -52,7 +52,7 @@ def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps
         pol = Follower(follower, env.rig, env.cam.camera.name, (env.robot.min_speed_mps, env.robot.max_speed_mps,
                                                                  env.robot.max_yaw_rate_rad_s),
                        env.task.follow_distance_m, seed=seed,
-                       ir_point=None if ir_point == "selected" or follower == "camera_only" else ir_point)
+                       ir_point=None if ir_point == "selected" else ir_point)
         pol.start(rec["frame"], box, tuple(float(v) for v in info["target_rig_m"]))
         errors, unseen, lost, hit, touch, steps = [], 0, False, "", "", 0
         limit = env.max_steps if max_steps is None else min(env.max_steps, int(max_steps))
@@ -67,8 +67,9 @@ def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps
                 hit, touch = info["collision"], info["contact"]
             if term or trunc:
                 break
-        return {"kind": kind, "follower": follower, "ir_point": None if follower == "camera_only" else pol.ir_point_mode, "seed": int(seed), "success": bool(not hit and not touch and not lost),
-                "collision": hit, "contact": touch, "lost": bool(lost), "mean_distance_error_m": float(np.mean(errors)),
+        return {"kind": kind, "follower": follower, "ir_point": pol.ir_point_mode, "seed": int(seed),
+                "success": bool(not hit and not touch and not lost), "collision": hit, "contact": touch,
+                "lost": bool(lost), "mean_distance_error_m": float(np.mean(errors)),
                 "out_of_view_s": float(unseen * env.dt), "steps": steps, "duration_s": float(steps * env.dt)}
     finally:
         env.close()
@@ -120,19 +121,18 @@ def select_ir_points(config: Config, progress: bool = True) -> dict | None:
             for f, modes in cands.items() for m in modes for k in config.select_kinds for i in range(n)]
     runs = parallel_map(run_episode, jobs, workers=config.workers, progress=progress, desc=f"{NAME} select",
                         unit="episode")
-    scores: dict = {}
+    by: dict = {}
     for (_, f, _, _, _, m), r in zip(jobs, runs):
-        sc = scores.setdefault(f, {}).setdefault(m, {"successes": 0, "episodes": 0, "errors": []})
-        sc["successes"] += int(bool(r["success"]))
-        sc["episodes"] += 1
-        sc["errors"].append(r["mean_distance_error_m"])
-    chosen = {}
-    for f, modes in cands.items():
-        for m in modes:
-            scores[f][m]["mean_distance_error_m"] = _mean(scores[f][m].pop("errors"))
-        chosen[f] = min(modes, key=lambda m: (-scores[f][m]["successes"], scores[f][m]["mean_distance_error_m"]
-                                              if scores[f][m]["mean_distance_error_m"] is not None else math.inf,
-                                              modes.index(m)))
+        by.setdefault((f, m), []).append(r)
+    scores = {f: {m: {"successes": sum(bool(r["success"]) for r in by[f, m]), "episodes": len(by[f, m]),
+                      "mean_distance_error_m": _mean([r["mean_distance_error_m"] for r in by[f, m]])}
+                  for m in modes} for f, modes in cands.items()}
+
+    def rank(f: str, m: str) -> tuple:
+        err = scores[f][m]["mean_distance_error_m"]
+        return -scores[f][m]["successes"], math.inf if err is None else err, cands[f].index(m)
+
+    chosen = {f: min(modes, key=lambda m: rank(f, m)) for f, modes in cands.items()}
     return {"seed": seed, "episodes": n, "kinds": list(config.select_kinds), "scores": scores, "chosen": chosen}
 
 
