@@ -67,29 +67,43 @@ def tune(seed: int, root: Path, workers: int, progress: bool = False) -> dict:
     """The trackers' settings chosen stage by stage (:data:`TUNING_STAGES`): in each stage its tracker runs
     every combination of the stage's grid, with the earlier stages' choices in place, on the tuning scenarios
     rendered at ``seed + TUNING_SEED_OFFSET``; the lowest mean track error wins (the first of equals, in grid
-    order)."""
+    order). A stage's runs are spread over ``workers`` processes (each task one sequence and a share of the
+    grid); every run depends on its settings and ``seed`` alone, so the choice does not depend on ``workers``."""
     from algorithms.tracking.ir_camera import IRCameraParams
+    from scenarios.parallel import parallel_map
 
-    seqs = [load_sequence(dataset_for(p, seed + TUNING_SEED_OFFSET, root, workers), p.stem)
-            for p in scenario_paths(TUNING_SCENARIOS)]
+    names = [p.stem for p in scenario_paths(TUNING_SCENARIOS)]
+    dirs = [str(dataset_for(p, seed + TUNING_SEED_OFFSET, root, workers)) for p in scenario_paths(TUNING_SCENARIOS)]
     selected: dict = {}
     stages = []
     for tracker, grid in TUNING_STAGES:
         keys = list(grid)
-        table = []
-        for combo in itertools.product(*(grid[k] for k in keys)):
-            params = replace(IRCameraParams(), **selected, **dict(zip(keys, combo)))
-            errs = [run_tracker(tracker, s, params, seed)["mean_track_error_px"] for s in seqs]
-            err = float(np.mean([e if e is not None else math.inf for e in errs]))
-            table.append({**dict(zip(keys, combo)), "mean_track_error_px": round(err, 3)})
+        combos = list(itertools.product(*(grid[k] for k in keys)))
+        params = [replace(IRCameraParams(), **selected, **dict(zip(keys, c))) for c in combos]
+        shares = [range(len(combos))[j::max(1, workers)] for j in range(min(max(1, workers), len(combos)))]
+        tasks = [(d, n, tracker, tuple(params[i] for i in share), seed) for d, n in zip(dirs, names) for share in shares]
+        runs = parallel_map(_tuning_errors, tasks, workers=workers, progress=progress,
+                            desc=f"{NAME} tuning {tracker}", unit="task")
+        errs = [[math.inf] * len(names) for _ in combos]
+        for (d, n, *_), share, res in zip(tasks, shares * len(names), runs):
+            for i, e in zip(share, res):
+                errs[i][names.index(n)] = e if e is not None else math.inf
+        table = [{**dict(zip(keys, c)), "mean_track_error_px": round(float(np.mean(e)), 3)} for c, e in zip(combos, errs)]
         best = min(table, key=lambda r: r["mean_track_error_px"])
         stage = {k: best[k] for k in keys}
         selected.update(stage)
         stages.append({"tracker": tracker, "selected": stage, "grid": table})
     return {"selected": selected, "stages": stages, "scenarios": list(TUNING_SCENARIOS),
             "seed": seed + TUNING_SEED_OFFSET, "selected_on": (
-                f"{len(seqs)} tuning scenarios rendered with seed {seed + TUNING_SEED_OFFSET} (not the reported "
+                f"{len(names)} tuning scenarios rendered with seed {seed + TUNING_SEED_OFFSET} (not the reported "
                 "seed), lowest mean track error")}
+
+
+def _tuning_errors(ds_dir: str, name: str, tracker: str, params: tuple, seed: int) -> list:
+    """Mean track errors (px, ``None`` = no score) of ``tracker`` on one tuning sequence at each of ``params``
+    (a worker's task)."""
+    seq = load_sequence(Path(ds_dir), name)
+    return [run_tracker(tracker, seq, p, seed)["mean_track_error_px"] for p in params]
 
 
 def run(config: Config, progress: bool = True) -> dict:
@@ -99,7 +113,7 @@ def run(config: Config, progress: bool = True) -> dict:
     from scenarios.parallel import parallel_map
 
     root = Path(config.datasets)
-    tuning = tune(config.seed, root, config.workers) if config.tune else None
+    tuning = tune(config.seed, root, config.workers, progress) if config.tune else None
     params = replace(IRCameraParams(), **(tuning["selected"] if tuning else {}))
     paths = scenario_paths(config.scenarios)
     out = {"seed": config.seed, "trackers": list(config.trackers), "params": _params_dict(params),

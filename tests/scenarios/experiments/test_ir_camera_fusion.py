@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 
+import math
+
 import numpy as np
 import pytest
 
@@ -253,6 +255,55 @@ def test_tuning_stages_inherit_earlier_choices_and_pick_the_lowest_error(dataset
     assert [n for n, *_ in seen] == ["ir_only", "ir_only", "fused", "fused"]
     assert set(tun["selected"]) == {"ir_max_speed_mps", "sigma_ir_px"}
     assert tun["seed"] == run_mod.TUNING_SEED_OFFSET
+
+
+def _two_stage_tuning(run_mod, dataset, monkeypatch):
+    monkeypatch.setattr(run_mod, "scenario_paths", lambda names: [dataset, dataset.parent / "other"])
+    monkeypatch.setattr(run_mod, "dataset_for", lambda path, seed, root, workers: path)
+    monkeypatch.setattr(run_mod, "TUNING_STAGES", (
+        ("camera_only", {"position_noise_px": (20.0, 40.0), "velocity_noise_pxps": (75.0, 150.0)}),
+        ("fused", {"sigma_ir_px": (25.0, 50.0, 75.0)}),
+    ))
+
+
+def test_tuning_tasks_cover_every_setting_and_sequence_once_whatever_the_worker_count(dataset, monkeypatch):
+    import importlib
+
+    import scenarios.parallel
+
+    run_mod = importlib.import_module("scenarios.experiments.ir_camera_fusion.run")
+    _two_stage_tuning(run_mod, dataset, monkeypatch)
+    calls = []
+
+    def fake_errors(ds_dir, name, tracker, params, seed):       # a made-up error per setting and sequence
+        calls.extend((name, tracker, p) for p in params)
+        k = 1.0 if name == "tiny" else 3.0
+        return [k * abs(p.position_noise_px - 40.0) + abs(p.velocity_noise_pxps - 75.0) / 10 + abs(p.sigma_ir_px - 50.0)
+                for p in params]
+
+    monkeypatch.setattr(run_mod, "_tuning_errors", fake_errors)
+    real_map = scenarios.parallel.parallel_map
+    monkeypatch.setattr(scenarios.parallel, "parallel_map", lambda fn, items, **kw: real_map(fn, items))
+    results = []
+    for workers in (1, 2, 3, 7):
+        calls.clear()
+        results.append(run_mod.tune(0, dataset.parent, workers))
+        assert len(calls) == len(set(calls)) == 2 * (4 + 3)
+    assert all(r == results[0] for r in results)
+    cam, fused = results[0]["stages"]
+    assert cam["selected"] == {"position_noise_px": 40.0, "velocity_noise_pxps": 75.0}
+    # the mean over the two sequences of the made-up errors, in grid order (sigma_ir_px at its default, 25)
+    assert [r["mean_track_error_px"] for r in cam["grid"]] == [65.0, 72.5, 25.0, 32.5]
+    assert fused["selected"] == {"sigma_ir_px": 50.0}
+
+
+def test_tuning_in_two_processes_chooses_as_in_one(dataset, monkeypatch):
+    import importlib
+
+    run_mod = importlib.import_module("scenarios.experiments.ir_camera_fusion.run")
+    _two_stage_tuning(run_mod, dataset, monkeypatch)
+    monkeypatch.setattr(run_mod, "scenario_paths", lambda names: [dataset])
+    assert run_mod.tune(0, dataset.parent, 1) == run_mod.tune(0, dataset.parent, 2)
 
 
 def test_off_target_spells_are_runs_of_visible_frames_with_the_centre_outside_the_box():
