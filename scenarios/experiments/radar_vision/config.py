@@ -152,6 +152,9 @@ class Config(ExperimentConfig):
         "baselines' gates are selected"))
     frames_per_scene: int = pydantic.Field(8, ge=1, le=100, description=(
         "frames simulated per generated scenario (its traffic episodes of 2 frames in turn)"))
+    workers: int = pydantic.Field(2, ge=1, description=(
+        "processes for the run's independent blocks (the truth-detector run, the Swerling-1 checks, the held-out "
+        "run, the HOG run)"))
     select_only: bool = pydantic.Field(False, description=(
         "only re-derive the selected parameters -- the extension's on the shipped scene types' calibration "
         "scenes (the reference GP_REFERENCE that 'depthfusion associate' uses) and the held-out run's on its "

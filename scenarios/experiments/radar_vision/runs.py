@@ -1,5 +1,5 @@
 """The experiment's runs: the truth-detector run, the HOG run, the Swerling-1 check, and :func:`run` that
-does them in turn.
+does them all, in parallel processes.
 
 Without ``--detector`` both detectors run: the truth detector on ``--scenes`` (default 1,000) scenes -- its
 metrics are the top-level keys -- and HOG on ``--hog-scenes`` (default 100) rendered scenes, reported under
@@ -205,38 +205,71 @@ def select_only(config: Config, truth_kw: dict, progress: bool) -> dict:
 
 
 def run(config: Config, progress: bool = True) -> RunResult:
-    """The experiment: extension selection, the truth-detector run, the Swerling-1 checks, the HOG run."""
+    """The experiment: extension selection, the truth-detector run, the Swerling-1 checks, the held-out run and
+    the HOG run. Without ``--detector`` these independent blocks (each draws from its own random streams)
+    run in ``config.workers`` processes, the longest first; the result does not depend on how many."""
+    from scenarios.parallel import parallel_map
+
     seed, det, cfar = config.seed, config.detector, config.cfar
     truth_kw = dict(box_noise_px=config.box_noise_px, miss_rate=config.miss_rate,
                     false_alarm_rate=config.false_alarm_rate)
     skip = config.skip_cost
     n_cal = config.gp_calibration_scenes
-    art: dict = {}
     if config.select_only:
         return RunResult(select_only(config, truth_kw, progress))
     hog_ext = select_extension(0, seed) if n_cal == 0 else None  # None: selected on HOG validation frames
     if det == "hog":
+        art: dict = {}
         return RunResult(run_hog(config.scenes or 100, seed, cfar=cfar, progress=progress, skip_cost=skip,
                                  extension=hog_ext, artefacts=art), art)
-    scans, n_int = config.radar_scans, config.fluctuation_integration_scans
-    ext = select_extension(n_cal, seed, cfar=cfar, progress=progress, radar_scans=scans, artefacts=art, **truth_kw)
-    result = run_truth(config.truth_scenes, seed, cfar=cfar, progress=progress, skip_cost=skip, extension=ext,
-                       radar_scans=scans, artefacts=art, scene_seeds=config.scene_seeds, **truth_kw)
-    result["splits"] = split_check(art, n_cal, config.truth_scenes, scans, config.scene_seeds)
-    n_fl = config.fluctuation_scenes
+    scans, n_int, n_fl = config.radar_scans, config.fluctuation_integration_scans, config.fluctuation_scenes
+    common = dict(cfar=cfar, skip_cost=skip)
+    blocks = [("truth", dict(n_scenes=config.truth_scenes, n_cal=n_cal, seed=seed, radar_scans=scans,
+                             scene_seeds=config.scene_seeds, truth_kw=truth_kw, **common))]
     if n_fl > 0 and n_cal > 0:
-        result["fluctuation_check"] = fluctuation_check(n_fl, n_cal, seed, cfar=cfar, progress=progress,
-                                                        skip_cost=skip, radar_scans=scans, artefacts=art,
-                                                        scene_seeds=config.scene_seeds, **truth_kw)
+        fl = dict(n_scenes=n_fl, n_calibration=n_cal, seed=seed, scene_seeds=config.scene_seeds, **common, **truth_kw)
+        blocks.append(("fluctuation_check", {**fl, "radar_scans": scans}))
         if n_int > 1:
-            result["fluctuation_check_integrated"] = fluctuation_check(
-                n_fl, n_cal, seed, cfar=cfar, progress=progress, skip_cost=skip, radar_scans=n_int, artefacts=art,
-                scene_seeds=config.scene_seeds, **truth_kw)
+            blocks.append(("fluctuation_check_integrated", {**fl, "radar_scans": n_int}))
     if config.heldout_scenes > 0:
-        result["heldout"] = run_heldout(seed, config.heldout_scenes, config.tuning_scenes, config.heldout_seeds,
-                                        config.frames_per_scene, cfar=cfar, truth_kw=truth_kw, radar_scans=scans,
-                                        progress=progress)
+        blocks.append(("heldout", dict(seed=seed, n_heldout=config.heldout_scenes, n_tuning=config.tuning_scenes,
+                                       seeds=config.heldout_seeds, frames=config.frames_per_scene, cfar=cfar,
+                                       truth_kw=truth_kw, radar_scans=scans)))
     if det is None and config.hog_scenes > 0:
-        result["hog"] = run_hog(config.hog_scenes, seed, cfar=cfar, progress=progress, skip_cost=skip,
-                                extension=hog_ext, artefacts=art)
+        blocks.append(("hog", dict(n_scenes=config.hog_scenes, seed=seed, extension=hog_ext, **common)))
+    order = sorted(range(len(blocks)), key=lambda i: -BLOCK_COST[blocks[i][0]])
+    inner = progress and config.workers <= 1
+    done = parallel_map(_block, [(blocks[i][0], blocks[i][1], inner) for i in order], workers=config.workers,
+                        progress=progress and not inner, desc="radar-vision", unit="block")
+    by_name = {blocks[i][0]: r for i, r in zip(order, done)}
+    result, art = by_name.pop("truth")
+    result["splits"] = split_check(art, n_cal, config.truth_scenes, scans, config.scene_seeds)
+    for name, _ in blocks[1:]:                      # the JSON's key order of the serial run
+        metrics, block_art = by_name[name]
+        result[name] = metrics
+        for k, v in block_art.items():
+            if isinstance(v, dict) and isinstance(art.get(k), dict):
+                art[k].update(v)
+            else:
+                art[k] = v
     return RunResult(result, art)
+
+
+BLOCK_COST = {"heldout": 5, "hog": 4, "fluctuation_check_integrated": 3, "truth": 2, "fluctuation_check": 1}
+"""The blocks' relative run times (measured: held-out and HOG the longest), so the longest start first."""
+
+
+def _block(name: str, kw: dict, progress: bool) -> tuple[dict, dict]:
+    """One block of :func:`run` (a worker's task): ``(its metrics, its artefacts)``."""
+    art: dict = {}
+    kw = dict(kw)
+    if name == "truth":
+        n_cal, truth_kw = kw.pop("n_cal"), kw.pop("truth_kw")
+        ext = select_extension(n_cal, kw["seed"], cfar=kw["cfar"], progress=progress, radar_scans=kw["radar_scans"],
+                               artefacts=art, **truth_kw)
+        return run_truth(progress=progress, extension=ext, artefacts=art, **kw, **truth_kw), art
+    if name.startswith("fluctuation_check"):
+        return fluctuation_check(progress=progress, artefacts=art, **kw), art
+    if name == "heldout":
+        return run_heldout(progress=progress, **kw), art
+    return run_hog(progress=progress, artefacts=art, **kw), art

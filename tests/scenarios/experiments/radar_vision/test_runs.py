@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import pickle
 
+import numpy as np
 import pytest
 
 from scenarios.experiments import experiments
@@ -60,8 +61,9 @@ def test_rank_constraint_beats_hungarian_on_mixed_traffic(small_run):
     assert mixed["rank_constrained"] > 0.7
 
 
-def test_deterministic(small_run):
-    again = rv.run(small_config(scenes=40, detector="truth", gp_calibration_scenes=40), progress=False)
+def test_deterministic_and_the_same_in_one_process_as_in_two(small_run):
+    assert small_run.artefacts and rv.Config().workers == 2      # small_run's blocks ran in two processes
+    again = rv.run(small_config(scenes=40, detector="truth", gp_calibration_scenes=40, workers=1), progress=False)
 
     def strip(r):  # timings (any key ending in "seconds") are the only thing that may differ
         if isinstance(r, dict):
@@ -69,6 +71,14 @@ def test_deterministic(small_run):
         return [strip(v) for v in r] if isinstance(r, list) else r
 
     assert strip(again) == strip(small_run)
+    assert {"fluctuation_check", "fluctuation_check_integrated", "heldout"} <= set(again)
+    assert again.artefacts.keys() == small_run.artefacts.keys()
+    # every block's share, merged as the serial run's
+    assert again.artefacts["fingerprints"] == small_run.artefacts["fingerprints"]
+    samples, ref = again.artefacts["rcs_samples"], small_run.artefacts["rcs_samples"]
+    assert samples.keys() == ref.keys() and len(samples) == 3
+    for k in samples:
+        assert len(samples[k]) == len(ref[k]) == 2 and all(np.array_equal(a, b) for a, b in zip(samples[k], ref[k]))
 
 
 def test_ground_plane_extension_beats_eq29_where_eq29_falls_short(small_run):
