@@ -29,6 +29,7 @@ class Config(ExperimentConfig):
         "operating point: the highest cross-validated false-positive rate allowed on the training half"))
     source: WalkSource = pydantic.Field(
         "auto", description="simulator: PyBullet (auto = when available) or the 2-D geometric walks")
+    workers: int = pydantic.Field(2, ge=1, description="processes for the further seeds (each seed one task)")
 
     def pipeline(self) -> PeakPipeline:
         """The section 2.4 peak pipeline with this run's operating-point bound."""

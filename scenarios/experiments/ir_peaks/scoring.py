@@ -108,18 +108,25 @@ def _evaluate_seed(config: Config, seed: int, progress: bool):
     return core, (rig, lat, runs, extractor, pl, n_train, clf, fp, selection, test_pred, y_test, pipeline)
 
 
+def _seed_rates(config: Config, seed: int) -> dict:
+    """One further seed's ``{"seed", "tpr", "fpr", "met"}`` (a worker's task)."""
+    core, _ = _evaluate_seed(config, seed, False)
+    return {"seed": seed, "tpr": core["tpr"], "fpr": core["fpr"], "met": core["met"]}
+
+
 def evaluate(config: Config, progress: bool = False) -> dict:
     """Simulate, extract, label, choose and fit on the first half of the walks, score the second; the same
-    for ``config.seeds - 1`` further seeds (``seed + 1`` ...) for the spread over seeds."""
+    for ``config.seeds - 1`` further seeds (``seed + 1`` ...) for the spread over seeds, in ``config.workers``
+    processes (each seed depends on its own number alone)."""
+    from scenarios.parallel import parallel_map
+
+    extra = parallel_map(_seed_rates, [(config, config.seed + k) for k in range(1, config.seeds)],
+                         workers=config.workers, progress=progress, desc="ir-peaks further seeds", unit="seed")
     core, (rig, lat, runs, extractor, pl, n_train, clf, fp, selection, test_pred, y_test, pipeline) = \
         _evaluate_seed(config, config.seed, progress)
     fp_near = sum(false_positives_near_body(pk, lab, pred, run, lat)
                   for (pk, lab), pred, run in zip(pl[n_train:], test_pred, runs[n_train:]))
-    per_seed = [{"seed": config.seed, "tpr": core["tpr"], "fpr": core["fpr"], "met": core["met"]}]
-    for extra in range(1, config.seeds):
-        other, _ = _evaluate_seed(config, config.seed + extra, progress)
-        per_seed.append({"seed": config.seed + extra, "tpr": other["tpr"], "fpr": other["fpr"],
-                         "met": other["met"]})
+    per_seed = [{"seed": config.seed, "tpr": core["tpr"], "fpr": core["fpr"], "met": core["met"]}, *extra]
     over_seeds = {"per_seed": per_seed, "tpr": spread([p["tpr"] for p in per_seed]),
                   "fpr": spread([p["fpr"] for p in per_seed]),
                   "met": int(sum(p["met"] for p in per_seed))}

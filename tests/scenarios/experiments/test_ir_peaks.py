@@ -67,3 +67,6 @@ def test_further_seeds_are_different_walks():
     one = ir_peaks.run(ir_peaks.Config(seed=3, runs=6, seeds=1, source="geometric"), progress=False)
     assert one["tpr"] == b["tpr"] and one["fpr"] == b["fpr"]  # seed 3 as the second seed = seed 3 alone
     assert r["over_seeds"]["tpr"]["n"] == 2
+    # the further seeds ran in worker processes (Config().workers = 2); in this one they give the same
+    serial = ir_peaks.run(ir_peaks.Config(seed=2, runs=6, seeds=2, source="geometric", workers=1), progress=False)
+    assert ir_peaks.Config().workers == 2 and serial["over_seeds"] == r["over_seeds"]
