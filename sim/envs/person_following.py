@@ -38,7 +38,9 @@ achieved ``(v, w)``). The sensor records of the step (IR readings, camera frame,
 :attr:`PersonFollowingEnv.records` for :mod:`sim.envs.recording`.
 
 Randomness: ``reset(seed=s)`` seeds Gymnasium's ``np_random``; the episode's trajectory variation, the
-jitter's seed and every sensor's noise come from it, so a seed reproduces an episode bit for bit.
+jitter's seed and the seeds of two noise streams -- the IR sensors' and the camera's -- come from it, so a
+seed reproduces an episode bit for bit, and the IR readings of a seed under the same actions are the same
+whether or not the camera renders (``image``, ``depth``).
 """
 
 from __future__ import annotations
@@ -132,6 +134,8 @@ class PersonFollowingEnv(gym.Env):
         target.path = world.compile_path(traj)
         self.scene.plan(np.arange(self.max_steps + 1) * self.dt)
         self.jitter = world.JitterModel(self.robot.jitter, int(rng.integers(2 ** 31)))
+        # one noise stream per sensor, so that rendering the camera (or not) leaves the IR readings unchanged
+        self._ir_rng, self._camera_rng = (np.random.default_rng(int(s)) for s in rng.integers(2 ** 63, size=2))
         x, y = self.robot.start_m
         self._pose = (float(x), float(y), math.radians(self.robot.heading_deg))
         self._speed = 0.0
@@ -186,11 +190,11 @@ class PersonFollowingEnv(gym.Env):
             approach = achieved[0] * (math.cos(heading) * d[0] + math.sin(heading) * d[1]) / max(np.hypot(*d), 1e-9)
             if approach <= APPROACH_MPS:
                 hit, contact = "", hit
-        readings = self.cam.sample_ir(pose, t, self.np_random)
+        readings = self.cam.sample_ir(pose, t, self._ir_rng)
         obs = {"ir": np.array([r.range_m for r in readings], dtype=np.float32)}
         frame = None
         if self.use_image or self.use_depth:
-            frame, depth_mm = self.cam.capture(pose, t, self.np_random, self.use_depth)
+            frame, depth_mm = self.cam.capture(pose, t, self._camera_rng, self.use_depth)
             if self.use_image:
                 obs["image"] = frame.image
             if self.use_depth:

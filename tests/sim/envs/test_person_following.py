@@ -87,6 +87,25 @@ def test_reset_seed_reproduces_exactly(env):
     assert not all(np.array_equal(x, y) for x, y in zip(a, c))
 
 
+def test_ir_readings_do_not_depend_on_whether_the_camera_renders(env):
+    ir_only = PersonFollowingEnv(image=False, **TINY)
+    try:
+        a = _rollout(env, 7)
+        obs, _ = ir_only.reset(seed=7)
+        b, rng = [obs["ir"].copy()], np.random.default_rng(99)
+        for _ in range(12):
+            obs, r, term, trunc, info = ir_only.step(rng.uniform(-0.2, 0.5, 2).astype(np.float32))
+            b += [obs["ir"].copy(), np.array([r]), info["target_xy_m"].copy()]
+            if term or trunc:
+                break
+    finally:
+        ir_only.close()
+    with_camera = [a[0]] + [x for k, x in enumerate(a[2:]) if k % 4 != 1]      # drop the images
+    assert len(with_camera) == len(b) > 12
+    assert all(np.array_equal(x, y) for x, y in zip(with_camera, b))          # IR, reward, target: identical
+    assert len({float(v) for x in b[::3] for v in x}) > 5                      # and the IR really varies
+
+
 def test_bad_actions_name_the_field(env):
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"action\[0\]"):
