@@ -12,7 +12,10 @@ While the tracker has lost the target it stops and turns towards the last bearin
 * ``fused`` -- :class:`IRCameraTracker`: bearing from the camera box's centre column, range from the IR
   point (below) -- or, when the camera's flat-floor range (below) is under the IR sensors' minimum range,
   that one: the Sharp sensor folds back there and reads a person at 0.5 m as farther than 1 m;
-* ``ir_only`` -- :class:`IROnlyTracker`: range and bearing from the IR point, while the IR estimate is fresh;
+* ``ir_only`` -- the IR tracker of :class:`IROnlyTracker` (:class:`~algorithms.tracking.ir_camera.ir_tracker.IRTracker`,
+  the same settings and seed) without its projection into an image the follower never reads: range and
+  bearing from the IR point, while the IR estimate is fresh. It needs no camera frame (``frame`` may be
+  ``None``), so its episodes need not render one;
 * ``camera_only`` -- :class:`CameraOnlyTracker`: bearing from the box centre column, range from the flat
   floor: the box centre's pixel ray cut at the height the initial box centre had (measured once at the
   start from the user's point), a monocular range.
@@ -46,6 +49,9 @@ import numpy as np
 
 from algorithms.geometry.ir_projection import pixel_ray_optical
 from algorithms.tracking import ir_camera as ic
+from algorithms.tracking.ir_camera.inputs import IRSensors, check_point
+from algorithms.tracking.ir_camera.ir_tracker import IRTracker
+from algorithms.tracking.ir_camera.state import IRCameraState
 
 FOLLOWERS = ("fused", "ir_only", "camera_only")
 K_V = 1.5
@@ -97,8 +103,9 @@ def scaled_params(width_px: int, params: ic.IRCameraParams | None = None) -> ic.
 class Follower:
     """One follower (``kind`` in :data:`FOLLOWERS`) on ``rig``'s camera ``camera``; ``seed`` seeds its tracker.
 
-    ``start(frame, box_xyxy, point_rig_m)`` then ``act(frame, ir) -> (v, w)`` every step; ``limits`` =
-    ``(v_min, v_max, w_max)`` (m/s, rad/s); ``follow_distance_m`` the distance to keep (m)."""
+    ``start(t_s, frame, box_xyxy, point_rig_m)`` then ``act(t_s, frame, ir) -> (v, w)`` every step (``t_s`` the
+    step's time, s; ``frame`` the colour frame, ``None`` allowed for ``ir_only``); ``limits`` = ``(v_min,
+    v_max, w_max)`` (m/s, rad/s); ``follow_distance_m`` the distance to keep (m)."""
 
     def __init__(self, kind: str, rig, camera: str, limits, follow_distance_m: float, seed: int = 0,
                  ir_point: str | None = None):
@@ -116,21 +123,28 @@ class Follower:
                 raise ValueError(f"ir_point 'ray' needs the camera's box: fused only, not {kind!r}")
         self.ir_point_mode = ir_point
         self.keeper: IRPointKeeper | None = None
-        self.tracker = None
+        self.tracker = None             # the section 2.5 tracker on the camera frames (fused, camera_only)
+        self.ir: IRTracker | None = None    # the IR tracker (ir_only: on its own; fused: the tracker's)
         self.bearing = 0.0
         self.last_state = None
         self._command = (0.0, 0.0)      # the last (v m/s, w rad/s) given
         self._t = math.nan              # the last frame's time (s)
 
-    def start(self, frame, box_xyxy, point_rig_m) -> None:
-        cls = {"fused": ic.IRCameraTracker, "ir_only": ic.IROnlyTracker, "camera_only": ic.CameraOnlyTracker}[self.kind]
-        self.tracker = cls(self.rig, camera=self.camera, params=scaled_params(frame.image.shape[1]), seed=self.seed)
-        self.tracker.init(frame, box_xyxy, point_rig_m=point_rig_m)
+    def start(self, t_s: float, frame, box_xyxy, point_rig_m) -> None:
+        self._t = float(t_s)
         self.bearing = math.atan2(-point_rig_m[0], point_rig_m[1])
-        self._t = float(frame.t)
+        if self.kind == "ir_only":
+            # what IROnlyTracker.init makes: its IR tracker, its (default) IR settings, its generator
+            self.ir = IRTracker(IRSensors.of(self.rig), ic.IRCameraParams(), np.random.default_rng(self.seed))
+            self.ir.init(check_point(point_rig_m), self._t)
+        else:
+            cls = ic.IRCameraTracker if self.kind == "fused" else ic.CameraOnlyTracker
+            self.tracker = cls(self.rig, camera=self.camera, params=scaled_params(frame.image.shape[1]), seed=self.seed)
+            self.tracker.init(frame, box_xyxy, point_rig_m=point_rig_m)
+            self.ir = self.tracker.ir
+            self.height_m = self._centre_height(frame, box_xyxy, point_rig_m)
         if self.ir_point_mode is not None:
-            self.keeper = IRPointKeeper(self.ir_point_mode, point_rig_m, self.tracker.ir.last_gated_s)
-        self.height_m = self._centre_height(frame, box_xyxy, point_rig_m)
+            self.keeper = IRPointKeeper(self.ir_point_mode, point_rig_m, self.ir.last_gated_s)
 
     def _centre_height(self, frame, box, point) -> float:
         """Height (m, rig frame) of the initial box centre at the user's point's depth (for ``camera_only``)."""
@@ -174,11 +188,17 @@ class Follower:
         hit = origin + (drop / -ray_rig[2]) * ray_rig
         return math.hypot(hit[0], hit[1])
 
-    def act(self, frame, ir) -> tuple[float, float]:
-        """The command ``(v m/s, w rad/s)`` after the tracker's update on ``frame`` and the step's ``ir``."""
-        state = self.tracker.update(frame, ir)
+    def act(self, t_s: float, frame, ir) -> tuple[float, float]:
+        """The command ``(v m/s, w rad/s)`` after the tracker's update on ``frame`` and the step's ``ir`` at
+        time ``t_s`` (s)."""
+        if self.tracker is None:
+            est, fresh = self.ir.update(ir), self.ir.fresh(float(t_s))
+            state = IRCameraState(None, None, "tracking" if fresh else "lost", t=float(t_s), mode="ir",
+                                  ir_point_rig_m=tuple(est), ir_fresh=fresh)
+        else:
+            state = self.tracker.update(frame, ir)
         self.last_state = state
-        self._carry(frame, ir, state)
+        self._carry(float(t_s), frame, ir, state)
         est = self.estimate(frame, state)
         if est is None:
             w = math.copysign(SEARCH_TURN, self.bearing)
@@ -190,12 +210,12 @@ class Follower:
         self._command = (float(np.clip(v, self.v_min, self.v_max)), float(np.clip(K_W * b, -self.w_max, self.w_max)))
         return self._command
 
-    def _carry(self, frame, readings, state) -> None:
-        """Update the IR point at ``frame``'s time from the tracker, the step's ``readings`` and ``state``."""
-        dt, self._t = float(frame.t) - self._t, float(frame.t)
+    def _carry(self, t_s: float, frame, readings, state) -> None:
+        """Update the IR point at time ``t_s`` (s) from the tracker, the step's ``readings`` and ``state``."""
+        dt, self._t = t_s - self._t, t_s
         if self.keeper is None:
             return
-        ir = self.tracker.ir
+        ir = self.ir
         ray = ()
         if self.keeper.mode == "ray" and state.box_xyxy is not None and state.status == "tracking":
             _, pts = self.tracker.sensors.points(readings)

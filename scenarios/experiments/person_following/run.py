@@ -41,7 +41,9 @@ def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps
 
     cv2.setNumThreads(1)
     width = int(image_width)
-    env = PersonFollowingEnv(scenario=scenario_path(kind), image=True, image_size=(width, width * 3 // 4))
+    # the IR-only follower reads no image: its episodes do not render one (the IR noise is the same either way)
+    env = PersonFollowingEnv(scenario=scenario_path(kind), image=follower != "ir_only",
+                             image_size=(width, width * 3 // 4))
     try:
         obs, info = env.reset(seed=seed)
         rec = env.records
@@ -53,11 +55,12 @@ def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps
                                                                  env.robot.max_yaw_rate_rad_s),
                        env.task.follow_distance_m, seed=seed,
                        ir_point=None if ir_point == "selected" else ir_point)
-        pol.start(rec["frame"], box, tuple(float(v) for v in info["target_rig_m"]))
+        pol.start(rec["t"], rec["frame"], box, tuple(float(v) for v in info["target_rig_m"]))
         errors, unseen, lost, hit, touch, steps = [], 0, False, "", "", 0
         limit = env.max_steps if max_steps is None else min(env.max_steps, int(max_steps))
         for _ in range(limit):
-            v, w = pol.act(env.records["frame"], env.records["ir"])
+            rec = env.records
+            v, w = pol.act(rec["t"], rec["frame"], rec["ir"])
             obs, reward, term, trunc, info = env.step(np.array([v, w], np.float32))
             steps += 1
             errors.append(abs(info["target_distance_m"] - env.task.follow_distance_m))

@@ -110,10 +110,11 @@ def test_tracker_mode_drives_on_the_trackers_own_estimate_and_ray_mode_does_not(
             _, info = env.reset(seed=3)
             target = next(g for g in env.records["truth"] if g.target)
             pol = Follower("fused", env.rig, env.cam.camera.name, (-0.3, 1.2, 1.5), 1.5, seed=3, ir_point=mode)
-            pol.start(env.records["frame"], target.image.box_xyxy, tuple(float(v) for v in info["target_rig_m"]))
+            pol.start(env.records["t"], env.records["frame"], target.image.box_xyxy,
+                      tuple(float(v) for v in info["target_rig_m"]))
             gaps = []
             for _ in range(40):
-                v, w = pol.act(env.records["frame"], env.records["ir"])
+                v, w = pol.act(env.records["t"], env.records["frame"], env.records["ir"])
                 gaps.append(float(np.hypot(*(pol.ir_point - np.asarray(pol.last_state.ir_point_rig_m)))))
                 env.step(np.array([v, w], np.float32))
             differ[mode] = max(gaps)
@@ -121,6 +122,38 @@ def test_tracker_mode_drives_on_the_trackers_own_estimate_and_ray_mode_does_not(
             env.close()
     assert differ["tracker"] == 0.0
     assert differ["ray"] > 0.01
+
+
+def test_ir_only_follower_keeps_the_ir_only_trackers_estimate_without_a_camera_frame():
+    """Open loop on a pillars episode: the IR-only follower, given no frame, holds at every step the estimate
+    and freshness that :class:`IROnlyTracker` gives on the same readings (with the frames)."""
+    from algorithms.tracking import ir_camera as ic
+    from sim.envs.person_following import PersonFollowingEnv
+
+    env = PersonFollowingEnv(scenario=_scenario("pillars"), image=True, image_size=(128, 96))
+    try:
+        _, info = env.reset(seed=5)
+        rec = env.records
+        target = next(g for g in rec["truth"] if g.target)
+        point = tuple(float(v) for v in info["target_rig_m"])
+        pol = Follower("ir_only", env.rig, env.cam.camera.name, (-0.3, 1.2, 1.5), 1.5, seed=5)
+        pol.start(rec["t"], None, None, point)
+        ref = ic.IROnlyTracker(env.rig, camera=env.cam.camera.name, params=policy.scaled_params(128), seed=5)
+        ref.init(rec["frame"], target.image.box_xyxy, point_rig_m=point)
+        fresh, rng = [], np.random.default_rng(1)
+        for _ in range(60):
+            rec = env.records
+            pol.act(rec["t"], None, rec["ir"])
+            state = ref.update(rec["frame"], rec["ir"])
+            assert pol.last_state.ir_point_rig_m == state.ir_point_rig_m
+            assert pol.last_state.ir_fresh == state.ir_fresh
+            fresh.append(state.ir_fresh)
+            _, _, term, trunc, _ = env.step(np.array([rng.uniform(0, 0.8), rng.uniform(-0.5, 0.5)], np.float32))
+            if term or trunc:
+                break
+    finally:
+        env.close()
+    assert len(fresh) > 30 and any(fresh)
 
 
 def _scenario(kind):
