@@ -130,6 +130,7 @@ def _run(args) -> int:
         "| section | wall time (s) |",
         "| --- | --- |",
         *(f"| {k} | {v:.1f} |" for k, v in timings.items()),
+        f"| **total** | **{sum(timings.values()):.1f}** |",
         "",
     ]
     if failures:

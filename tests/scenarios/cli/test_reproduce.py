@@ -41,6 +41,12 @@ def test_report_has_every_section_and_marks_failures(tmp_path, capsys, fake_expe
     assert "## beta" in report and "This experiment failed" in report and "boom" in report
     assert "**Failed experiments:** beta" in report
     assert (tmp_path / "alpha.json").exists() and not (tmp_path / "beta.json").exists()
+    # the wall-time table: one row per section and their total
+    rows = [line.split("|")[1:3] for line in report.splitlines() if line.startswith("| ") and "wall time" not in line
+            and "---" not in line]
+    times = {k.strip(" *"): float(v.strip(" *")) for k, v in rows[:3]}
+    assert list(times) == ["alpha", "beta", "total"]
+    assert times["total"] == pytest.approx(times["alpha"] + times["beta"], abs=0.11)
 
 
 def test_only_selects_and_unknown_names_exit_2(tmp_path, capsys, fake_experiments):
