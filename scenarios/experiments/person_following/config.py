@@ -25,8 +25,8 @@ TARGET_SUCCESS = 0.9
 episodes of the unoccluded kinds."""
 DEFAULT_EPISODES = 50
 """Episodes per kind by default (the issue's 50): 900 closed-loop episodes at 320 px, plus the 300 development
-episodes of the IR-point selection (``select_episodes``) before them -- 1,216 s in all with 2 workers on the
-2-core machine in the reference run."""
+episodes of the IR-point selection (``select_episodes``) before them -- 957 s in all with 2 workers on the
+2-core machine in the reference run (the IR-only follower's episodes render no camera)."""
 
 
 SELECT_SEED_OFFSET = 8
