@@ -70,11 +70,11 @@ RAY_GATE_M = 0.25
 target's: a person's radius."""
 IR_POINTS = ("tracker", "carried", "ray")
 """How a follower gets its *IR point* (see the module docstring)."""
-IR_POINT = {"fused": "ray", "ir_only": "tracker", "camera_only": None}
+IR_POINT = {"fused": "ray", "ir_only": "carried", "camera_only": None}
 """Each follower's IR-point mode when none is given (``camera_only`` uses no IR: ``None``). The experiment selects them
 afresh in every run (:func:`scenarios.experiments.person_following.run.select_ir_points`); these are the
 modes that selection chose in the reference run (seed 0: development seed 8, 30 episodes each of
-``pillars`` and ``random_walk``)."""
+``pillars`` and ``random_walk``; ir_only's by 25 successes of 60 against ``tracker``'s 24)."""
 PX_FIELDS = ("init_std_px", "position_noise_px", "velocity_noise_pxps", "acceleration_noise_pxps2",
              "sigma_ir_px", "search_std_px")
 """The :class:`IRCameraParams` fields in pixels, scaled with the image width."""
