@@ -72,8 +72,9 @@ def tune(seed: int, root: Path, workers: int, progress: bool = False) -> dict:
     from algorithms.tracking.ir_camera import IRCameraParams
     from scenarios.parallel import parallel_map
 
-    names = [p.stem for p in scenario_paths(TUNING_SCENARIOS)]
-    dirs = [str(dataset_for(p, seed + TUNING_SEED_OFFSET, root, workers)) for p in scenario_paths(TUNING_SCENARIOS)]
+    paths = scenario_paths(TUNING_SCENARIOS)
+    names = [p.stem for p in paths]
+    dirs = [str(dataset_for(p, seed + TUNING_SEED_OFFSET, root, workers)) for p in paths]
     selected: dict = {}
     stages = []
     for tracker, grid in TUNING_STAGES:
@@ -81,13 +82,14 @@ def tune(seed: int, root: Path, workers: int, progress: bool = False) -> dict:
         combos = list(itertools.product(*(grid[k] for k in keys)))
         params = [replace(IRCameraParams(), **selected, **dict(zip(keys, c))) for c in combos]
         shares = [range(len(combos))[j::max(1, workers)] for j in range(min(max(1, workers), len(combos)))]
-        tasks = [(d, n, tracker, tuple(params[i] for i in share), seed) for d, n in zip(dirs, names) for share in shares]
-        runs = parallel_map(_tuning_errors, tasks, workers=workers, progress=progress,
-                            desc=f"{NAME} tuning {tracker}", unit="task")
+        cells = [(q, share) for q in range(len(names)) for share in shares]
+        runs = parallel_map(_tuning_errors, [(dirs[q], names[q], tracker, tuple(params[i] for i in share), seed)
+                                             for q, share in cells],
+                            workers=workers, progress=progress, desc=f"{NAME} tuning {tracker}", unit="task")
         errs = [[math.inf] * len(names) for _ in combos]
-        for (d, n, *_), share, res in zip(tasks, shares * len(names), runs):
+        for (q, share), res in zip(cells, runs):
             for i, e in zip(share, res):
-                errs[i][names.index(n)] = e if e is not None else math.inf
+                errs[i][q] = e if e is not None else math.inf
         table = [{**dict(zip(keys, c)), "mean_track_error_px": round(float(np.mean(e)), 3)} for c, e in zip(combos, errs)]
         best = min(table, key=lambda r: r["mean_track_error_px"])
         stage = {k: best[k] for k in keys}

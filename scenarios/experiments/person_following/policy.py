@@ -215,13 +215,12 @@ class Follower:
         dt, self._t = t_s - self._t, t_s
         if self.keeper is None:
             return
-        ir = self.ir
         ray = ()
         if self.keeper.mode == "ray" and state.box_xyxy is not None and state.status == "tracking":
             _, pts = self.tracker.sensors.points(readings)
             _, d = self._box_bearing(frame, state.box_xyxy)
             ray = points_on_ray(pts, np.asarray(frame.extrinsics.position_m, dtype=float)[:2], d[:2], RAY_GATE_M)
-        self.keeper.step(dt, self._command, ir.estimate_rig_m, ir.last_gated_s, ray)
+        self.keeper.step(dt, self._command, self.ir.estimate_rig_m, self.ir.last_gated_s, ray)
 
     @property
     def ir_point(self) -> np.ndarray | None:

@@ -16,7 +16,7 @@ from scenarios.experiments.person_following.config import (
     Config,
     episode_seed,
 )
-from scenarios.experiments.person_following.policy import Follower
+from scenarios.experiments.person_following.policy import IR_POINT, Follower
 from sensors.errors import InputError
 
 SCENARIO_DIR = DATA_DIR / "envs" / "person_following"
@@ -31,10 +31,11 @@ def scenario_path(kind: str) -> Path:
 
 
 def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps: int | None = None,
-                ir_point: str = "selected") -> dict:
+                ir_point: str | None = None) -> dict:
     """One closed-loop episode of ``follower`` on scenario ``kind`` from ``reset(seed=seed)``: success (the
     episode ran to its time limit without a collision or contact and the target was never lost), collision,
-    contact, lost, mean |distance - follow distance| (m), time out of view (s) and steps."""
+    contact, lost, mean |distance - follow distance| (m), time out of view (s) and steps. ``ir_point``: the
+    follower's IR-point mode (``None``: :data:`policy.IR_POINT`'s)."""
     import cv2
 
     from sim.envs.person_following import PersonFollowingEnv
@@ -53,8 +54,7 @@ def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps
             raise RuntimeError(f"{kind} seed {seed}: the target starts out of view")
         pol = Follower(follower, env.rig, env.cam.camera.name, (env.robot.min_speed_mps, env.robot.max_speed_mps,
                                                                  env.robot.max_yaw_rate_rad_s),
-                       env.task.follow_distance_m, seed=seed,
-                       ir_point=None if ir_point == "selected" else ir_point)
+                       env.task.follow_distance_m, seed=seed, ir_point=ir_point)
         pol.start(rec["t"], rec["frame"], box, tuple(float(v) for v in info["target_rig_m"]))
         errors, unseen, lost, hit, touch, steps = [], 0, False, "", "", 0
         limit = env.max_steps if max_steps is None else min(env.max_steps, int(max_steps))
@@ -85,7 +85,8 @@ def run(config: Config, progress: bool = True) -> dict:
     for k in config.kinds:
         scenario_path(k)
     selection = select_ir_points(config, progress) if config.ir_point == "selected" else None
-    modes = {f: None if f not in SELECT_CANDIDATES else selection["chosen"][f] if selection else config.ir_point
+    fixed = IR_POINT if config.ir_point == "selected" else dict.fromkeys(SELECT_CANDIDATES, config.ir_point)
+    modes = {f: None if f not in SELECT_CANDIDATES else (selection["chosen"] if selection else fixed)[f]
              for f in config.followers}
     jobs = [(k, f, episode_seed(config.seed, i), config.image_width, config.max_steps, modes[f])
             for k in config.kinds for i in range(config.episodes) for f in config.followers]
