@@ -57,10 +57,13 @@ class Config(ExperimentConfig):
         "how the IR-using followers keep the target's IR point: 'tracker' (the IR tracker's estimate as it "
         "is), 'carried' (carried by odometry between gated rounds), 'ray' (fused only: also the IR points on "
         "the camera box's ray), 'selected' (each follower's selected default)"))
+    feed_forward_s: float | None = pydantic.Field(None, ge=0, le=60, description=(
+        "time constant (s) of the followers' feed-forward of the target's radial speed, 0 = off (the plain "
+        "proportional law)"), json_schema_extra={"default_text": "selected per follower, off or 1 s"})
     select_episodes: int = pydantic.Field(30, ge=0, le=10_000, description=(
         "development episodes per selection kind (seed + 8, never the reported episodes) that choose each "
-        "IR-using follower's --ir-point mode when it is 'selected'; 0 uses the modes chosen by the reference "
-        "run"))
+        "follower's settings left to selection (--ir-point 'selected', --feed-forward-s unset); 0 uses the "
+        "settings chosen by the reference run"))
     select_kinds: tuple[Kind, ...] = pydantic.Field(("pillars", "random_walk"), min_length=1, description=(
         "scenario kinds of the selection episodes"), json_schema_extra={"metavar": "KIND"})
     workers: int = pydantic.Field(2, ge=1, description="episodes run in parallel processes")

@@ -4,10 +4,16 @@ Each step the tracker sees what the robot's sensors give -- the colour frame and
 and the follower turns its output into the target's range ``r`` (m, from the rig origin = the robot's
 centre) and bearing ``b`` (rad, rig frame, positive = left), then commands
 
-``v = clip(k_v (r - follow_distance_m), action limits)``, ``w = clip(k_w b, action limits)``
+``v = clip((k_v (r - follow_distance_m) + s) cos(b)^2, action limits)``, ``w = clip(k_w b, action limits)``
 
-(m/s, rad/s; the forward speed is cut while the bearing is large, so the robot turns before it drives).
-While the tracker has lost the target it stops and turns towards the last bearing (a search).
+(m/s, rad/s; the ``cos(b)^2`` cuts the forward speed while the bearing is large, so the robot turns before
+it drives). ``s`` is the *feed-forward*: the target's radial speed (m/s, away positive) -- the range's rate
+of change plus the robot's own last forward speed along the bearing, clipped to a person's
+:data:`V_MAX_MPS` and smoothed with the time constant ``feed_forward_s`` (s). Without it (``feed_forward_s =
+0``, the plain proportional law) the robot trails a person walking away at ``u`` m/s by ``u / k_v`` m beyond
+the follow distance; with it, a noisy range feeds its noise into ``s``, so whether it helps depends on the
+follower (the experiment selects it per follower). While the tracker has lost the target the follower stops
+and turns towards the last bearing (a search).
 
 * ``fused`` -- :class:`IRCameraTracker`: bearing from the camera box's centre column, range from the IR
   point (below) -- or, when the camera's flat-floor range (below) is under the IR sensors' minimum range,
@@ -58,6 +64,14 @@ K_V = 1.5
 """Speed gain (1/s): m/s per m of range error."""
 K_W = 1.5
 """Turn gain (1/s): rad/s per rad of bearing."""
+FEED_FORWARD_S = 1.0
+"""Time constant (s) of the feed-forward's smoothing of the target's radial speed when it is on (ten 0.1 s
+steps, set a priori, not tuned); ``0`` turns the feed-forward off."""
+FEED_FORWARDS = (0.0, FEED_FORWARD_S)
+"""The feed-forward settings (s) the experiment selects each follower's from: off, on."""
+FEED_FORWARD = {"fused": FEED_FORWARD_S, "ir_only": 0.0, "camera_only": 0.0}
+"""Each follower's feed-forward (s) when none is given: the settings the reference run's selection chose (see
+:data:`IR_POINT`)."""
 SEARCH_TURN = 0.6
 """Turn rate (rad/s) while searching for a lost target (towards its last bearing)."""
 V_MAX_MPS = 2.5
@@ -72,7 +86,7 @@ IR_POINTS = ("tracker", "carried", "ray")
 """How a follower gets its *IR point* (see the module docstring)."""
 IR_POINT = {"fused": "ray", "ir_only": "carried", "camera_only": None}
 """Each follower's IR-point mode when none is given (``camera_only`` uses no IR: ``None``). The experiment selects them
-afresh in every run (:func:`scenarios.experiments.person_following.run.select_ir_points`); these are the
+afresh in every run (:func:`scenarios.experiments.person_following.run.select_settings`); these are the
 modes that selection chose in the reference run (seed 0: development seed 8, 30 episodes each of
 ``pillars`` and ``random_walk``; ir_only's by 25 successes of 60 against ``tracker``'s 24)."""
 PX_FIELDS = ("init_std_px", "position_noise_px", "velocity_noise_pxps", "acceleration_noise_pxps2",
@@ -105,16 +119,20 @@ class Follower:
 
     ``start(t_s, frame, box_xyxy, point_rig_m)`` then ``act(t_s, frame, ir) -> (v, w)`` every step (``t_s`` the
     step's time, s; ``frame`` the colour frame, ``None`` allowed for ``ir_only``); ``limits`` = ``(v_min,
-    v_max, w_max)`` (m/s, rad/s); ``follow_distance_m`` the distance to keep (m)."""
+    v_max, w_max)`` (m/s, rad/s); ``follow_distance_m`` the distance to keep (m); ``feed_forward_s`` the
+    feed-forward's time constant (s; 0 = off; see the module docstring; ``None``: :data:`FEED_FORWARD`'s)."""
 
     def __init__(self, kind: str, rig, camera: str, limits, follow_distance_m: float, seed: int = 0,
-                 ir_point: str | None = None):
+                 ir_point: str | None = None, feed_forward_s: float | None = None):
         if kind not in FOLLOWERS:
             raise ValueError(f"unknown follower {kind!r}; known: {', '.join(FOLLOWERS)}")
         self.kind, self.rig, self.camera = kind, rig, camera
         self.v_min, self.v_max, self.w_max = (float(x) for x in limits)
         self.follow = float(follow_distance_m)
         self.seed = int(seed)
+        self.feed_forward_s = float(FEED_FORWARD[kind] if feed_forward_s is None else feed_forward_s)
+        if not (math.isfinite(self.feed_forward_s) and self.feed_forward_s >= 0):
+            raise ValueError(f"feed_forward_s must be a time constant >= 0 s, not {feed_forward_s!r}")
         if kind == "camera_only":
             ir_point = None                 # it has no IR point to keep
         else:
@@ -129,6 +147,9 @@ class Follower:
         self.last_state = None
         self._command = (0.0, 0.0)      # the last (v m/s, w rad/s) given
         self._t = math.nan              # the last frame's time (s)
+        self._dt = 0.0                  # the last step's length (s)
+        self._range: float | None = None    # the last range the command used (m)
+        self.radial_speed = 0.0         # the feed-forward's smoothed target radial speed (m/s, away positive)
 
     def start(self, t_s: float, frame, box_xyxy, point_rig_m) -> None:
         self._t = float(t_s)
@@ -203,16 +224,30 @@ class Follower:
         if est is None:
             w = math.copysign(SEARCH_TURN, self.bearing)
             self._command = (0.0, float(np.clip(w, -self.w_max, self.w_max)))
+            self._range = None
             return self._command
         r, b = est
         self.bearing = b
-        v = K_V * (r - self.follow) * max(0.0, math.cos(b)) ** 2
+        v = (K_V * (r - self.follow) + self._feed_forward(r, b)) * max(0.0, math.cos(b)) ** 2
         self._command = (float(np.clip(v, self.v_min, self.v_max)), float(np.clip(K_W * b, -self.w_max, self.w_max)))
         return self._command
+
+    def _feed_forward(self, range_m: float, bearing_rad: float) -> float:
+        """The feed-forward ``s`` (m/s) after this step's range ``range_m`` (m) at ``bearing_rad`` (rad): 0 when
+        off; else the smoothed radial speed, updated when the last step also had a range."""
+        if self.feed_forward_s <= 0:
+            return 0.0
+        if self._range is not None and self._dt > 0:
+            rate = (range_m - self._range) / self._dt + self._command[0] * math.cos(bearing_rad)
+            rate = min(max(rate, -V_MAX_MPS), V_MAX_MPS)
+            self.radial_speed += min(1.0, self._dt / self.feed_forward_s) * (rate - self.radial_speed)
+        self._range = float(range_m)
+        return self.radial_speed
 
     def _carry(self, t_s: float, frame, readings, state) -> None:
         """Update the IR point at time ``t_s`` (s) from the tracker, the step's ``readings`` and ``state``."""
         dt, self._t = t_s - self._t, t_s
+        self._dt = dt
         if self.keeper is None:
             return
         ray = ()

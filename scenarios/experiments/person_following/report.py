@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from scenarios.experiments.person_following.config import OCCLUSION_KINDS, TARGET_SUCCESS
-from scenarios.experiments.person_following.policy import GATE_M, V_MAX_MPS
+from scenarios.experiments.person_following.policy import FEED_FORWARD_S, GATE_M, K_V, V_MAX_MPS
 
 
 def _pct(v) -> str:
@@ -51,21 +51,26 @@ def _differences(diffs: dict, scale: float, unit: str) -> list[str]:
 
 
 def _selection(result: dict) -> list[str]:
-    """The paragraph on how this run chose each follower's IR-point mode."""
+    """The paragraph on how this run chose each follower's setting (IR-point mode, feed-forward)."""
+    from scenarios.experiments.person_following.run import setting_label
+
     sel = result.get("selection")
-    modes = result.get("ir_points") or {}
-    used = ", ".join(f"{f} `{m}`" for f, m in modes.items() if m is not None)
+    modes, ffs = result.get("ir_points") or {}, result.get("feed_forward") or {}
+    used = ", ".join(f"{f} `{setting_label(modes.get(f), ffs.get(f, 0.0))}`" for f in result["followers"])
     if not sel:
-        how = ("given on the command line" if result.get("ir_point") not in (None, "selected")
+        given = result.get("ir_point") not in (None, "selected") or result["options"].get("feed_forward_s") is not None
+        how = ("given on the command line, the rest the reference run's selection" if given
                else "the reference run's selection (no selection episodes in this run)")
-        return [f"IR-point modes used: {used} ({how}).", ""] if used else []
+        return [f"Settings used: {used} ({how}).", ""]
     scores = "; ".join(f"{f}: " + ", ".join(f"`{m}` {v['successes']} of {v['episodes']}" for m, v in row.items())
                        for f, row in sel["scores"].items())
-    return [f"**Selection.** Each IR-using follower's mode was chosen in this run by one rule -- most successes, "
-            f"then the smaller mean distance error -- on development episodes the reported ones never include "
-            f"(seed {sel['seed']}, {sel['episodes']} episodes each of {', '.join(sel['kinds'])}): {scores}. "
-            f"Chosen: {used}. `depthfusion experiment person-following --seed {result['seed']}` re-derives them "
-            f"(`--ir-point MODE` runs one mode for every IR-using follower; `--select-episodes 0` skips the "
+    return [f"**Selection.** Each follower's setting -- its IR-point mode (IR-using followers) and whether its "
+            f"speed command feeds forward the target's radial speed -- was chosen in this run by one rule, the "
+            f"same for every follower -- most successes, then the smaller mean distance error, ties to the plain "
+            f"proportional law -- on development episodes the reported ones never include (seed {sel['seed']}, "
+            f"{sel['episodes']} episodes each of {', '.join(sel['kinds'])}): {scores}. Chosen: {used}. "
+            f"`depthfusion experiment person-following --seed {result['seed']}` re-derives them (`--ir-point MODE` "
+            f"and `--feed-forward-s S` fix a setting for every follower; `--select-episodes 0` skips the "
             f"selection).", ""]
 
 
@@ -79,7 +84,7 @@ def report(result: dict, outdir: Path) -> str:
     followers = result["followers"]
     lines = ["## Person following (PersonFollowing-v0, section 2.5's use case)", "",
              f"A robot with the section 2.5 rig follows a person in `depthfusion/PersonFollowing-v0` at 1.5 m, "
-             f"driven by a proportional follower on a section 2.5 tracker; {result['episodes']} seeded episodes "
+             f"driven by a proportional follower (with an optional feed-forward) on a section 2.5 tracker; {result['episodes']} seeded episodes "
              f"per scenario kind (every follower drives the same seeds), camera images {result['image_width']} px "
              "wide (the IR-only follower's episodes render none: a seed's IR noise is the same either way, and "
              "whether the target is in view is decided by line-of-sight rays, not by the image). Success = the "
@@ -98,7 +103,11 @@ def report(result: dict, outdir: Path) -> str:
              "camera ray (the beam meets what the camera sees there). In both latter modes a new point is "
              f"accepted only within a speed gate ({GATE_M:g} m + {V_MAX_MPS:g} m/s times the time since the point "
              "was last measured). The controller's gains are the same fixed values for every follower and were "
-             "not tuned.", "", *_selection(result),
+             f"not tuned. With the *feed-forward* the speed command adds the target's estimated radial speed (the "
+             f"range's rate plus the robot's own speed along the bearing, smoothed with a {FEED_FORWARD_S:g} s time "
+             "constant set a priori), so the robot keeps pace with a person walking away instead of trailing "
+             f"by speed / {K_V:g} 1/s; without it the law is plainly proportional. A noisy range puts its noise "
+             "into the feed-forward, so it is selected per follower, below.", "", *_selection(result),
              "| kind | " + " | ".join(f"{f}: success / dist. err. (m) / out of view (s)" for f in followers) + " |",
              "| --- |" + " --- |" * len(followers)]
     for kind, row in s["table"].items():

@@ -16,7 +16,7 @@ from scenarios.experiments.person_following.config import (
     Config,
     episode_seed,
 )
-from scenarios.experiments.person_following.policy import IR_POINT, Follower
+from scenarios.experiments.person_following.policy import FEED_FORWARD, FEED_FORWARDS, IR_POINT, Follower
 from sensors.errors import InputError
 
 SCENARIO_DIR = DATA_DIR / "envs" / "person_following"
@@ -31,11 +31,12 @@ def scenario_path(kind: str) -> Path:
 
 
 def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps: int | None = None,
-                ir_point: str | None = None) -> dict:
+                ir_point: str | None = None, feed_forward_s: float | None = None) -> dict:
     """One closed-loop episode of ``follower`` on scenario ``kind`` from ``reset(seed=seed)``: success (the
     episode ran to its time limit without a collision or contact and the target was never lost), collision,
     contact, lost, mean |distance - follow distance| (m), time out of view (s) and steps. ``ir_point``: the
-    follower's IR-point mode (``None``: :data:`policy.IR_POINT`'s)."""
+    follower's IR-point mode, ``feed_forward_s`` its feed-forward (s) (``None``: :data:`policy.IR_POINT`'s,
+    :data:`policy.FEED_FORWARD`'s)."""
     import cv2
 
     from sim.envs.person_following import PersonFollowingEnv
@@ -54,7 +55,7 @@ def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps
             raise RuntimeError(f"{kind} seed {seed}: the target starts out of view")
         pol = Follower(follower, env.rig, env.cam.camera.name, (env.robot.min_speed_mps, env.robot.max_speed_mps,
                                                                  env.robot.max_yaw_rate_rad_s),
-                       env.task.follow_distance_m, seed=seed, ir_point=ir_point)
+                       env.task.follow_distance_m, seed=seed, ir_point=ir_point, feed_forward_s=feed_forward_s)
         pol.start(rec["t"], rec["frame"], box, tuple(float(v) for v in info["target_rig_m"]))
         errors, unseen, lost, hit, touch, steps = [], 0, False, "", "", 0
         limit = env.max_steps if max_steps is None else min(env.max_steps, int(max_steps))
@@ -70,7 +71,8 @@ def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps
                 hit, touch = info["collision"], info["contact"]
             if term or trunc:
                 break
-        return {"kind": kind, "follower": follower, "ir_point": pol.ir_point_mode, "seed": int(seed),
+        return {"kind": kind, "follower": follower, "ir_point": pol.ir_point_mode,
+                "feed_forward_s": pol.feed_forward_s, "seed": int(seed),
                 "success": bool(not hit and not touch and not lost), "collision": hit, "contact": touch,
                 "lost": bool(lost), "mean_distance_error_m": float(np.mean(errors)),
                 "out_of_view_s": float(unseen * env.dt), "steps": steps, "duration_s": float(steps * env.dt)}
@@ -84,23 +86,25 @@ def run(config: Config, progress: bool = True) -> dict:
 
     for k in config.kinds:
         scenario_path(k)
-    selection = select_ir_points(config, progress) if config.ir_point == "selected" else None
-    fixed = IR_POINT if config.ir_point == "selected" else dict.fromkeys(SELECT_CANDIDATES, config.ir_point)
-    modes = {f: None if f not in SELECT_CANDIDATES else (selection["chosen"] if selection else fixed)[f]
-             for f in config.followers}
-    jobs = [(k, f, episode_seed(config.seed, i), config.image_width, config.max_steps, modes[f])
+    selection = select_settings(config, progress)
+    chosen = selection["chosen"] if selection else {}
+    settings = {f: (chosen[f]["ir_point"], chosen[f]["feed_forward_s"]) if f in chosen else default_setting(config, f)
+                for f in config.followers}
+    jobs = [(k, f, episode_seed(config.seed, i), config.image_width, config.max_steps, *settings[f])
             for k in config.kinds for i in range(config.episodes) for f in config.followers]
     results = parallel_map(run_episode, jobs, workers=config.workers, progress=progress, desc=NAME, unit="episode")
     out = {"seed": config.seed, "episodes": config.episodes, "kinds": list(config.kinds),
            "followers": list(config.followers), "image_width": config.image_width,
-           "ir_point": config.ir_point, "ir_points": modes, "selection": selection, "options": config.options(),
-           "runs": results}
+           "ir_point": config.ir_point, "ir_points": {f: m for f, (m, _) in settings.items()},
+           "feed_forward": {f: ff for f, (_, ff) in settings.items()}, "selection": selection,
+           "options": config.options(), "runs": results}
     out["summary"] = summarise(results, config)
     return out
 
 
-SELECT_CANDIDATES = {"fused": ("tracker", "carried", "ray"), "ir_only": ("tracker", "carried")}
-"""The IR-point modes each IR-using follower is selected from (``camera_only`` uses no IR)."""
+SELECT_CANDIDATES = {"fused": ("tracker", "carried", "ray"), "ir_only": ("tracker", "carried"),
+                     "camera_only": (None,)}
+"""The IR-point modes each follower is selected from (``camera_only`` uses no IR: ``None``)."""
 
 
 def select_seed(seed: int) -> int:
@@ -109,34 +113,63 @@ def select_seed(seed: int) -> int:
     return int(seed) + SELECT_SEED_OFFSET
 
 
-def select_ir_points(config: Config, progress: bool = True) -> dict | None:
-    """Each IR-using follower's IR-point mode, chosen by one rule on development episodes: most successes
-    over ``config.select_episodes`` episodes of each of ``config.select_kinds`` from :func:`select_seed`,
-    then the smaller mean distance error, then the earlier mode of :data:`SELECT_CANDIDATES`. ``None``
-    with ``select_episodes = 0`` (then :data:`policy.IR_POINT` applies)."""
+def candidates(config: Config, follower: str) -> list[tuple[str | None, float]]:
+    """The ``(IR-point mode, feed-forward s)`` settings ``follower`` may run with under ``config``: every
+    candidate of a setting left to selection, times the one given of the other."""
+    modes = SELECT_CANDIDATES[follower] if config.ir_point == "selected" or follower == "camera_only" \
+        else (config.ir_point,)
+    ffs = FEED_FORWARDS if config.feed_forward_s is None else (float(config.feed_forward_s),)
+    return [(m, ff) for m in modes for ff in ffs]
+
+
+def default_setting(config: Config, follower: str) -> tuple[str | None, float]:
+    """``follower``'s setting without a selection: what ``config`` gives, else the reference run's choice."""
+    mode = IR_POINT[follower] if config.ir_point == "selected" or follower == "camera_only" else config.ir_point
+    ff = FEED_FORWARD[follower] if config.feed_forward_s is None else float(config.feed_forward_s)
+    return mode, ff
+
+
+def setting_label(mode: str | None, feed_forward_s: float) -> str:
+    """A setting's name in the JSON and the report: ``"ray, feed-forward 1 s"``, ``"no feed-forward"``."""
+    ff = f"feed-forward {feed_forward_s:g} s" if feed_forward_s > 0 else "no feed-forward"
+    return ff if mode is None else f"{mode}, {ff}"
+
+
+def select_settings(config: Config, progress: bool = True) -> dict | None:
+    """Each follower's setting (:func:`candidates`), chosen by one rule on development episodes: most
+    successes over ``config.select_episodes`` episodes of each of ``config.select_kinds`` from
+    :func:`select_seed`, then the smaller mean distance error, then the earlier candidate (the plain
+    proportional law before the feed-forward). Followers with one candidate run none; ``None`` when no
+    follower has two, or with ``select_episodes = 0`` (then :func:`default_setting` applies)."""
     from scenarios.parallel import parallel_map
 
     n = config.select_episodes
-    cands = {f: SELECT_CANDIDATES[f] for f in config.followers if f in SELECT_CANDIDATES}
+    cands = {f: candidates(config, f) for f in config.followers}
+    cands = {f: c for f, c in cands.items() if len(c) > 1}
     if not n or not cands:
         return None
     seed = select_seed(config.seed)
-    jobs = [(k, f, episode_seed(seed, i), config.image_width, config.max_steps, m)
-            for f, modes in cands.items() for m in modes for k in config.select_kinds for i in range(n)]
+    jobs = [(k, f, episode_seed(seed, i), config.image_width, config.max_steps, m, ff)
+            for f, sets in cands.items() for m, ff in sets for k in config.select_kinds for i in range(n)]
     runs = parallel_map(run_episode, jobs, workers=config.workers, progress=progress, desc=f"{NAME} select",
                         unit="episode")
     by: dict = {}
-    for (_, f, _, _, _, m), r in zip(jobs, runs):
-        by.setdefault((f, m), []).append(r)
-    scores = {f: {m: {"successes": sum(bool(r["success"]) for r in by[f, m]), "episodes": len(by[f, m]),
-                      "mean_distance_error_m": _mean([r["mean_distance_error_m"] for r in by[f, m]])}
-                  for m in modes} for f, modes in cands.items()}
+    for (_, f, _, _, _, m, ff), r in zip(jobs, runs):
+        by.setdefault((f, m, ff), []).append(r)
+    scores = {f: {setting_label(m, ff): {"ir_point": m, "feed_forward_s": ff,
+                                         "successes": sum(bool(r["success"]) for r in by[f, m, ff]),
+                                         "episodes": len(by[f, m, ff]),
+                                         "mean_distance_error_m": _mean([r["mean_distance_error_m"]
+                                                                         for r in by[f, m, ff]])}
+                  for m, ff in sets} for f, sets in cands.items()}
 
-    def rank(f: str, m: str) -> tuple:
-        err = scores[f][m]["mean_distance_error_m"]
-        return -scores[f][m]["successes"], math.inf if err is None else err, cands[f].index(m)
+    def rank(f: str, i: int) -> tuple:
+        v = scores[f][setting_label(*cands[f][i])]
+        err = v["mean_distance_error_m"]
+        return -v["successes"], math.inf if err is None else err, i
 
-    chosen = {f: min(modes, key=lambda m: rank(f, m)) for f, modes in cands.items()}
+    best = {f: cands[f][min(range(len(sets)), key=lambda i: rank(f, i))] for f, sets in cands.items()}
+    chosen = {f: {"ir_point": m, "feed_forward_s": ff} for f, (m, ff) in best.items()}
     return {"seed": seed, "episodes": n, "kinds": list(config.select_kinds), "scores": scores, "chosen": chosen}
 
 

@@ -23,13 +23,27 @@ def test_short_run_summarises_and_reports(tmp_path):
     assert len(result["runs"]) == 4
     sel = result["selection"]
     assert sel["seed"] == cfg.seed + 8 and set(sel["scores"]) == {"fused", "ir_only"}
-    assert set(sel["scores"]["fused"]) == {"tracker", "carried", "ray"}
+    assert set(sel["scores"]["fused"]) == {f"{m}, {ff}" for m in ("tracker", "carried", "ray")
+                                           for ff in ("no feed-forward", "feed-forward 1 s")}
+    assert len(sel["scores"]["ir_only"]) == 4
     assert all(v["episodes"] == 1 for row in sel["scores"].values() for v in row.values())
-    # nothing separates the modes in 1.2 s, so the tie-break picks the first: the tracker's own estimate
-    assert sel["chosen"] == {"fused": "tracker", "ir_only": "tracker"} == result["ir_points"]
-    assert pf.run(pf.Config(episodes=1, kinds=("zigzag",), followers=("camera_only",), max_steps=3, image_width=128,
-                            workers=1), progress=False)["ir_points"] == {"camera_only": None}   # it has no IR point
-    assert {r["ir_point"] for r in result["runs"]} == {"tracker"}
+    for f, row in sel["scores"].items():        # the rule: most successes, the smaller error, the earlier
+        best = min(enumerate(row.values()), key=lambda iv: (-iv[1]["successes"], iv[1]["mean_distance_error_m"],
+                                                            iv[0]))[1]
+        assert sel["chosen"][f] == {"ir_point": best["ir_point"], "feed_forward_s": best["feed_forward_s"]}
+        assert result["ir_points"][f] == best["ir_point"] and result["feed_forward"][f] == best["feed_forward_s"]
+    errors = {k: v["mean_distance_error_m"] for k, v in sel["scores"]["fused"].items()}
+    assert errors["tracker, no feed-forward"] != errors["tracker, feed-forward 1 s"]
+    cam = pf.run(pf.Config(episodes=1, kinds=("zigzag",), followers=("camera_only",), max_steps=3, image_width=128,
+                           workers=1, select_episodes=1, select_kinds=("zigzag",)), progress=False)
+    assert cam["ir_points"] == {"camera_only": None}                       # it has no IR point
+    assert set(cam["selection"]["scores"]["camera_only"]) == {"no feed-forward", "feed-forward 1 s"}
+    fixed = pf.run(pf.Config(episodes=1, kinds=("zigzag",), followers=("camera_only",), max_steps=3,
+                             image_width=128, workers=1, feed_forward_s=0.5), progress=False)
+    assert fixed["selection"] is None and fixed["feed_forward"] == {"camera_only": 0.5}   # nothing left to select
+    assert "Settings used: camera_only `feed-forward 0.5 s` (given on the command line" in pf.report(fixed, tmp_path)
+    assert {(r["follower"], r["ir_point"], r["feed_forward_s"]) for r in result["runs"]} == {
+        (f, c["ir_point"], c["feed_forward_s"]) for f, c in sel["chosen"].items()}
     fused = [r for r in result["runs"] if r["follower"] == "fused"]
     assert all(r["steps"] == 12 and r["success"] for r in fused)           # nothing happens in 1.2 s
     assert all(0 <= r["mean_distance_error_m"] < 1.0 for r in fused)

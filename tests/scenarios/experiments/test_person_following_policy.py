@@ -160,3 +160,52 @@ def _scenario(kind):
     from scenarios.experiments.person_following.run import scenario_path
 
     return scenario_path(kind)
+
+
+class _Ramp:
+    """A stand-in IR tracker whose estimate walks straight away at ``speed`` m/s, always fresh."""
+
+    def __init__(self, speed):
+        self.speed, self.t = speed, 0.0
+
+    def update(self, ir):
+        self.t += 0.1
+        return (0.0, 4.0 + self.speed * self.t)
+
+    def fresh(self, t):
+        return True
+
+    @property
+    def estimate_rig_m(self):
+        return (0.0, 4.0 + self.speed * self.t)
+
+    @property
+    def last_gated_s(self):
+        return self.t
+
+
+@pytest.mark.parametrize("speed", [0.6, -0.3])
+def test_feed_forward_learns_the_radial_speed_and_off_is_the_plain_proportional_law(speed):
+    """On a target whose range grows at ``speed`` m/s while the robot holds still, the feed-forward converges
+    to that speed (the range's rate plus the robot's zero speed) and the command is k_v (r - d) + s; with it
+    off the command is k_v (r - d)."""
+    cmds = {}
+    for ff in (0.0, 1.0):
+        pol = Follower("ir_only", None, "c920", (-50.0, 50.0, 1.5), 1.5, ir_point="tracker", feed_forward_s=ff)
+        pol.ir, pol._t = _Ramp(speed), 0.0
+        pol.keeper = policy.IRPointKeeper("tracker", (0.0, 4.0), 0.0)
+        for k in range(1, 80):
+            pol._command = (0.0, 0.0)          # the robot holds still: the range's rate is the target's speed
+            v, w = pol.act(0.1 * k, None, ())
+        cmds[ff] = v, pol.radial_speed, pol.ir_point[1]
+    r = cmds[0.0][2]
+    assert cmds[0.0][0] == pytest.approx(policy.K_V * (r - 1.5)) and cmds[0.0][1] == 0.0
+    assert cmds[1.0][1] == pytest.approx(speed, abs=0.01)
+    assert cmds[1.0][0] == pytest.approx(policy.K_V * (r - 1.5) + cmds[1.0][1])
+
+
+def test_feed_forward_rejects_an_impossible_time_constant():
+    with pytest.raises(ValueError, match="feed_forward_s"):
+        Follower("ir_only", None, "c920", (0, 1, 1), 1.5, feed_forward_s=-1.0)
+    with pytest.raises(ValueError, match="feed_forward_s"):
+        Follower("ir_only", None, "c920", (0, 1, 1), 1.5, feed_forward_s=float("nan"))
