@@ -105,18 +105,40 @@ def _prims_of(client: int, body: int) -> list[_Prim]:
     return out
 
 
+def _packed(rgb) -> np.uint32:
+    """An 8-bit RGB colour as one RGBx pixel of a :class:`_Buffers` colour buffer (native byte order)."""
+    return np.array([*rgb, 0], dtype=np.uint8).view(np.uint32)[0]
+
+
 class _Buffers:
-    """One render's z-buffer (m), segmentation (body id, -1 none) and colour (uint8 RGB, or None)."""
+    """One render's z-buffer (m), segmentation (body id, -1 none) and colour (or None).
+
+    The colour is kept as one uint32 per pixel (its bytes R, G, B, unused): a flat face's colour is then one
+    masked scalar copy, several times faster than a masked copy into three interleaved uint8 channels.
+    :attr:`rgb` is the channels' view, :meth:`rgb_image` the (H, W, 3) image."""
 
     def __init__(self, h: int, w: int, far: float, color: bool):
         self.z = np.full((h, w), np.float32(far), dtype=np.float32)
         self.seg = np.full((h, w), -1, dtype=np.int32)
-        self.rgb = np.full((h, w, 3), BACKGROUND_RGB, dtype=np.uint8) if color else None
+        self.px = np.full((h, w), _packed(BACKGROUND_RGB), dtype=np.uint32) if color else None
+
+    @property
+    def rgb(self) -> np.ndarray | None:
+        """The colour's (H, W, 3) uint8 RGB view (writable, not contiguous)."""
+        return None if self.px is None else self.px.view(np.uint8).reshape(*self.px.shape, 4)[:, :, :3]
+
+    def rgb_image(self) -> np.ndarray | None:
+        """The colour as a contiguous (H, W, 3) uint8 RGB image."""
+        if self.px is None:
+            return None
+        import cv2  # dropping the fourth byte: numpy's strided copy is about 50x slower
+
+        return cv2.cvtColor(self.px.view(np.uint8).reshape(*self.px.shape, 4), cv2.COLOR_RGBA2RGB)
 
     def copy(self, color: bool) -> "_Buffers":
         b = _Buffers.__new__(_Buffers)
         b.z, b.seg = self.z.copy(), self.seg.copy()
-        b.rgb = self.rgb.copy() if color else None
+        b.px = self.px.copy() if color else None
         return b
 
 
@@ -170,7 +192,7 @@ class RayCaster:
         prims = [(q, poses[q.body]) for b in bodies if b not in drawn and b not in exclude for q in self._prims[b]]
         self._draw(buf, prims, geom)
         self._last_sig = sigs
-        return buf.rgb, buf.z, buf.seg
+        return buf.rgb_image(), buf.z, buf.seg
 
     def _from_layer(self, key, bodies, sigs, poses, geom, color):
         """The static layer's buffers (a copy) and its bodies, rebuilt first if the camera or a layer body moved."""
@@ -253,13 +275,14 @@ def _commit(buf: _Buffers, win, z: np.ndarray, hit: np.ndarray, q: _Prim, shade)
     m = hit & (z < zb)
     np.copyto(zb, z, where=m, casting="unsafe")
     np.copyto(buf.seg[v0:v1, u0:u1], q.body, where=m)
-    if buf.rgb is not None:
+    if buf.px is not None:
         if np.ndim(shade) == 0:
             col = np.minimum(np.floor(q.albedo * shade), 255.0).astype(np.uint8)
+            np.copyto(buf.px[v0:v1, u0:u1], _packed(col), where=m)
         else:
             shade = np.where(m, shade, 0.0).astype(np.float32)  # no NaN off the primitive
             col = np.minimum(np.floor(shade[:, :, None] * q.albedo.astype(np.float32)), 255.0).astype(np.uint8)
-        np.copyto(buf.rgb[v0:v1, u0:u1], col, where=m[:, :, None])
+            np.copyto(buf.rgb[v0:v1, u0:u1], col, where=m[:, :, None])
 
 
 def _shade(n_dot_l, n_z):
