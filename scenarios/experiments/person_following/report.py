@@ -66,8 +66,8 @@ def _selection(result: dict) -> list[str]:
                        for f, row in sel["scores"].items())
     return [f"**Selection.** Each follower's setting -- its IR-point mode (IR-using followers) and whether its "
             f"speed command feeds forward the target's radial speed -- was chosen in this run by one rule, the "
-            f"same for every follower -- most successes, then the smaller mean distance error, ties to the plain "
-            f"proportional law -- on development episodes the reported ones never include (seed {sel['seed']}, "
+            f"same for every follower -- most successes, then the smaller mean distance error, then the earlier in "
+            f"the order listed -- on development episodes the reported ones never include (seed {sel['seed']}, "
             f"{sel['episodes']} episodes each of {', '.join(sel['kinds'])}): {scores}. Chosen: {used}. "
             f"`depthfusion experiment person-following --seed {result['seed']}` re-derives them (`--ir-point MODE` "
             f"and `--feed-forward-s S` fix a setting for every follower; `--select-episodes 0` skips the "

@@ -138,8 +138,8 @@ def setting_label(mode: str | None, feed_forward_s: float) -> str:
 def select_settings(config: Config, progress: bool = True) -> dict | None:
     """Each follower's setting (:func:`candidates`), chosen by one rule on development episodes: most
     successes over ``config.select_episodes`` episodes of each of ``config.select_kinds`` from
-    :func:`select_seed`, then the smaller mean distance error, then the earlier candidate (the plain
-    proportional law before the feed-forward). Followers with one candidate run none; ``None`` when no
+    :func:`select_seed`, then the smaller mean distance error, then the earlier candidate (in the order of
+    :func:`candidates`: the modes of :data:`SELECT_CANDIDATES` in turn, each without the feed-forward first). Followers with one candidate run none; ``None`` when no
     follower has two, or with ``select_episodes = 0`` (then :func:`default_setting` applies)."""
     from scenarios.parallel import parallel_map
 
