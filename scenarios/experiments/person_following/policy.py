@@ -71,7 +71,9 @@ FEED_FORWARDS = (0.0, FEED_FORWARD_S)
 """The feed-forward settings (s) the experiment selects each follower's from: off, on."""
 FEED_FORWARD = {"fused": FEED_FORWARD_S, "ir_only": 0.0, "camera_only": 0.0}
 """Each follower's feed-forward (s) when none is given: the settings the reference run's selection chose (see
-:data:`IR_POINT`)."""
+:data:`IR_POINT`; of 60 development episodes, fused ``ray``: 44 successes with it and 44 without, mean distance
+error 0.213 m against 0.402 m; ir_only ``carried``: 22 with it, 25 without; camera_only: 15 with it, 16
+without)."""
 SEARCH_TURN = 0.6
 """Turn rate (rad/s) while searching for a lost target (towards its last bearing)."""
 V_MAX_MPS = 2.5
