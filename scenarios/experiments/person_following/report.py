@@ -74,6 +74,14 @@ def _selection(result: dict) -> list[str]:
             f"selection).", ""]
 
 
+def _fused_method(result: dict) -> str:
+    """What the fused verdicts judge: the section 2.5 tracker and our follower with the setting it ran."""
+    mode = (result.get("ir_points") or {}).get("fused")
+    ff = (result.get("feed_forward") or {}).get("fused", 0.0)
+    law = f"with the {ff:g} s feed-forward" if ff else "plainly proportional"
+    return f"section 2.5 tracker + our follower, {law}" + (f", IR point `{mode}`" if mode else "")
+
+
 def report(result: dict, outdir: Path) -> str:
     from scenarios.experiments.person_following.plots import success_bars
 
@@ -117,10 +125,11 @@ def report(result: dict, outdir: Path) -> str:
             f"{_f(row[f]['out_of_view_s'], 1)}" for f in followers) + " |")
     lines += ["", f"![success and distance error per kind]({figure})", ""]
     t = s.get("targets", {})
+    fused = _fused_method(result)
     if "fused_success_unoccluded_>=90pct" in t:
         k, n = s.get("fused_success_unoccluded_count", (None, None))
         iv = s.get("fused_success_unoccluded_interval")
-        lines.append(f"- Fused follower (section 2.5 tracker + our proportional follower) succeeds in >= "
+        lines.append(f"- Fused follower ({fused}) succeeds in >= "
                      f"{100 * TARGET_SUCCESS:.0f} % of the unoccluded episodes: measured "
                      f"{_pct(s.get('fused_success_unoccluded'))} ({k} of {n}"
                      + (f"; Wilson 95 % interval {100 * iv[0]:.0f}-{100 * iv[1]:.0f} %" if iv else "") + ") -- "
@@ -130,7 +139,8 @@ def report(result: dict, outdir: Path) -> str:
                         else "") + ".")
     if "fused_beats_both_on_occlusion_kinds" in t:
         per = ", ".join(f"{k}: {'yes' if v else 'no'}" for k, v in s["fused_beats_single_sensor_on"].items())
-        lines.append(f"- Fused follower beats both single-sensor followers (success, then distance error) on the "
+        lines.append(f"- Fused follower ({fused}) beats both single-sensor followers (each with its own selected "
+                     f"setting; success, then distance error) on the "
                      f"occlusion kinds ({per}) -- **{'met' if t['fused_beats_both_on_occlusion_kinds'] else 'missed'}**"
                      f" (on {result['episodes']} episodes per kind, by the point estimates).")
         for key, what, scale, unit in (("fused_minus_single_success", "success", 100, " points"),

@@ -53,6 +53,9 @@ def test_short_run_summarises_and_reports(tmp_path):
     text = pf.report(result, tmp_path)
     assert "| crossing (occlusion) |" in text and "**Selection.**" in text and "seed 8, 1 episodes" in text
     assert "crossing vs ir_only" in text and "mean distance error, paired by episode seed" in text
+    law = "with the 1 s feed-forward" if result["feed_forward"]["fused"] else "plainly proportional"
+    assert f"- Fused follower (section 2.5 tracker + our follower, {law}, IR point `{result['ir_points']['fused']}`)" \
+        in text                                                            # the verdicts name what they judge
     d = result["summary"]["fused_minus_single_distance_error_m"]["crossing"]["ir_only"]
     run = {r["follower"]: r for r in result["runs"] if r["kind"] == "crossing"}      # one episode each
     assert d["difference"] == pytest.approx(run["fused"]["mean_distance_error_m"]
