@@ -81,7 +81,8 @@ def write_color_png(path: str | Path, rgb: np.ndarray) -> None:
     rgb = np.asarray(rgb)
     if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
         raise ValueError(f"colour image must be (H, W, 3) uint8, got {rgb.shape} {rgb.dtype}")
-    _write_png(Path(path), _cv2().cvtColor(np.ascontiguousarray(rgb), _cv2().COLOR_RGB2BGR))   # numpy's [..., ::-1] copy is ~15x slower
+    cv2 = _cv2()   # cvtColor swaps the channels ~15x faster than numpy's rgb[..., ::-1] copy
+    _write_png(Path(path), cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR))
 
 
 def write_depth_png(path: str | Path, depth_m: np.ndarray) -> None:

@@ -122,10 +122,14 @@ class _Buffers:
         self.seg = np.full((h, w), -1, dtype=np.int32)
         self.px = np.full((h, w), _packed(BACKGROUND_RGB), dtype=np.uint32) if color else None
 
+    def _rgbx(self) -> np.ndarray:
+        """The colour buffer's bytes as (H, W, 4) uint8."""
+        return self.px.view(np.uint8).reshape(*self.px.shape, 4)
+
     @property
     def rgb(self) -> np.ndarray | None:
         """The colour's (H, W, 3) uint8 RGB view (writable, not contiguous)."""
-        return None if self.px is None else self.px.view(np.uint8).reshape(*self.px.shape, 4)[:, :, :3]
+        return None if self.px is None else self._rgbx()[:, :, :3]
 
     def rgb_image(self) -> np.ndarray | None:
         """The colour as a contiguous (H, W, 3) uint8 RGB image."""
@@ -133,7 +137,7 @@ class _Buffers:
             return None
         import cv2  # dropping the fourth byte: numpy's strided copy is about 50x slower
 
-        return cv2.cvtColor(self.px.view(np.uint8).reshape(*self.px.shape, 4), cv2.COLOR_RGBA2RGB)
+        return cv2.cvtColor(self._rgbx(), cv2.COLOR_RGBA2RGB)
 
     def copy(self, color: bool) -> "_Buffers":
         b = _Buffers.__new__(_Buffers)

@@ -149,7 +149,6 @@ class Follower:
         self.last_state = None
         self._command = (0.0, 0.0)      # the last (v m/s, w rad/s) given
         self._t = math.nan              # the last frame's time (s)
-        self._dt = 0.0                  # the last step's length (s)
         self._range: float | None = None    # the last range the command used (m)
         self.radial_speed = 0.0         # the feed-forward's smoothed target radial speed (m/s, away positive)
 
@@ -221,7 +220,8 @@ class Follower:
         else:
             state = self.tracker.update(frame, ir)
         self.last_state = state
-        self._carry(float(t_s), frame, ir, state)
+        dt, self._t = float(t_s) - self._t, float(t_s)
+        self._carry(dt, frame, ir, state)
         est = self.estimate(frame, state)
         if est is None:
             w = math.copysign(SEARCH_TURN, self.bearing)
@@ -230,26 +230,25 @@ class Follower:
             return self._command
         r, b = est
         self.bearing = b
-        v = (K_V * (r - self.follow) + self._feed_forward(r, b)) * max(0.0, math.cos(b)) ** 2
+        v = (K_V * (r - self.follow) + self._feed_forward(dt, r, b)) * max(0.0, math.cos(b)) ** 2
         self._command = (float(np.clip(v, self.v_min, self.v_max)), float(np.clip(K_W * b, -self.w_max, self.w_max)))
         return self._command
 
-    def _feed_forward(self, range_m: float, bearing_rad: float) -> float:
-        """The feed-forward ``s`` (m/s) after this step's range ``range_m`` (m) at ``bearing_rad`` (rad): 0 when
-        off; else the smoothed radial speed, updated when the last step also had a range."""
+    def _feed_forward(self, dt_s: float, range_m: float, bearing_rad: float) -> float:
+        """The feed-forward ``s`` (m/s) after a step of ``dt_s`` (s) to the range ``range_m`` (m) at ``bearing_rad``
+        (rad): 0 when off; else the smoothed radial speed, updated when the last step also had a range."""
         if self.feed_forward_s <= 0:
             return 0.0
-        if self._range is not None and self._dt > 0:
-            rate = (range_m - self._range) / self._dt + self._command[0] * math.cos(bearing_rad)
+        if self._range is not None and dt_s > 0:
+            rate = (range_m - self._range) / dt_s + self._command[0] * math.cos(bearing_rad)
             rate = min(max(rate, -V_MAX_MPS), V_MAX_MPS)
-            self.radial_speed += min(1.0, self._dt / self.feed_forward_s) * (rate - self.radial_speed)
+            self.radial_speed += min(1.0, dt_s / self.feed_forward_s) * (rate - self.radial_speed)
         self._range = float(range_m)
         return self.radial_speed
 
-    def _carry(self, t_s: float, frame, readings, state) -> None:
-        """Update the IR point at time ``t_s`` (s) from the tracker, the step's ``readings`` and ``state``."""
-        dt, self._t = t_s - self._t, t_s
-        self._dt = dt
+    def _carry(self, dt_s: float, frame, readings, state) -> None:
+        """Update the IR point after a step of ``dt_s`` (s) from the tracker, the step's ``readings`` and
+        ``state``."""
         if self.keeper is None:
             return
         ray = ()
@@ -257,7 +256,7 @@ class Follower:
             _, pts = self.tracker.sensors.points(readings)
             _, d = self._box_bearing(frame, state.box_xyxy)
             ray = points_on_ray(pts, np.asarray(frame.extrinsics.position_m, dtype=float)[:2], d[:2], RAY_GATE_M)
-        self.keeper.step(dt, self._command, self.ir.estimate_rig_m, self.ir.last_gated_s, ray)
+        self.keeper.step(dt_s, self._command, self.ir.estimate_rig_m, self.ir.last_gated_s, ray)
 
     @property
     def ir_point(self) -> np.ndarray | None:

@@ -92,8 +92,8 @@ def report(result: dict, outdir: Path) -> str:
     followers = result["followers"]
     lines = ["## Person following (PersonFollowing-v0, section 2.5's use case)", "",
              f"A robot with the section 2.5 rig follows a person in `depthfusion/PersonFollowing-v0` at 1.5 m, "
-             f"driven by a proportional follower (with an optional feed-forward) on a section 2.5 tracker; {result['episodes']} seeded episodes "
-             f"per scenario kind (every follower drives the same seeds), camera images {result['image_width']} px "
+             "driven by a proportional follower (with an optional feed-forward) on a section 2.5 tracker; "
+             f"{result['episodes']} seeded episodes per scenario kind (every follower drives the same seeds), camera images {result['image_width']} px "
              "wide (the IR-only follower's episodes render none: a seed's IR noise is the same either way, and "
              "whether the target is in view is decided by line-of-sight rays, not by the image). Success = the "
              "episode ran to its time limit with no collision (the robot drove into something), "

@@ -113,20 +113,25 @@ def select_seed(seed: int) -> int:
     return int(seed) + SELECT_SEED_OFFSET
 
 
+def _given(config: Config, follower: str) -> tuple[str | None, float | None]:
+    """``(IR-point mode, feed-forward s)`` as ``config`` fixes them for ``follower``; ``None`` = left to
+    selection (``camera_only``'s mode is always ``None``: it has no IR point)."""
+    mode = None if config.ir_point == "selected" or follower == "camera_only" else config.ir_point
+    return mode, None if config.feed_forward_s is None else float(config.feed_forward_s)
+
+
 def candidates(config: Config, follower: str) -> list[tuple[str | None, float]]:
     """The ``(IR-point mode, feed-forward s)`` settings ``follower`` may run with under ``config``: every
     candidate of a setting left to selection, times the one given of the other."""
-    modes = SELECT_CANDIDATES[follower] if config.ir_point == "selected" or follower == "camera_only" \
-        else (config.ir_point,)
-    ffs = FEED_FORWARDS if config.feed_forward_s is None else (float(config.feed_forward_s),)
-    return [(m, ff) for m in modes for ff in ffs]
+    mode, ff = _given(config, follower)
+    modes = SELECT_CANDIDATES[follower] if mode is None else (mode,)
+    return [(m, f) for m in modes for f in (FEED_FORWARDS if ff is None else (ff,))]
 
 
 def default_setting(config: Config, follower: str) -> tuple[str | None, float]:
     """``follower``'s setting without a selection: what ``config`` gives, else the reference run's choice."""
-    mode = IR_POINT[follower] if config.ir_point == "selected" or follower == "camera_only" else config.ir_point
-    ff = FEED_FORWARD[follower] if config.feed_forward_s is None else float(config.feed_forward_s)
-    return mode, ff
+    mode, ff = _given(config, follower)
+    return (IR_POINT[follower] if mode is None else mode), (FEED_FORWARD[follower] if ff is None else ff)
 
 
 def setting_label(mode: str | None, feed_forward_s: float) -> str:
@@ -139,8 +144,8 @@ def select_settings(config: Config, progress: bool = True) -> dict | None:
     """Each follower's setting (:func:`candidates`), chosen by one rule on development episodes: most
     successes over ``config.select_episodes`` episodes of each of ``config.select_kinds`` from
     :func:`select_seed`, then the smaller mean distance error, then the earlier candidate (in the order of
-    :func:`candidates`: the modes of :data:`SELECT_CANDIDATES` in turn, each without the feed-forward first). Followers with one candidate run none; ``None`` when no
-    follower has two, or with ``select_episodes = 0`` (then :func:`default_setting` applies)."""
+    :func:`candidates`: the modes of :data:`SELECT_CANDIDATES` in turn, each without the feed-forward
+    first). Followers with one candidate run none; ``None`` when no follower has two, or with ``select_episodes = 0`` (then :func:`default_setting` applies)."""
     from scenarios.parallel import parallel_map
 
     n = config.select_episodes
