@@ -1,6 +1,6 @@
 """RGB-D frames on disk, in the RGB-D benchmark convention.
 
-* colour: 8-bit, 3-channel PNG (stored BGR by OpenCV, RGB in memory);
+* colour: 8-bit, 3-channel (RGB) PNG;
 * depth: 16-bit, 1-channel PNG of millimetres along the optical axis,
   0 = invalid (values are rounded to the nearest mm; anything beyond
   65.535 m is stored as invalid).
@@ -29,6 +29,7 @@ from typing import Iterator
 import numpy as np
 
 from sensors.errors import InputError
+from sensors.formats.png import encode_png
 from sensors.records import CameraIntrinsics, Pose, RGBDFrame
 from sensors.validation import csv_rows, dataset_path, finite
 
@@ -57,23 +58,10 @@ def mm_to_depth(mm: np.ndarray) -> np.ndarray:
 
 
 # --- single images -----------------------------------------------------------------------
-PNG_COMPRESSION = 1
-"""zlib level for PNGs (lossless at any level; 1 writes about 2x faster than OpenCV's default 3)."""
-
-
-def _png_params(cv2) -> list[int]:
-    """zlib level 1, Huffman coding only, and PNG's "up" row filter: on the sensors' noisy images this
-    writes 2-3x faster than zlib's default strategy with adaptive filters, and the files come out no larger
-    (the noise defeats zlib's string matching anyway). Any PNG reader decodes them, losslessly."""
-    return [cv2.IMWRITE_PNG_COMPRESSION, PNG_COMPRESSION, cv2.IMWRITE_PNG_STRATEGY,
-            cv2.IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP]
-
-
 def _write_png(path: Path, img: np.ndarray) -> None:
-    cv2 = _cv2()
+    """Write ``img`` (``(H, W)`` grey or ``(H, W, 3)`` RGB, uint8 or uint16) as a PNG (:mod:`sensors.formats.png`)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(path), img, _png_params(cv2)):
-        raise OSError(f"{path}: cv2.imwrite failed")
+    path.write_bytes(encode_png(img))
 
 
 def write_color_png(path: str | Path, rgb: np.ndarray) -> None:
@@ -81,8 +69,7 @@ def write_color_png(path: str | Path, rgb: np.ndarray) -> None:
     rgb = np.asarray(rgb)
     if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
         raise ValueError(f"colour image must be (H, W, 3) uint8, got {rgb.shape} {rgb.dtype}")
-    cv2 = _cv2()   # cvtColor swaps the channels ~15x faster than numpy's rgb[..., ::-1] copy
-    _write_png(Path(path), cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR))
+    _write_png(Path(path), rgb)
 
 
 def write_depth_png(path: str | Path, depth_m: np.ndarray) -> None:
