@@ -73,8 +73,9 @@ class KinectCamera(RenderedCamera):
 
     def noisy_depth(self, z: np.ndarray, seg: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """The sensor's depth image (m, 0 = invalid) from the clean depth ``z`` (see :mod:`sim.physics.kinect_noise`)."""
-        return noisy_depth(np.where(seg < 0, np.float32(np.inf), z).astype(np.float32), self.params,
-                           self.spec.min_range_m, self.spec.max_range_m, rng)
+        clean = np.array(z, dtype=np.float32)          # a copy: the render's depth is not changed
+        np.copyto(clean, np.float32(np.inf), where=seg < 0)
+        return noisy_depth(clean, self.params, self.spec.min_range_m, self.spec.max_range_m, rng)
 
     def frame(self, t: float, render: Render, rng: np.random.Generator) -> RGBDFrame:
         """An :class:`RGBDFrame` at ``t`` from a raw render."""

@@ -91,7 +91,7 @@ def noisy_depth(z: np.ndarray, params: dict, min_range_m: float, max_range_m: fl
     h, w = z.shape
     if prm["noise"] and prm["lateral_sigma_px"] > 0:
         table = rounded_normal_table(float(prm["lateral_sigma_px"]))
-        dv, du = table[rng.integers(0, table.size, size=(2, h, w), dtype=np.uint16)]
+        dv, du = np.take(table, rng.integers(0, table.size, size=(2, h, w), dtype=np.uint16))   # take: ~1.5x indexing
         dv += np.arange(h, dtype=np.int32)[:, None]
         du += np.arange(w, dtype=np.int32)[None, :]
         np.clip(dv, 0, h - 1, out=dv)
