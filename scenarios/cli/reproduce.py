@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime as _dt
+import os
 import time
 import traceback
 from pathlib import Path
@@ -66,6 +68,36 @@ def _bench_section(out: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _cpu_s() -> float:
+    """CPU seconds of this process and of its finished child processes (worker pools, benchmark interpreters)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+class _Clock:
+    """Wall and CPU seconds of each section of the run, in order (the report's first table)."""
+
+    def __init__(self):
+        self.rows: dict[str, tuple[float, float]] = {}
+
+    @contextlib.contextmanager
+    def section(self, name: str):
+        w0, c0 = time.perf_counter(), _cpu_s()
+        try:
+            yield
+        finally:
+            self.rows[name] = (time.perf_counter() - w0, _cpu_s() - c0)
+
+    def table(self) -> list[str]:
+        """Markdown rows: wall time, CPU time and their ratio -- how many of the cores a section kept busy."""
+        wall = sum(w for w, _ in self.rows.values())
+        cpu = sum(c for _, c in self.rows.values())
+        busy = lambda w, c: f"{c / w:.2f}" if w > 0 else ""  # noqa: E731
+        return ["| section | wall time (s) | CPU time (s) | cores busy |", "| --- | --- | --- | --- |",
+                *(f"| {k} | {w:.1f} | {c:.1f} | {busy(w, c)} |" for k, (w, c) in self.rows.items()),
+                f"| **total** | **{wall:.1f}** | **{cpu:.1f}** | **{busy(wall, cpu)}** |"]
+
+
 def _run(args) -> int:
     from scenarios.experiments import experiments
     from scenarios.datasets.summary import summarise_shipped_scenarios
@@ -85,29 +117,26 @@ def _run(args) -> int:
 
     sections: list[str] = []
     failures: list[str] = []
-    timings: dict[str, float] = {}
+    clock = _Clock()
     if not args.no_datasets:
-        t0 = time.perf_counter()
-        sections.append(summarise_shipped_scenarios(out, seed=args.seed, progress=not args.quiet))
-        timings["shipped scenarios"] = time.perf_counter() - t0
+        with clock.section("shipped scenarios"):
+            sections.append(summarise_shipped_scenarios(out, seed=args.seed, progress=not args.quiet))
     for name, mod in mods.items():
         print(f"== {name}", flush=True)
-        t0 = time.perf_counter()
-        try:
-            result = mod.run(mod.Config(seed=args.seed), progress=not args.quiet)
-            atomic_write_text(out / f"{name}.json", dumps_strict(result, indent=2, sort_keys=True) + "\n")
-            sections.append(mod.report(result, out))
-        except Exception as exc:  # the report says so; the exit status too
-            failures.append(name)
-            sections.append(f"## {name}\n\n**This experiment failed**: `{type(exc).__name__}: {exc}`\n\n"
-                            f"```\n{traceback.format_exc(limit=6)}```\n")
-            traceback.print_exc()
-        timings[name] = time.perf_counter() - t0
+        with clock.section(name):
+            try:
+                result = mod.run(mod.Config(seed=args.seed), progress=not args.quiet)
+                atomic_write_text(out / f"{name}.json", dumps_strict(result, indent=2, sort_keys=True) + "\n")
+                sections.append(mod.report(result, out))
+            except Exception as exc:  # the report says so; the exit status too
+                failures.append(name)
+                sections.append(f"## {name}\n\n**This experiment failed**: `{type(exc).__name__}: {exc}`\n\n"
+                                f"```\n{traceback.format_exc(limit=6)}```\n")
+                traceback.print_exc()
 
     if not args.no_bench and not args.only:
-        t0 = time.perf_counter()
-        sections.append(_bench_section(out))
-        timings["benchmarks"] = time.perf_counter() - t0
+        with clock.section("benchmarks"):
+            sections.append(_bench_section(out))
 
     stamp = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     lines = [
@@ -127,10 +156,10 @@ def _run(args) -> int:
         "scoring) and names the command that re-derives every selected setting. A verdict met only by "
         "its point estimate, with the interval reaching past the target, says so.",
         "",
-        "| section | wall time (s) |",
-        "| --- | --- |",
-        *(f"| {k} | {v:.1f} |" for k, v in timings.items()),
-        f"| **total** | **{sum(timings.values()):.1f}** |",
+        "Each section's wall time, and its CPU time over this process and the worker processes it started: "
+        f"their ratio is how many of the machine's {os.cpu_count()} cores the section kept busy.",
+        "",
+        *clock.table(),
         "",
     ]
     if failures:

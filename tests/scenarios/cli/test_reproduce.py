@@ -8,13 +8,15 @@ from tests.conftest import run_cli
 from scenarios.experiments.base import ExperimentConfig
 
 
-def _fake(name, order, result=None, fail=False):
+def _fake(name, order, result=None, fail=False, work=None):
     class Config(ExperimentConfig):
         size: int = 3
 
     mod = types.SimpleNamespace(NAME=name, HELP=name, ORDER=order, Config=Config)
 
     def run(config, progress=True):
+        if work:
+            work()
         if fail:
             raise RuntimeError("boom")
         return {"size": config.size, "seed": config.seed, **(result or {})}
@@ -54,3 +56,34 @@ def test_only_selects_and_unknown_names_exit_2(tmp_path, capsys, fake_experiment
     assert status == 0 and "## beta" not in (tmp_path / "REPORT.md").read_text()
     status, _, err = run_cli(["reproduce", "--out", tmp_path, "--only", "gamma"], capsys)
     assert status == 2 and "unknown experiment 'gamma'" in err
+
+
+def _spin(seconds):
+    import time
+
+    end = time.process_time() + seconds
+    while time.process_time() < end:
+        pass
+
+
+def test_time_table_gives_each_sections_cpu_time_and_cores_busy(tmp_path, capsys, monkeypatch):
+    import time
+
+    import scenarios.experiments as reg
+
+    mods = {"busy": _fake("busy", 1, work=lambda: _spin(0.4)), "idle": _fake("idle", 2, work=lambda: time.sleep(0.4))}
+    monkeypatch.setattr(reg, "experiments", lambda: mods)
+    status, _, _ = run_cli(["reproduce", "--out", tmp_path, "--no-datasets", "--no-bench"], capsys)
+    assert status == 0
+    report = (tmp_path / "REPORT.md").read_text()
+    assert "| section | wall time (s) | CPU time (s) | cores busy |" in report
+    rows = {}
+    for line in report.splitlines():
+        cells = [c.strip(" *") for c in line.split("|")[1:-1]]
+        if len(cells) == 4 and cells[0] in ("busy", "idle", "total"):
+            rows[cells[0]] = [float(c) for c in cells[1:]]
+    wall, cpu, cores = rows["busy"]
+    assert cpu >= 0.35 and 0.7 <= cores <= 1.3 and cores == pytest.approx(cpu / wall, rel=0.3)   # one core, spinning
+    wall, cpu, cores = rows["idle"]
+    assert wall >= 0.35 and cpu < 0.2 and cores < 0.5
+    assert rows["total"][1] == pytest.approx(rows["busy"][1] + rows["idle"][1], abs=0.11)
