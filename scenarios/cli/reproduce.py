@@ -69,9 +69,20 @@ def _bench_section(out: Path) -> str:
 
 
 def _cpu_s() -> float:
-    """CPU seconds of this process and of its finished child processes (worker pools, benchmark interpreters)."""
-    t = os.times()
-    return t.user + t.system + t.children_user + t.children_system
+    """CPU seconds of this process and of every process under it, live or finished: worker pools fork from a
+    forkserver (a child that reaps them), Dask workers from their nannies, so ``os.times()``'s children -- only
+    those this process waited for itself -- would miss them."""
+    import psutil
+
+    me = psutil.Process()
+    total = 0.0
+    for proc in (me, *me.children(recursive=True)):
+        try:
+            t = proc.cpu_times()        # its own, and its reaped children's (which no live process counts)
+        except (psutil.NoSuchProcess, psutil.AccessDenied):
+            continue                    # ended meanwhile: its parent's reaped-children time has it
+        total += t.user + t.system + t.children_user + t.children_system
+    return total
 
 
 class _Clock:

@@ -71,7 +71,15 @@ def test_time_table_gives_each_sections_cpu_time_and_cores_busy(tmp_path, capsys
 
     import scenarios.experiments as reg
 
-    mods = {"busy": _fake("busy", 1, work=lambda: _spin(0.4)), "idle": _fake("idle", 2, work=lambda: time.sleep(0.4))}
+    def pooled():   # workers forked from a forkserver (cv2 is loaded), as the experiments' pools are
+        import cv2  # noqa: F401
+
+        from scenarios.parallel import parallel_map
+
+        parallel_map(_spin, [(0.4,), (0.4,)], workers=2)
+
+    mods = {"busy": _fake("busy", 1, work=lambda: _spin(0.4)), "idle": _fake("idle", 2, work=lambda: time.sleep(0.4)),
+            "pooled": _fake("pooled", 3, work=pooled)}
     monkeypatch.setattr(reg, "experiments", lambda: mods)
     status, _, _ = run_cli(["reproduce", "--out", tmp_path, "--no-datasets", "--no-bench"], capsys)
     assert status == 0
@@ -80,10 +88,11 @@ def test_time_table_gives_each_sections_cpu_time_and_cores_busy(tmp_path, capsys
     rows = {}
     for line in report.splitlines():
         cells = [c.strip(" *") for c in line.split("|")[1:-1]]
-        if len(cells) == 4 and cells[0] in ("busy", "idle", "total"):
+        if len(cells) == 4 and cells[0] in ("busy", "idle", "pooled", "total"):
             rows[cells[0]] = [float(c) for c in cells[1:]]
     wall, cpu, cores = rows["busy"]
     assert cpu >= 0.35 and 0.7 <= cores <= 1.3 and cores == pytest.approx(cpu / wall, rel=0.3)   # one core, spinning
     wall, cpu, cores = rows["idle"]
     assert wall >= 0.35 and cpu < 0.2 and cores < 0.5
-    assert rows["total"][1] == pytest.approx(rows["busy"][1] + rows["idle"][1], abs=0.11)
+    assert rows["pooled"][1] >= 0.75          # both workers' CPU, though neither was this process's own child
+    assert rows["total"][1] == pytest.approx(sum(rows[k][1] for k in ("busy", "idle", "pooled")), abs=0.16)
