@@ -35,6 +35,7 @@ function, so there is one policy for worker processes:
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import concurrent.futures.process  # noqa: F401  (so cf.process.BrokenProcessPool resolves even before a pool is made)
 import ctypes
 import multiprocessing as mp
@@ -204,6 +205,39 @@ def _pool_pass(fn, items, todo, results, workers, on_result, advance, fresh: boo
             raise
 
 
+@contextlib.contextmanager
+def local_cluster(workers: int):
+    """A Dask ``LocalCluster`` of ``workers`` single-threaded worker processes on this machine, closed on exit.
+
+    Two of Dask's defaults are undone. Its nannies write their pre-spawn environment into the process that
+    starts them -- this one -- so every later subprocess (a benchmark's fresh interpreter, a worker pool)
+    inherited it; the environment is put back as it was. And that environment's ``MALLOC_TRIM_THRESHOLD_``
+    (65536, to hand memory back to the OS) switches off glibc's adaptive mmap threshold: every frame-sized
+    array then costs a fresh mmap and its page faults, and generating RGB-D frames ran 2.5x slower with it
+    (17 against 45 frames/s in one process); our workers go without it."""
+    import dask
+    from dask.distributed import LocalCluster
+
+    saved = dict(os.environ)
+    try:
+        with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+            cluster = LocalCluster(n_workers=max(1, int(workers)), threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+    finally:
+        _restore_environ(saved)
+    try:
+        yield cluster
+    finally:
+        cluster.close()
+        _restore_environ(saved)   # a nanny that restarted its worker wrote the environment again
+
+
+def _restore_environ(saved: dict) -> None:
+    for k in [k for k in os.environ if k not in saved]:
+        del os.environ[k]
+    os.environ.update(saved)
+
+
 DASK_CONNECT_TIMEOUT = "10s"
 """How long to try to reach a remote Dask scheduler before giving up."""
 
@@ -221,21 +255,16 @@ def dask_map(fn: Callable[..., R], items: Iterable[Sequence], *, scheduler: str,
     from sensors.errors import InputError
 
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import Client, as_completed
     except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
         raise InputError("--scheduler", None, f"Dask distributed is not installed ({exc})") from None
     from tqdm import tqdm
 
     items = [tuple(i) for i in items]
     results: list = [None] * len(items)
-    cluster = None
-    if scheduler == "local":
-        cluster = LocalCluster(n_workers=max(1, int(workers)), threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        address = cluster.scheduler_address
-    else:
-        address = scheduler
-    try:
+    with contextlib.ExitStack() as stack:
+        cluster = stack.enter_context(local_cluster(workers)) if scheduler == "local" else None
+        address = cluster.scheduler_address if cluster is not None else scheduler
         try:
             client = Client(cluster if cluster is not None else address, timeout=DASK_CONNECT_TIMEOUT)
         except (OSError, TimeoutError) as exc:
@@ -256,8 +285,5 @@ def dask_map(fn: Callable[..., R], items: Iterable[Sequence], *, scheduler: str,
                 raise
         finally:
             client.close()
-    finally:
-        if cluster is not None:
-            cluster.close()
     return results, {"kind": "dask", "scheduler": "local" if cluster is not None else scheduler,
                      "workers": n_workers}

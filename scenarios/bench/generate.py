@@ -4,7 +4,8 @@ Measured in one run on this machine: the same batch -- :data:`DATASETS`
 (:data:`DURATION_S` s) copies of the section 3 scenario ``fig21_short_full`` at
 different seeds, 512x424 RGB-D at 30 Hz -- made by
 :func:`scenarios.datasets.batch.run_batch` on a ``LocalCluster`` of one
-single-threaded worker process and then on one of two. The clusters are started
+single-threaded worker process and then on one of two (:func:`scenarios.parallel.local_cluster`, as
+``generate --scheduler local`` starts them). The clusters are started
 before the clock starts (a user's cluster is already running); each worker
 imports the simulator on its first task, in both runs alike. ``ratio`` = the
 one-worker wall time over the two-worker one (the value); the datasets of the
@@ -40,10 +41,9 @@ def _same(a: Path, b: Path) -> bool:
 
 
 def generate_batch_speedup() -> dict:
-    from dask.distributed import LocalCluster
-
     from scenarios import DATA_DIR
     from scenarios.datasets.batch import Task, run_batch
+    from scenarios.parallel import local_cluster
 
     tmp = Path(tempfile.mkdtemp(prefix="df-bench-batch-"))
     try:
@@ -53,7 +53,7 @@ def generate_batch_speedup() -> dict:
         tasks = [Task(scen, seed, f"short-seed{seed}") for seed in range(DATASETS)]
         wall = {}
         for n in (1, 2):
-            with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+            with local_cluster(n) as c:          # the project's workers, as `generate --scheduler local` starts them
                 t0 = time.perf_counter()
                 run_batch(tasks, tmp / f"w{n}", scheduler=c.scheduler_address, progress=False)
                 wall[n] = time.perf_counter() - t0

@@ -128,3 +128,29 @@ def test_fresh_gives_every_item_a_process_of_its_own(workers):
     assert _CALLS["n"] == 0
     shared = parallel_map(_count_calls, [(k,) for k in range(3)], workers=1)
     assert [n for _, _, n in shared] == [1, 2, 3]                     # in one process the state carries over
+
+
+def _worker_malloc_setting():
+    import os
+
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_")
+
+
+def test_local_cluster_leaves_this_process_environment_and_its_workers_malloc_alone(monkeypatch):
+    """Dask's nannies write MALLOC_TRIM_THRESHOLD_ (and thread limits) into the starting process's environment,
+    which slowed every later subprocess's frame generation 2.5x; the project's cluster puts it back, and its
+    workers run without the setting."""
+    import os
+
+    from dask.distributed import Client
+
+    from scenarios.parallel import local_cluster
+
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    monkeypatch.setenv("DF_TEST_MARKER", "kept")
+    before = dict(os.environ)
+    with local_cluster(1) as cluster:
+        assert dict(os.environ) == before
+        with Client(cluster) as client:
+            assert list(client.run(_worker_malloc_setting).values()) == [None]
+    assert dict(os.environ) == before
