@@ -54,7 +54,9 @@ def register(sub) -> None:
                                       "number of Dask workers); the files are the same for any N")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="with --batch: make the datasets on a Dask cluster at ADDRESS (its workers need "
-                        "depthfusion installed and must see --out), or 'local' for a LocalCluster here")
+                        "depthfusion installed and must see --out), or 'local' for a LocalCluster here; start "
+                        "your own workers with MALLOC_TRIM_THRESHOLD_ unset (Dask's default 65536 makes frame "
+                        "generation about 2.5x slower; the local cluster leaves it out)")
     p.add_argument("--max-gib", type=_positive_gib, default=MAX_DATASET_GIB, metavar="GIB",
                    help="refuse, before simulating, a dataset whose estimated size (duration x rate x frame size) "
                         f"is above GIB gibibytes (default: {MAX_DATASET_GIB:g})")
