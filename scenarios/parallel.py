@@ -35,8 +35,8 @@ function, so there is one policy for worker processes:
 from __future__ import annotations
 
 import concurrent.futures as cf
-import contextlib
 import concurrent.futures.process  # noqa: F401  (so cf.process.BrokenProcessPool resolves even before a pool is made)
+import contextlib
 import ctypes
 import multiprocessing as mp
 import os
@@ -262,8 +262,7 @@ def dask_map(fn: Callable[..., R], items: Iterable[Sequence], *, scheduler: str,
 
     items = [tuple(i) for i in items]
     results: list = [None] * len(items)
-    with contextlib.ExitStack() as stack:
-        cluster = stack.enter_context(local_cluster(workers)) if scheduler == "local" else None
+    with local_cluster(workers) if scheduler == "local" else contextlib.nullcontext() as cluster:
         address = cluster.scheduler_address if cluster is not None else scheduler
         try:
             client = Client(cluster if cluster is not None else address, timeout=DASK_CONNECT_TIMEOUT)
