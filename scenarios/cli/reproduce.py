@@ -24,7 +24,11 @@ def register(sub) -> None:
             "The main job: simulate the shipped scenarios into datasets, run every registered "
             "experiment (see 'depthfusion experiment --help') with its defaults, and write "
             "REPORT.md with the dissertation's figures beside the testbed's measured ones, plus "
-            "plots (PNG) and metrics (JSON) beside it."
+            "plots (PNG) and metrics (JSON) beside it.\n\n"
+            "The report's first table gives each section's wall and CPU time in two stages: the core "
+            "reproduction, judged against the main job's target of 180 s from empty dataset caches, and the "
+            "held-out stage -- the evaluations over generated scenarios that experiments mark "
+            "(xz-occlusion's generated scenarios, person-following's episodes), not counted against it."
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -85,32 +89,98 @@ def _cpu_s() -> float:
     return total
 
 
+TARGET_CORE_S = 180.0
+"""The main job's target on the 2-core machine, from empty caches: the core stage's wall time (s); the held-out
+evaluations over generated scenarios are a stage of their own, not counted."""
+
+
 class _Clock:
-    """Wall and CPU seconds of each section of the run, in order (the report's first table)."""
+    """Wall and CPU seconds of each section of the run, in order (the report's first table), split into the core
+    reproduction and the blocks the experiments mark as held-out evaluations
+    (:func:`scenarios.experiments.base.heldout_stage`)."""
 
     def __init__(self):
         self.rows: dict[str, tuple[float, float]] = {}
+        self.heldout: dict[str, tuple[float, float]] = {}
+        self._current: str | None = None
+
+    @staticmethod
+    def _now() -> tuple[float, float]:
+        return time.perf_counter(), _cpu_s()
 
     @contextlib.contextmanager
     def section(self, name: str):
-        w0, c0 = time.perf_counter(), _cpu_s()
+        self._current = name
+        w0, c0 = self._now()
         try:
             yield
         finally:
-            self.rows[name] = (time.perf_counter() - w0, _cpu_s() - c0)
+            w1, c1 = self._now()
+            hw, hc = self.heldout.get(name, (0.0, 0.0))
+            self.rows[name] = (max(0.0, w1 - w0 - hw), max(0.0, c1 - c0 - hc))
+            self._current = None
+
+    @contextlib.contextmanager
+    def heldout_block(self):
+        """Time a held-out block of the current section apart from the section's core time."""
+        w0, c0 = self._now()
+        try:
+            yield
+        finally:
+            w1, c1 = self._now()
+            name = self._current or "(outside any section)"
+            hw, hc = self.heldout.get(name, (0.0, 0.0))
+            self.heldout[name] = (hw + w1 - w0, hc + c1 - c0)
+
+    def totals(self) -> dict[str, tuple[float, float]]:
+        """``{"core": (wall, cpu), "held-out": (wall, cpu)}`` in seconds."""
+        def total(rows):
+            return sum(w for w, _ in rows.values()), sum(c for _, c in rows.values())
+        return {"core": total(self.rows), "held-out": total(self.heldout)}
 
     def table(self) -> list[str]:
-        """Markdown rows: wall time, CPU time and their ratio -- how many of the cores a section kept busy."""
-        wall = sum(w for w, _ in self.rows.values())
-        cpu = sum(c for _, c in self.rows.values())
+        """Markdown rows: wall time, CPU time and their ratio -- how many of the cores a section kept busy --
+        the core sections, their total, the held-out blocks, theirs, and the run's."""
         busy = lambda w, c: f"{c / w:.2f}" if w > 0 else ""  # noqa: E731
-        return ["| section | wall time (s) | CPU time (s) | cores busy |", "| --- | --- | --- | --- |",
-                *(f"| {k} | {w:.1f} | {c:.1f} | {busy(w, c)} |" for k, (w, c) in self.rows.items()),
-                f"| **total** | **{wall:.1f}** | **{cpu:.1f}** | **{busy(wall, cpu)}** |"]
+        row = lambda k, st, w, c: f"| {k} | {st} | {w:.1f} | {c:.1f} | {busy(w, c)} |"  # noqa: E731
+        bold = lambda k, w, c: f"| **{k}** | | **{w:.1f}** | **{c:.1f}** | **{busy(w, c)}** |"  # noqa: E731
+        tot = self.totals()
+        lines = ["| section | stage | wall time (s) | CPU time (s) | cores busy |", "| --- | --- | --- | --- | --- |",
+                 *(row(k, "core", w, c) for k, (w, c) in self.rows.items())]
+        if self.heldout:
+            lines += [bold("core stage", *tot["core"]),
+                      *(row(k, "held-out", w, c) for k, (w, c) in self.heldout.items()),
+                      bold("held-out stage", *tot["held-out"])]
+        wall, cpu = (tot["core"][0] + tot["held-out"][0], tot["core"][1] + tot["held-out"][1])
+        return lines + [bold("total", wall, cpu)]
+
+
+def _cached_datasets(mods: dict) -> list[str]:
+    """The experiments' default dataset caches (a ``datasets`` option) that already hold something."""
+    found = []
+    for mod in mods.values():
+        field = mod.Config.model_fields.get("datasets")
+        root = Path(field.default) if field is not None and field.default is not None else None
+        if root is not None and root.is_dir() and any(root.iterdir()):
+            found.append(str(root))
+    return found
+
+
+def _target_line(clock: _Clock, complete: bool, cached: list[str]) -> str:
+    """The main job's verdict: the core stage's wall time against :data:`TARGET_CORE_S`."""
+    core = clock.totals()["core"][0]
+    if not complete or cached:
+        why = (f"dataset caches were not empty at the start ({', '.join(cached)})" if cached else
+               "a partial run (`--only`, `--no-datasets` or `--no-bench`)")
+        return f"Core stage: {core:.0f} s; no verdict on the {TARGET_CORE_S:.0f} s target: {why}."
+    verdict = "**met**" if core <= TARGET_CORE_S else f"**missed** ({core / TARGET_CORE_S:.1f} times the target)"
+    return (f"Target: the core stage from empty caches in at most {TARGET_CORE_S:.0f} s on this machine, the "
+            f"held-out stage not counted: {core:.0f} s, {verdict}.")
 
 
 def _run(args) -> int:
     from scenarios.experiments import experiments
+    from scenarios.experiments.base import observe_heldout_stage
     from scenarios.datasets.summary import summarise_shipped_scenarios
     from sensors.atomic import atomic_write_text
 
@@ -126,6 +196,7 @@ def _run(args) -> int:
             raise InputError("--only", None, f"unknown experiment {unknown[0]!r}; known: {', '.join(mods)}")
         mods = {n: mods[n] for n in wanted}
 
+    cached = _cached_datasets(mods)
     sections: list[str] = []
     failures: list[str] = []
     clock = _Clock()
@@ -134,7 +205,7 @@ def _run(args) -> int:
             sections.append(summarise_shipped_scenarios(out, seed=args.seed, progress=not args.quiet))
     for name, mod in mods.items():
         print(f"== {name}", flush=True)
-        with clock.section(name):
+        with clock.section(name), observe_heldout_stage(clock.heldout_block):
             try:
                 result = mod.run(mod.Config(seed=args.seed), progress=not args.quiet)
                 atomic_write_text(out / f"{name}.json", dumps_strict(result, indent=2, sort_keys=True) + "\n")
@@ -168,9 +239,13 @@ def _run(args) -> int:
         "its point estimate, with the interval reaching past the target, says so.",
         "",
         "Each section's wall time, and its CPU time over this process and the worker processes it started: "
-        f"their ratio is how many of the machine's {os.cpu_count()} cores the section kept busy.",
+        f"their ratio is how many of the machine's {os.cpu_count()} cores the section kept busy. Stage "
+        "*held-out* is the part of a section that an experiment marks as its evaluation over generated "
+        "scenarios (`heldout_stage` in its `run`); the rest of the run is the *core* stage.",
         "",
         *clock.table(),
+        "",
+        _target_line(clock, not (args.only or args.no_datasets or args.no_bench), cached),
         "",
     ]
     if failures:

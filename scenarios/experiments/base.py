@@ -15,6 +15,11 @@ Each experiment is a package of :mod:`scenarios.experiments` whose
   Markdown section of ``results/REPORT.md``;
 * ``summary(result) -> str`` -- the console text.
 
+A ``run`` wraps the part of its work that evaluates on held-out *generated*
+scenarios (many seeded scenarios, with their own selection) in
+``with heldout_stage():`` -- :func:`heldout_stage`: ``depthfusion reproduce``
+times that part as a stage of its own, beside the core reproduction.
+
 Experiments import :mod:`sim`, :mod:`algorithms`, :mod:`sensors` and this
 module, never each other and never :mod:`scenarios.cli`.
 """
@@ -22,6 +27,8 @@ module, never each other and never :mod:`scenarios.cli`.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import contextvars
 import types
 import typing
 from pathlib import Path
@@ -31,6 +38,34 @@ import pydantic
 
 from sensors.errors import InputError
 from sensors.validation import validate
+
+
+_STAGE_OBSERVER: contextvars.ContextVar = contextvars.ContextVar("heldout_stage_observer", default=None)
+
+
+@contextlib.contextmanager
+def heldout_stage():
+    """Mark a block of an experiment's ``run`` as its held-out evaluation over generated scenarios.
+
+    Outside :func:`observe_heldout_stage` (``experiment``, ``sweep``, tests) this does nothing; under it the
+    observer's context manager wraps the block (``reproduce`` times it as its own stage).
+    """
+    observer = _STAGE_OBSERVER.get()
+    if observer is None:
+        yield
+        return
+    with observer():
+        yield
+
+
+@contextlib.contextmanager
+def observe_heldout_stage(observer):
+    """Within this block, every :func:`heldout_stage` block runs inside ``observer()`` (a context manager)."""
+    token = _STAGE_OBSERVER.set(observer)
+    try:
+        yield
+    finally:
+        _STAGE_OBSERVER.reset(token)
 
 
 class ExperimentConfig(pydantic.BaseModel):

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from scenarios import DATA_DIR
+from scenarios.experiments.base import heldout_stage
 from scenarios.experiments.person_following.config import (
     NAME,
     SELECT_SEED_OFFSET,
@@ -81,11 +82,18 @@ def run_episode(kind: str, follower: str, seed: int, image_width: int, max_steps
 
 
 def run(config: Config, progress: bool = True) -> dict:
-    """Every ``(kind, follower, episode)`` of the config, in ``config.workers`` processes."""
-    from scenarios.parallel import parallel_map
-
+    """Every ``(kind, follower, episode)`` of the config, in ``config.workers`` processes. All of it -- the
+    selection on development episodes and the reported episodes -- is an evaluation over generated episodes: one
+    held-out stage (:func:`~scenarios.experiments.base.heldout_stage`)."""
     for k in config.kinds:
         scenario_path(k)
+    with heldout_stage():
+        return _run(config, progress)
+
+
+def _run(config: Config, progress: bool) -> dict:
+    from scenarios.parallel import parallel_map
+
     selection = select_settings(config, progress)
     chosen = selection["chosen"] if selection else {}
     settings = {f: (chosen[f]["ir_point"], chosen[f]["feed_forward_s"]) if f in chosen else default_setting(config, f)

@@ -24,6 +24,8 @@ height and pitch) in ``--heldout-seeds`` scene seeds; the extension and the base
 a disjoint tuning split of generated scenarios and the methods scored on the held-out split, with 95 % Wilson
 and cluster-bootstrap intervals and the per-seed spread (JSON ``heldout``). ``--select-only`` re-derives the
 selected parameters alone (``config.REFERENCE_COMMAND`` -- the committed command behind ``GP_REFERENCE``).
+The held-out split is one of the run's parallel blocks, so it is not a ``heldout_stage`` block: ``reproduce``
+counts it in its core stage.
 
 The size constant of Eq. 28 is calibrated once per run, as in Figs. 27-28. Scene types
 (``scenarios/highway/*.toml``): ``same_size_cars``; ``mixed_cars_trucks`` (a truck or bus staged 4-15 m

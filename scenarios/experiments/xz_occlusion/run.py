@@ -23,6 +23,7 @@ def run(config: Config, progress: bool = True) -> dict:
     """Render (or reuse) every selected scenario's dataset and run every selected tracker on it at every tracker
     seed; then the generated held-out scenarios (:mod:`.heldout`). With ``config.select``, only the parameter
     selection on the tuning split (:mod:`.select`)."""
+    from scenarios.experiments.base import heldout_stage
     from scenarios.experiments.xz_occlusion.heldout import run_heldout
 
     if config.select:
@@ -46,7 +47,8 @@ def run(config: Config, progress: bool = True) -> dict:
     out["targets_met"] = targets_met(out["scenarios"])
     out["over_seeds"] = over_seeds(out["scenarios"], trackers, seeds)
     if config.heldout:
-        out["heldout"] = run_heldout(config, progress)
+        with heldout_stage():
+            out["heldout"] = run_heldout(config, progress)
     return out
 
 

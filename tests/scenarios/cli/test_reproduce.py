@@ -1,6 +1,7 @@
 """`depthfusion reproduce` assembles REPORT.md from every experiment, and says so when one fails."""
 
 import types
+from pathlib import Path
 
 import pytest
 
@@ -43,12 +44,24 @@ def test_report_has_every_section_and_marks_failures(tmp_path, capsys, fake_expe
     assert "## beta" in report and "This experiment failed" in report and "boom" in report
     assert "**Failed experiments:** beta" in report
     assert (tmp_path / "alpha.json").exists() and not (tmp_path / "beta.json").exists()
-    # the wall-time table: one row per section and their total
-    rows = [line.split("|")[1:3] for line in report.splitlines() if line.startswith("| ") and "wall time" not in line
-            and "---" not in line]
-    times = {k.strip(" *"): float(v.strip(" *")) for k, v in rows[:3]}
-    assert list(times) == ["alpha", "beta", "total"]
-    assert times["total"] == pytest.approx(times["alpha"] + times["beta"], abs=0.11)
+    # the wall-time table: one row per section and their total; nothing held out, so no stage subtotals
+    rows = _time_rows(report)
+    assert list(rows) == [("alpha", "core"), ("beta", "core"), ("total", "")]
+    assert rows["total", ""][0] == pytest.approx(rows["alpha", "core"][0] + rows["beta", "core"][0], abs=0.11)
+    assert "no verdict on the 180 s target: a partial run" in report
+
+
+def _time_rows(report: str) -> dict:
+    """``{(section, stage): [wall, cpu, cores]}`` of the report's time table."""
+    lines = report.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("| section | stage |"))
+    rows = {}
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip(" *") for c in line.split("|")[1:-1]]
+        rows[cells[0], cells[1]] = [float(c) if c else float("nan") for c in cells[2:]]
+    return rows
 
 
 def test_only_selects_and_unknown_names_exit_2(tmp_path, capsys, fake_experiments):
@@ -84,15 +97,83 @@ def test_time_table_gives_each_sections_cpu_time_and_cores_busy(tmp_path, capsys
     status, _, _ = run_cli(["reproduce", "--out", tmp_path, "--no-datasets", "--no-bench"], capsys)
     assert status == 0
     report = (tmp_path / "REPORT.md").read_text()
-    assert "| section | wall time (s) | CPU time (s) | cores busy |" in report
-    rows = {}
-    for line in report.splitlines():
-        cells = [c.strip(" *") for c in line.split("|")[1:-1]]
-        if len(cells) == 4 and cells[0] in ("busy", "idle", "pooled", "total"):
-            rows[cells[0]] = [float(c) for c in cells[1:]]
+    assert "| section | stage | wall time (s) | CPU time (s) | cores busy |" in report
+    rows = {k: v for (k, _), v in _time_rows(report).items()}
     wall, cpu, cores = rows["busy"]
     assert cpu >= 0.35 and 0.7 <= cores <= 1.3 and cores == pytest.approx(cpu / wall, rel=0.3)   # one core, spinning
     wall, cpu, cores = rows["idle"]
     assert wall >= 0.35 and cpu < 0.2 and cores < 0.5
     assert rows["pooled"][1] >= 0.75          # both workers' CPU, though neither was this process's own child
     assert rows["total"][1] == pytest.approx(sum(rows[k][1] for k in ("busy", "idle", "pooled")), abs=0.16)
+
+
+def test_heldout_blocks_are_their_own_stage_and_the_core_is_judged_against_the_target(tmp_path, capsys, monkeypatch):
+    import scenarios.experiments as reg
+    from scenarios.experiments.base import heldout_stage
+
+    def mixed():
+        _spin(0.3)
+        with heldout_stage():
+            _spin(0.5)
+
+    def only_heldout():
+        with heldout_stage():
+            _spin(0.3)
+
+    mods = {"mixed": _fake("mixed", 1, work=mixed), "plain": _fake("plain", 2, work=lambda: _spin(0.2)),
+            "evaluation": _fake("evaluation", 3, work=only_heldout)}
+    monkeypatch.setattr(reg, "experiments", lambda: mods)
+    monkeypatch.chdir(tmp_path)                     # the fakes have no dataset caches; nothing else is looked at
+    status, _, _ = run_cli(["reproduce", "--out", tmp_path / "r", "--no-datasets", "--no-bench"], capsys)
+    assert status == 0
+    rows = _time_rows((tmp_path / "r" / "REPORT.md").read_text())
+    assert list(rows) == [("mixed", "core"), ("plain", "core"), ("evaluation", "core"), ("core stage", ""),
+                          ("mixed", "held-out"), ("evaluation", "held-out"), ("held-out stage", ""), ("total", "")]
+    assert 0.25 <= rows["mixed", "core"][1] < 0.45 and 0.45 <= rows["mixed", "held-out"][1] < 0.65
+    assert rows["evaluation", "core"][1] < 0.1 and rows["evaluation", "held-out"][1] >= 0.25
+    core = sum(rows[k, "core"][0] for k in ("mixed", "plain", "evaluation"))
+    assert rows["core stage", ""][0] == pytest.approx(core, abs=0.16)
+    assert rows["total", ""][0] == pytest.approx(core + rows["held-out stage", ""][0], abs=0.16)
+
+
+def test_heldout_stage_outside_reproduce_only_runs_its_block():
+    from scenarios.experiments.base import heldout_stage
+
+    ran = []
+    with heldout_stage():
+        ran.append(1)
+    assert ran == [1]
+
+
+@pytest.mark.parametrize("core_s, complete, cached, expect", [
+    (150.0, True, [], "150 s, **met**"),
+    (400.0, True, [], "400 s, **missed** (2.2 times the target)"),
+    (150.0, True, ["results/datasets/xz"], "no verdict on the 180 s target: dataset caches were not empty"),
+    (150.0, False, [], "no verdict on the 180 s target: a partial run"),
+])
+def test_target_line_judges_only_a_complete_run_from_empty_caches(core_s, complete, cached, expect):
+    from scenarios.cli.reproduce import _Clock, _target_line
+
+    clock = _Clock()
+    clock.rows = {"a": (core_s - 50.0, 1.0), "b": (50.0, 1.0)}
+    clock.heldout = {"a": (1000.0, 1.0)}            # never counted
+    assert expect in _target_line(clock, complete, cached)
+
+
+def test_cached_datasets_names_the_non_empty_default_caches(tmp_path, monkeypatch):
+    import types
+
+    import pydantic
+
+    from scenarios.cli.reproduce import _cached_datasets
+
+    class WithCache(ExperimentConfig):
+        datasets: Path = pydantic.Field(Path("cache"))
+
+    mods = {"a": types.SimpleNamespace(Config=WithCache), "b": types.SimpleNamespace(Config=ExperimentConfig)}
+    monkeypatch.chdir(tmp_path)
+    assert _cached_datasets(mods) == []
+    (tmp_path / "cache").mkdir()
+    assert _cached_datasets(mods) == []
+    (tmp_path / "cache" / "x-seed0").mkdir()
+    assert _cached_datasets(mods) == ["cache"]

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
+
 import pytest
 
 from scenarios.experiments import person_following as pf
+from scenarios.experiments.base import observe_heldout_stage
 from scenarios.experiments.person_following.config import KINDS, OCCLUSION_KINDS
 from scenarios.experiments.person_following.policy import Follower, scaled_params
 from scenarios.experiments.person_following.run import SCENARIO_DIR
@@ -38,8 +41,11 @@ def test_short_run_summarises_and_reports(tmp_path):
                            workers=1, select_episodes=1, select_kinds=("zigzag",)), progress=False)
     assert cam["ir_points"] == {"camera_only": None}                       # it has no IR point
     assert set(cam["selection"]["scores"]["camera_only"]) == {"no feed-forward", "feed-forward 1 s"}
-    fixed = pf.run(pf.Config(episodes=1, kinds=("zigzag",), followers=("camera_only",), max_steps=3,
-                             image_width=128, workers=1, feed_forward_s=0.5), progress=False)
+    marked = []
+    with observe_heldout_stage(lambda: contextlib.nullcontext(marked.append(1))):   # reproduce's held-out stage
+        fixed = pf.run(pf.Config(episodes=1, kinds=("zigzag",), followers=("camera_only",), max_steps=3,
+                                 image_width=128, workers=1, feed_forward_s=0.5), progress=False)
+    assert marked == [1]                        # the whole run is one marked block
     assert fixed["selection"] is None and fixed["feed_forward"] == {"camera_only": 0.5}   # nothing left to select
     assert "Settings used: camera_only `feed-forward 0.5 s` (given on the command line" in pf.report(fixed, tmp_path)
     assert {(r["follower"], r["ir_point"], r["feed_forward_s"]) for r in result["runs"]} == {

@@ -136,3 +136,25 @@ def test_select_on_a_tiny_tuning_split(tmp_path):
     best = max(c["mean_success"] for c in r["candidates"])
     assert [c for c in r["candidates"] if c["params"] == r["chosen"]][0]["mean_success"] == best
     assert "chosen" in mod.summary(res) and mod.report(res, tmp_path).startswith("## xz-occlusion")
+
+
+def test_the_heldout_scenarios_run_as_one_marked_stage(monkeypatch, tmp_path):
+    """reproduce times the held-out scenarios apart from the shipped ones: ``run`` marks exactly that block."""
+    import contextlib
+
+    import scenarios.experiments.xz_occlusion.heldout as heldout
+    from scenarios.experiments.base import observe_heldout_stage
+
+    events = []
+
+    @contextlib.contextmanager
+    def observer():
+        events.append("start")
+        yield
+        events.append("end")
+
+    monkeypatch.setattr(heldout, "run_heldout", lambda config, progress: events.append("heldout") or {"n": 1})
+    mod = experiments()["xz-occlusion"]
+    with observe_heldout_stage(observer):
+        res = mod.run(mod.Config(seed=0, shipped=False, heldout=1, datasets=tmp_path, workers=1), progress=False)
+    assert events == ["start", "heldout", "end"] and res["heldout"] == {"n": 1}
