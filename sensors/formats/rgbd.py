@@ -29,7 +29,7 @@ from typing import Iterator
 import numpy as np
 
 from sensors.errors import InputError
-from sensors.formats.png import encode_png
+from sensors.formats.png import decode_png, encode_png
 from sensors.records import CameraIntrinsics, Pose, RGBDFrame
 from sensors.validation import csv_rows, dataset_path, finite
 
@@ -85,11 +85,9 @@ MAX_IMAGE_SIDE_PX = 16384
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
-def _check_png_header(path: Path, size: tuple[int, int] | None, what: str) -> None:
-    """A PNG's size from its header, checked before decoding: a corrupt or hostile header claiming a huge
-    image would otherwise make the decoder allocate gigabytes."""
-    with path.open("rb") as fh:
-        head = fh.read(24)
+def _check_png_header(path: Path, head: bytes, size: tuple[int, int] | None, what: str) -> None:
+    """A PNG's size from its header (``head``, the file's first 24 bytes), checked before decoding: a corrupt or
+    hostile header claiming a huge image would otherwise make the decoder allocate gigabytes."""
     if head[:8] != _PNG_SIGNATURE or head[12:16] != b"IHDR":
         return  # not a PNG: OpenCV decodes it or refuses
     w, h = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
@@ -99,17 +97,25 @@ def _check_png_header(path: Path, size: tuple[int, int] | None, what: str) -> No
         raise InputError(str(path), None, f"{what} image is {w}x{h}, expected {size[0]}x{size[1]}")
 
 
-def _read(path: Path, flags: int, what: str, size: tuple[int, int] | None = None) -> np.ndarray:
-    cv2 = _cv2()
+def _read(path: Path, what: str, size: tuple[int, int] | None = None) -> np.ndarray:
+    """The image in ``path`` as stored (``(H, W)`` or ``(H, W, C)``, channels RGB(A)): PNGs as this package
+    writes them through :func:`~sensors.formats.png.decode_png`, anything else through OpenCV."""
     try:
         if not path.is_file():
             raise InputError(str(path), None, f"{what} file not found")
-        _check_png_header(path, size, what)
+        data = path.read_bytes()
     except OSError as exc:
         raise InputError(str(path)[:200], None, f"cannot open the {what} file ({exc.strerror})") from None
-    img = cv2.imread(str(path), flags)
+    _check_png_header(path, data[:24], size, what)
+    img = decode_png(data)
+    if img is not None:
+        return img
+    cv2 = _cv2()
+    img = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED) if data else None
     if img is None:
         raise InputError(str(path), None, f"cannot read the {what} image (not a PNG OpenCV can decode)")
+    if img.ndim == 3 and img.shape[2] in (3, 4):        # OpenCV's channel order is BGR(A)
+        img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB if img.shape[2] == 3 else cv2.COLOR_BGRA2RGBA)
     return img
 
 
@@ -120,9 +126,8 @@ def _check_size(path: Path, img: np.ndarray, size: tuple[int, int] | None, what:
 
 def read_color_png(path: str | Path, size: tuple[int, int] | None = None) -> np.ndarray:
     """Read an 8-bit colour PNG as (H, W, 3) uint8 RGB; ``size`` = expected (width, height)."""
-    cv2 = _cv2()
     path = Path(path)
-    img = _read(path, cv2.IMREAD_UNCHANGED, "colour", size)
+    img = _read(path, "colour", size)
     if img.dtype != np.uint8:
         raise InputError(str(path), None, f"colour image must be 8-bit, got {img.dtype}")
     if img.ndim == 2:
@@ -132,14 +137,13 @@ def read_color_png(path: str | Path, size: tuple[int, int] | None = None) -> np.
     elif img.shape[2] != 3:
         raise InputError(str(path), None, f"colour image must have 3 channels, got {img.shape[2]}")
     _check_size(path, img, size, "colour")
-    return cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_BGR2RGB)
+    return np.ascontiguousarray(img)
 
 
 def read_depth_raw(path: str | Path, size: tuple[int, int] | None = None) -> np.ndarray:
     """Read a 16-bit 1-channel depth PNG as stored (uint16)."""
-    cv2 = _cv2()
     path = Path(path)
-    img = _read(path, cv2.IMREAD_UNCHANGED, "depth", size)
+    img = _read(path, "depth", size)
     if img.dtype != np.uint16 or img.ndim != 2:
         raise InputError(str(path), None, f"depth image must be 16-bit single-channel, got {img.dtype} with shape {img.shape}")
     _check_size(path, img, size, "depth")
