@@ -65,8 +65,8 @@ def run(config: Config, progress: bool = True) -> dict:
                                      workers=config.workers, keep_logs=True)
     out = evaluate(X, y, config.seed)
     tr, te = split(y, config.seed)
-    e2e = evaluate_end_to_end(X, logs, specs, y, tr, te, rig, params)
-    raw = evaluate_end_to_end(X, logs, specs, y, tr, te, rig, params, scale=False)
+    e2e = evaluate_end_to_end(X, logs, specs, y, tr, te, rig, params, workers=config.workers)
+    raw = evaluate_end_to_end(X, logs, specs, y, tr, te, rig, params, scale=False, workers=config.workers)
     e2e["unscaled"] = {f: raw[f] for f in ("accuracy", "interval", "correct", "missed")}
     out["end_to_end"] = e2e
     out.update(per_class=config.per_class, seed=config.seed, elapsed_s=round(time.perf_counter() - t0, 2))

@@ -33,7 +33,8 @@ class Config(ExperimentConfig):
     """Options of ``depthfusion experiment ir-direction``."""
 
     per_class: int = pydantic.Field(40, ge=4, description="simulated instances per motion class (7 classes)")
-    workers: int = pydantic.Field(1, ge=1, description="simulation processes (the results do not depend on it)")
+    workers: int = pydantic.Field(2, ge=1, description=(
+        "processes that simulate and segment the recordings (the results do not depend on it)"))
     select: bool = pydantic.Field(False, description=(
         "instead of the experiment: re-derive the tuning choices (pruning tolerance, standardisation) on the "
         "data sets of --tuning-seeds, never on --seed"))

@@ -37,10 +37,27 @@ SEGMENTER_K = 5
 """Neighbours of the segmenter (the per-window labels that cut events): the dissertation's best k."""
 
 
-def motion_events(logs, rig, params, segmenter, label_method: str = "refit") -> list:
+def motion_events(logs, rig, params, segmenter, label_method: str = "refit", workers: int = 1) -> list:
     """The motion event (:func:`motion_event`) of every recording in ``logs``, or ``None`` if it has none;
     ``segmenter`` labels the windows (no truth is used); ``label_method`` labels the events
-    (:func:`group_events`), which decides which of them count as moving."""
+    (:func:`group_events`), which decides which of them count as moving. ``workers`` processes share the
+    recordings (each recording's event depends on it alone, so not on ``workers``)."""
+    from scenarios.parallel import parallel_map
+
+    logs = list(logs)
+    if workers <= 1 or len(logs) < 2:
+        return _motion_events(logs, rig, params, segmenter, label_method)
+    shares = max(1, min(len(logs), 4 * workers))          # a few shares per worker: they finish together
+    chunks = [logs[j::shares] for j in range(shares)]
+    parts = parallel_map(_motion_events, [(c, rig, params, segmenter, label_method) for c in chunks],
+                         workers=workers)
+    out: list = [None] * len(logs)
+    for j, part in enumerate(parts):
+        out[j::shares] = part
+    return out
+
+
+def _motion_events(logs, rig, params, segmenter, label_method: str) -> list:
     from algorithms.classification.ir_direction import DirectionPipeline, motion_event
 
     pipe = DirectionPipeline(rig, params, classifier=segmenter)
@@ -66,11 +83,12 @@ def _counts(pred: np.ndarray, y: np.ndarray, te_ok: np.ndarray, n_test: int) -> 
 
 
 def evaluate_end_to_end(X_oracle: np.ndarray, logs, specs, y: np.ndarray, tr: np.ndarray, te: np.ndarray,
-                        rig, params, scale: bool = True, label_method: str = "refit") -> dict:
+                        rig, params, scale: bool = True, label_method: str = "refit", workers: int = 1) -> dict:
     """Segment every recording without truth, fit on the training half's end-to-end features, score the test
     half (see the module docstring). ``X_oracle`` are the motion-window features (NaN = missed; the
     segmenter's training data); ``tr`` / ``te`` index the split; ``scale`` standardises the slopes (both
-    classifiers); ``label_method`` is ``ir classify --event-label``. The ``end_to_end`` JSON block: per-k ``accuracy``, ``interval``, ``correct``, the
+    classifiers); ``label_method`` is ``ir classify --event-label``; ``workers`` segment the recordings
+    (:func:`motion_events`). The ``end_to_end`` JSON block: per-k ``accuracy``, ``interval``, ``correct``, the
     counts ``n`` (test instances), ``missed``, ``localised``, the k=5 ``confusion`` and ``oracle_trained``."""
     from sklearn.metrics import confusion_matrix
 
@@ -78,7 +96,7 @@ def evaluate_end_to_end(X_oracle: np.ndarray, logs, specs, y: np.ndarray, tr: np
 
     ok_o = np.all(np.isfinite(X_oracle), axis=1)
     seg = MotionDirectionClassifier(k=SEGMENTER_K, scale=scale).fit(X_oracle[tr[ok_o[tr]]], y[tr[ok_o[tr]]])
-    events = motion_events(logs, rig, params, seg, label_method)
+    events = motion_events(logs, rig, params, seg, label_method, workers)
     E = event_features(events)
     ok = np.all(np.isfinite(E), axis=1)
     tr_ok, te_ok = tr[ok[tr]], te[ok[te]]

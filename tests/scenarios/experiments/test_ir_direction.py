@@ -155,3 +155,19 @@ def test_the_data_set_does_not_depend_on_the_workers():
     assert all(np.array_equal(a.t, b.t) and np.array_equal(a.range_m, b.range_m) and list(a.sensor) == list(b.sensor)
                for a, b in zip(logs1, logs2))
     assert np.array_equal(make_dataset(1, seed=5)[0], X1, equal_nan=True)     # keep_logs changes nothing else
+
+
+def test_the_segmentation_does_not_depend_on_the_workers():
+    """In one process or shared between two (14 recordings in 8 interleaved shares), in the same order."""
+    from algorithms.classification.ir_direction import MotionDirectionClassifier, PipelineParams
+    from scenarios.experiments.ir_direction.data import load_rig, make_dataset
+    from scenarios.experiments.ir_direction.end_to_end import motion_events
+
+    X, y, _, logs = make_dataset(2, seed=5, workers=2, keep_logs=True)
+    ok = np.all(np.isfinite(X), axis=1)
+    seg = MotionDirectionClassifier(k=1).fit(X[ok], y[ok])
+    rig, params = load_rig(), PipelineParams()
+    one, two = (motion_events(logs, rig, params, seg, workers=w) for w in (1, 2))
+    assert len(one) == len(two) == len(logs) == 14 and sum(e is not None for e in one) >= 7
+    assert [None if e is None else (e.t_start, e.t_end, tuple(e.features)) for e in one] == \
+        [None if e is None else (e.t_start, e.t_end, tuple(e.features)) for e in two]
