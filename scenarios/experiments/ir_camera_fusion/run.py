@@ -121,28 +121,31 @@ def run(config: Config, progress: bool = True) -> dict:
     out = {"seed": config.seed, "trackers": list(config.trackers), "params": _params_dict(params),
            "tuning": tuning, "sequences": {}, "per_frame": {}}
     datasets = {p.stem: dataset_for(p, config.seed, root, config.workers, progress) for p in paths}
-    # one fresh process per sequence: OpenCV's MIL carries hidden state from one run to the next in a process
-    runs = parallel_map(_sequence_runs, [(str(datasets[p.stem]), p.stem, tuple(config.trackers), params, config.seed)
-                                         for p in paths],
+    seeds = [config.seed + j for j in range(config.tracker_seeds)]
+    seed_trackers = tuple(t for t in SEED_TRACKERS if t in config.trackers) if len(seeds) > 1 else ()
+    # one fresh process per sequence: OpenCV's MIL carries hidden state from one run to the next in a process.
+    # The same task reruns the seed trackers at the extra seeds, on the frames it has already read.
+    runs = parallel_map(_sequence_runs, [(str(datasets[p.stem]), p.stem, tuple(config.trackers), params, config.seed,
+                                          seed_trackers, tuple(seeds[1:])) for p in paths],
                         workers=config.workers, progress=progress, desc=NAME, unit="sequence", fresh=True)
-    for p, (res, per) in zip(paths, runs):
+    extra = {}
+    for p, (res, per, more) in zip(paths, runs):
         out["sequences"][p.stem] = res
         out["per_frame"][p.stem] = per
+        extra[p.stem] = more
     out["summary"] = summarise(out["sequences"])
     unseen = {n: r for n, r in out["sequences"].items() if n not in TUNING_SCENARIOS}
     if tuning and unseen and len(unseen) < len(out["sequences"]):
         out["summary_not_tuned_on"] = {**summarise(unseen), "names": sorted(unseen)}
-    trackers = [t for t in SEED_TRACKERS if t in config.trackers]
-    if config.tracker_seeds > 1 and trackers:
-        out["over_tracker_seeds"] = over_tracker_seeds(
-            datasets, trackers, params,
-            [config.seed + j for j in range(config.tracker_seeds)], out["sequences"], config.workers, progress)
+    if seed_trackers:
+        out["over_tracker_seeds"] = over_tracker_seeds(seed_trackers, seeds, out["sequences"], extra)
     return out
 
 
-def _sequence_runs(ds_dir: str, name: str, trackers: tuple, params, seed: int) -> tuple[dict, dict]:
+def _sequence_runs(ds_dir: str, name: str, trackers: tuple, params, seed: int, seed_trackers: tuple = (),
+                   extra_seeds: tuple = ()) -> tuple[dict, dict, dict]:
     """Every tracker on one sequence (a worker's task): ``(scores by tracker, per-frame outputs by tracker and
-    the truth)``."""
+    the truth, {tracker: {seed: (mean track error px, success)}} of ``seed_trackers`` at ``extra_seeds``)``."""
     seq = load_sequence(Path(ds_dir), name)
     res, per = {}, {}
     for t in trackers:
@@ -152,12 +155,11 @@ def _sequence_runs(ds_dir: str, name: str, trackers: tuple, params, seed: int) -
     per["truth"] = {"box_xyxy": [None if g is None or g.box_xyxy is None else list(g.box_xyxy) for g in seq.images],
                     "visible_fraction": [None if g is None else g.visible_fraction for g in seq.images],
                     "fps": seq.fps, "dataset": ds_dir}
-    return res, per
+    return res, per, seed_scores(seq, seed_trackers, params, extra_seeds)
 
 
-def _seed_scores(ds_dir: str, name: str, trackers: tuple, params, seeds: tuple) -> dict:
-    """``{tracker: {seed: (mean track error px, success)}}`` of one sequence (a worker's task)."""
-    seq = load_sequence(Path(ds_dir), name)
+def seed_scores(seq: Sequence, trackers, params, seeds) -> dict:
+    """``{tracker: {seed: (mean track error px, success)}}`` of ``trackers`` on ``seq`` at each of ``seeds``."""
     out = {}
     for t in trackers:
         out[t] = {}
@@ -167,18 +169,15 @@ def _seed_scores(ds_dir: str, name: str, trackers: tuple, params, seeds: tuple) 
     return out
 
 
-def over_tracker_seeds(datasets: dict, trackers, params, seeds: list, first: dict, workers: int,
-                       progress: bool) -> dict:
-    """The headline figures at every tracker seed (the first seed's runs are reused from ``first``): per seed,
-    the trackers' mean error and success over sequences and the share of sequences where fused beats
-    camera-only; their spread over seeds."""
+def over_tracker_seeds(trackers, seeds: list, first: dict, extra: dict) -> dict:
+    """The headline figures at every tracker seed: per seed, the trackers' mean error and success over sequences
+    and the share of sequences where fused beats camera-only; their spread over seeds. ``first``: the sequences'
+    scores at ``seeds[0]`` (``result["sequences"]``); ``extra``: :func:`seed_scores` of every sequence at the
+    others."""
     from algorithms.metrics.intervals import spread
-    from scenarios.parallel import parallel_map
 
-    names = list(datasets)
-    extra = tuple(seeds[1:])
-    runs = parallel_map(_seed_scores, [(str(datasets[n]), n, tuple(trackers), params, extra) for n in names],
-                        workers=workers, progress=progress, desc=f"{NAME} tracker seeds", unit="sequence")
+    names = list(first)
+    runs = [extra[n] for n in names]
     per_seed = []
     for s in seeds:
         row = {"seed": s}

@@ -365,10 +365,11 @@ def test_summary_intervals_bracket_the_means():
 
 def test_extra_tracker_seeds_reuse_the_first_and_differ_after(dataset, results):
     seq, res = results
-    from scenarios.experiments.ir_camera_fusion.run import over_tracker_seeds
+    from scenarios.experiments.ir_camera_fusion.run import over_tracker_seeds, seed_scores
 
     first = {"tiny": {t: {k: res[t][k] for k in ("mean_track_error_px", "success")} for t in ("fused", "camera_only")}}
-    o = over_tracker_seeds({"tiny": dataset}, ("fused", "camera_only"), None, [0, 1], first, 1, False)
+    extra = {"tiny": seed_scores(seq, ("fused", "camera_only"), None, (1,))}
+    o = over_tracker_seeds(("fused", "camera_only"), [0, 1], first, extra)
     row0, row1 = o["per_seed"]
     assert row0["fused_mean_track_error_px"] == pytest.approx(res["fused"]["mean_track_error_px"], abs=1e-3)
     again = icf.run_tracker("fused", seq, None, 1)["mean_track_error_px"]
