@@ -4,7 +4,8 @@ Each point generates one dataset of a synthetic scene -- the shipped Kinect-on-a
 (:data:`BASE`) with ``people`` people each on a random walk inside its own patch of the room --
 with :func:`scenarios.datasets.rgbd.generate_xz_dataset` in one worker, in a fresh interpreter,
 and reports that process's wall time per frame (ms) and its peak resident memory (MiB,
-``VmHWM``). Three curves, each varying one factor from :data:`DEFAULTS`:
+``VmHWM``). Two points run at a time, one per core of the 2-core machine (the dearest first), so the
+benchmark keeps both cores busy; each point's process is single-threaded. Three curves, each varying one factor from :data:`DEFAULTS`:
 
 * people 1 to 10 (512x424, 5 s at 30 Hz);
 * image size 256x212 to 1024x848 (3 people);
@@ -134,12 +135,24 @@ def _fresh(point: dict) -> dict:
     return {**point, **json.loads(out.stdout.strip().splitlines()[-1])}
 
 
-def generation_cost() -> dict:
-    people = [_fresh({**DEFAULTS, "people": n}) for n in PEOPLE]
-    sizes = [_fresh({**DEFAULTS, "width": w, "height": h}) for w, h in SIZES]
+def _frames(point: dict) -> float:
+    """A point's frames times its pixels: what it costs, to start the dearest first."""
+    return point["duration_s"] * point["fps"] * point["width"] * point["height"] * (1 + point["people"] / 10)
+
+
+def generation_cost(parallel: int = 2) -> dict:
+    """The three curves; ``parallel`` points at a time, each in a fresh single-threaded interpreter (one core
+    each on the 2-core machine), the dearest first."""
+    from concurrent.futures import ThreadPoolExecutor
+
     w, h = DURATION_SIZE
-    durations = [_fresh({**DEFAULTS, "width": w, "height": h, "fps": DURATION_FPS, "duration_s": d})
-                 for d in DURATIONS_S]
+    points = ([{**DEFAULTS, "people": n} for n in PEOPLE] + [{**DEFAULTS, "width": w, "height": h} for w, h in SIZES]
+              + [{**DEFAULTS, "width": w, "height": h, "fps": DURATION_FPS, "duration_s": d} for d in DURATIONS_S])
+    order = sorted(range(len(points)), key=lambda i: -_frames(points[i]))
+    with ThreadPoolExecutor(max(1, parallel)) as pool:      # threads only wait for their subprocess
+        done = dict(zip(order, pool.map(lambda i: _fresh(points[i]), order)))
+    measured = [done[i] for i in range(len(points))]
+    people, sizes, durations = measured[:len(PEOPLE)], measured[len(PEOPLE):-len(DURATIONS_S)], measured[-len(DURATIONS_S):]
     ratio = durations[-1]["peak_mib"] / durations[0]["peak_mib"]
     return {
         "value": round(ratio, 3),
@@ -151,7 +164,7 @@ def generation_cost() -> dict:
                  f"(512x424); {sizes[0]['ms_per_frame']:.0f} -> {sizes[-1]['ms_per_frame']:.0f} for 256x212 -> "
                  f"1024x848; peak {durations[0]['peak_mib']:.0f} -> {durations[-1]['peak_mib']:.0f} MiB for a "
                  f"10 s -> 10 min dataset ({durations[-1]['frames']} frames); ratio = ms/frame at 10 min over "
-                 "10 s; one worker, fresh interpreter per point"),
+                 f"10 s; {parallel} points at a time, each in a fresh one-worker interpreter"),
         "curves": {"people": people, "image_size": sizes, "duration": durations},
     }
 

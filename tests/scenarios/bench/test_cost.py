@@ -38,3 +38,31 @@ def test_measure_and_plot(tmp_path):
     name = cost.plot({"curves": {"people": pts, "image_size": pts, "duration": pts}}, tmp_path)
     assert (tmp_path / name).stat().st_size > 1000
     assert cost.plot({"value": float("nan")}, tmp_path) is None  # a failed benchmark draws nothing
+
+
+def test_points_run_two_at_a_time_dearest_first_and_come_back_on_their_curves(monkeypatch):
+    import threading
+    import time
+
+    started, running, peak = [], [0], [0]
+    lock = threading.Lock()
+
+    def fake(point):
+        with lock:
+            started.append(point)
+            running[0] += 1
+            peak[0] = max(peak[0], running[0])
+        time.sleep(0.05)
+        with lock:
+            running[0] -= 1
+        mib = 100.0 + point["duration_s"] / 60      # memory grows a little with duration
+        return {**point, "ms_per_frame": point["width"] / 100 + point["people"], "peak_mib": mib, "frames": 1}
+
+    monkeypatch.setattr(cost, "_fresh", fake)
+    r = cost.generation_cost(parallel=2)
+    assert peak[0] == 2 and len(started) == 9
+    assert started[0]["duration_s"] == max(cost.DURATIONS_S)                  # 3,000 frames: the dearest
+    assert [p["people"] for p in r["curves"]["people"]] == list(cost.PEOPLE)
+    assert [(p["width"], p["height"]) for p in r["curves"]["image_size"]] == list(cost.SIZES)
+    assert [p["duration_s"] for p in r["curves"]["duration"]] == list(cost.DURATIONS_S)
+    assert r["value"] == pytest.approx(110.0 / (100.0 + 10 / 60), abs=1e-3) and r["meets_target"]
