@@ -28,7 +28,9 @@ def register(sub) -> None:
             "The report's first table gives each section's wall and CPU time in two stages: the core "
             "reproduction, judged against the main job's target of 180 s from empty dataset caches, and the "
             "held-out stage -- the evaluations over generated scenarios that experiments mark "
-            "(xz-occlusion's generated scenarios, person-following's episodes), not counted against it."
+            "(xz-occlusion's generated scenarios, person-following's episodes), not counted against it. "
+            "--no-heldout runs the core alone (radar-vision's held-out scenes, which run in its core, are left out "
+            "too)."
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -38,6 +40,9 @@ def register(sub) -> None:
     p.add_argument("--only", default=None, metavar="NAMES", help="comma-separated experiment names to run (default: all)")
     p.add_argument("--no-datasets", action="store_true", help="skip generating the shipped scenario datasets")
     p.add_argument("--no-bench", action="store_true", help="skip the speed benchmarks section")
+    p.add_argument("--no-heldout", action="store_true", help=(
+        "skip the held-out evaluations over generated scenarios (each experiment's HELDOUT_OFF options; "
+        "person-following altogether): the core reproduction alone"))
     p.set_defaults(func=_run)
 
 
@@ -171,7 +176,7 @@ def _target_line(clock: _Clock, complete: bool, cached: list[str]) -> str:
     core = clock.totals()["core"][0]
     if not complete or cached:
         why = (f"dataset caches were not empty at the start ({', '.join(cached)})" if cached else
-               "a partial run (`--only`, `--no-datasets` or `--no-bench`)")
+               "a partial run (`--only`, `--no-datasets`, `--no-bench` or `--no-heldout`)")
         return f"Core stage: {core:.0f} s; no verdict on the {TARGET_CORE_S:.0f} s target: {why}."
     verdict = "**met**" if core <= TARGET_CORE_S else f"**missed** ({core / TARGET_CORE_S:.1f} times the target)"
     return (f"Target: the core stage from empty caches in at most {TARGET_CORE_S:.0f} s on this machine, the "
@@ -204,10 +209,15 @@ def _run(args) -> int:
         with clock.section("shipped scenarios"):
             sections.append(summarise_shipped_scenarios(out, seed=args.seed, progress=not args.quiet))
     for name, mod in mods.items():
+        off = getattr(mod, "HELDOUT_OFF", {}) if args.no_heldout else {}
+        if off == "all":
+            sections.append(f"## {name}\n\nNot run: `--no-heldout` (the whole experiment is an evaluation over "
+                            "generated scenarios).\n")
+            continue
         print(f"== {name}", flush=True)
         with clock.section(name), observe_heldout_stage(clock.heldout_block):
             try:
-                result = mod.run(mod.Config(seed=args.seed), progress=not args.quiet)
+                result = mod.run(mod.Config(seed=args.seed, **off), progress=not args.quiet)
                 atomic_write_text(out / f"{name}.json", dumps_strict(result, indent=2, sort_keys=True) + "\n")
                 sections.append(mod.report(result, out))
             except Exception as exc:  # the report says so; the exit status too
@@ -245,7 +255,7 @@ def _run(args) -> int:
         "",
         *clock.table(),
         "",
-        _target_line(clock, not (args.only or args.no_datasets or args.no_bench), cached),
+        _target_line(clock, not (args.only or args.no_datasets or args.no_bench or args.no_heldout), cached),
         "",
     ]
     if failures:

@@ -18,7 +18,10 @@ Each experiment is a package of :mod:`scenarios.experiments` whose
 A ``run`` wraps the part of its work that evaluates on held-out *generated*
 scenarios (many seeded scenarios, with their own selection) in
 ``with heldout_stage():`` -- :func:`heldout_stage`: ``depthfusion reproduce``
-times that part as a stage of its own, beside the core reproduction.
+times that part as a stage of its own, beside the core reproduction. An
+experiment with such an evaluation also defines ``HELDOUT_OFF``: the config
+options that leave it out (``reproduce --no-heldout``), or ``"all"`` when the
+whole experiment is one.
 
 Experiments import :mod:`sim`, :mod:`algorithms`, :mod:`sensors` and this
 module, never each other and never :mod:`scenarios.cli`.

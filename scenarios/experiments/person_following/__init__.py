@@ -21,5 +21,7 @@ from scenarios.experiments.person_following.run import run, run_episode
 NAME = "person-following"
 HELP = "closed-loop person following in PersonFollowing-v0: fused IR+camera follower vs IR-only and camera-only"
 ORDER = 37
+HELDOUT_OFF = "all"
+"""The whole experiment is an evaluation over generated episodes: ``reproduce --no-heldout`` skips it."""
 
-__all__ = ["NAME", "HELP", "ORDER", "Config", "run", "run_episode", "report", "summary"]
+__all__ = ["NAME", "HELP", "ORDER", "HELDOUT_OFF", "Config", "run", "run_episode", "report", "summary"]

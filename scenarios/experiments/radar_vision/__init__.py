@@ -67,6 +67,8 @@ NAME = "radar-vision"
 HELP = ("section 4: associate radar ranges with camera detections on highway traffic (rank-constrained Eq. 29 vs "
         "Hungarian, plus our ground-plane extension)")
 ORDER = 40
+HELDOUT_OFF = {"heldout_scenes": 0}
+"""``reproduce --no-heldout``: no held-out randomised scenes."""
 
-__all__ = ["Config", "EXTENSION", "EXT_ERROR_KINDS", "GP_FIXED", "GP_GRID", "GP_KEYS", "HELP", "METHODS", "NAME",
-           "ORDER", "SCENE_TYPES", "report", "run", "summary"]
+__all__ = ["Config", "EXTENSION", "EXT_ERROR_KINDS", "GP_FIXED", "GP_GRID", "GP_KEYS", "HELDOUT_OFF", "HELP", "METHODS",
+           "NAME", "ORDER", "SCENE_TYPES", "report", "run", "summary"]

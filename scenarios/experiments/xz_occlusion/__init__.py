@@ -37,6 +37,8 @@ from scenarios.experiments.xz_occlusion.track import track_ptb, track_rgbd_datas
 HELP = ("§3 x-z occlusion tracker vs x-y colour PF and OpenCV MIL on the Figs. 19-25 scenarios and generated "
         "held-out ones")
 ORDER = 50
+HELDOUT_OFF = {"heldout": 0}
+"""``reproduce --no-heldout``: the shipped scenarios only."""
 
-__all__ = ["NAME", "HELP", "ORDER", "Config", "run", "report", "summary", "TRACKERS", "make_tracker", "dataset_for",
-           "track_ptb", "track_rgbd_dataset"]
+__all__ = ["NAME", "HELP", "ORDER", "HELDOUT_OFF", "Config", "run", "report", "summary", "TRACKERS", "make_tracker",
+           "dataset_for", "track_ptb", "track_rgbd_dataset"]

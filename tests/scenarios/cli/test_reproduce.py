@@ -177,3 +177,36 @@ def test_cached_datasets_names_the_non_empty_default_caches(tmp_path, monkeypatc
     assert _cached_datasets(mods) == []
     (tmp_path / "cache" / "x-seed0").mkdir()
     assert _cached_datasets(mods) == ["cache"]
+
+
+def test_no_heldout_runs_the_core_alone(tmp_path, capsys, monkeypatch):
+    import scenarios.experiments as reg
+
+    class WithHeldout(ExperimentConfig):
+        heldout: int = 50
+
+    part = types.SimpleNamespace(NAME="part", HELP="part", ORDER=1, Config=WithHeldout, HELDOUT_OFF={"heldout": 0},
+                                 run=lambda config, progress=True: {"heldout": config.heldout},
+                                 report=lambda result, outdir: f"## part\n\nheld-out scenarios {result['heldout']}\n")
+    whole = _fake("whole", 2, work=lambda: pytest.fail("an all-held-out experiment ran under --no-heldout"))
+    whole.HELDOUT_OFF = "all"
+    mods = {"part": part, "whole": whole, "plain": _fake("plain", 3)}
+    monkeypatch.setattr(reg, "experiments", lambda: mods)
+    status, _, _ = run_cli(["reproduce", "--out", tmp_path, "--no-datasets", "--no-bench", "--no-heldout"], capsys)
+    report = (tmp_path / "REPORT.md").read_text()
+    assert status == 0 and "held-out scenarios 0" in report and "measured size 3" in report
+    assert "## whole\n\nNot run: `--no-heldout`" in report and not (tmp_path / "whole.json").exists()
+    assert "no verdict on the 180 s target: a partial run" in report
+    status, _, _ = run_cli(["reproduce", "--out", tmp_path, "--no-datasets", "--no-bench", "--only", "part"], capsys)
+    assert "held-out scenarios 50" in (tmp_path / "REPORT.md").read_text()     # by default it runs
+
+
+def test_the_experiments_heldout_options_switch_their_heldout_evaluations_off():
+    from scenarios.experiments import experiments
+
+    mods = experiments()
+    assert mods["person-following"].HELDOUT_OFF == "all"
+    xz = mods["xz-occlusion"].Config(seed=0, **mods["xz-occlusion"].HELDOUT_OFF)
+    assert xz.heldout == 0 and mods["xz-occlusion"].Config(seed=0).heldout > 0
+    rv = mods["radar-vision"].Config(seed=0, **mods["radar-vision"].HELDOUT_OFF)
+    assert rv.heldout_scenes == 0 and mods["radar-vision"].Config(seed=0).heldout_scenes > 0
