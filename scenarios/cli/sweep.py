@@ -47,7 +47,10 @@ def register(sub) -> None:
                                       "local, the number of Dask workers")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the tasks on a Dask distributed cluster at ADDRESS (e.g. tcp://host:8786; its "
-                        "workers need depthfusion installed), or 'local' to start a LocalCluster here")
+                        "workers need depthfusion installed), or 'local' to start a LocalCluster here; start your "
+                        "own workers with MALLOC_TRIM_THRESHOLD_ unset (Dask's default 65536 slows the "
+                        "simulations that allocate images, frame generation about 2.5x; the local cluster leaves "
+                        "it out)")
     p.add_argument("--dry-run", action="store_true", help="validate the file, list the tasks and exit")
     add_quiet(p)
     p.set_defaults(func=_run)
