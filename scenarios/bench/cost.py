@@ -5,7 +5,8 @@ Each point generates one dataset of a synthetic scene -- the shipped Kinect-on-a
 with :func:`scenarios.datasets.rgbd.generate_xz_dataset` in one worker, in a fresh interpreter,
 and reports that process's wall time per frame (ms) and its peak resident memory (MiB,
 ``VmHWM``). Two points run at a time, one per core of the 2-core machine (the dearest first), so the
-benchmark keeps both cores busy; each point's process is single-threaded. Three curves, each varying one factor from :data:`DEFAULTS`:
+benchmark keeps both cores busy; each point's process is single-threaded. Three curves, each varying one
+factor from :data:`DEFAULTS`:
 
 * people 1 to 10 (512x424, 5 s at 30 Hz);
 * image size 256x212 to 1024x848 (3 people);
@@ -135,8 +136,8 @@ def _fresh(point: dict) -> dict:
     return {**point, **json.loads(out.stdout.strip().splitlines()[-1])}
 
 
-def _frames(point: dict) -> float:
-    """A point's frames times its pixels: what it costs, to start the dearest first."""
+def _cost(point: dict) -> float:
+    """A point's frames times its pixels, a little more per person: its relative cost, to start the dearest first."""
     return point["duration_s"] * point["fps"] * point["width"] * point["height"] * (1 + point["people"] / 10)
 
 
@@ -145,14 +146,17 @@ def generation_cost(parallel: int = 2) -> dict:
     each on the 2-core machine), the dearest first."""
     from concurrent.futures import ThreadPoolExecutor
 
-    w, h = DURATION_SIZE
-    points = ([{**DEFAULTS, "people": n} for n in PEOPLE] + [{**DEFAULTS, "width": w, "height": h} for w, h in SIZES]
-              + [{**DEFAULTS, "width": w, "height": h, "fps": DURATION_FPS, "duration_s": d} for d in DURATIONS_S])
-    order = sorted(range(len(points)), key=lambda i: -_frames(points[i]))
+    dw, dh = DURATION_SIZE
+    people = [{**DEFAULTS, "people": n} for n in PEOPLE]
+    sizes = [{**DEFAULTS, "width": w, "height": h} for w, h in SIZES]
+    durations = [{**DEFAULTS, "width": dw, "height": dh, "fps": DURATION_FPS, "duration_s": d} for d in DURATIONS_S]
+    points = people + sizes + durations
     with ThreadPoolExecutor(max(1, parallel)) as pool:      # threads only wait for their subprocess
-        done = dict(zip(order, pool.map(lambda i: _fresh(points[i]), order)))
-    measured = [done[i] for i in range(len(points))]
-    people, sizes, durations = measured[:len(PEOPLE)], measured[len(PEOPLE):-len(DURATIONS_S)], measured[-len(DURATIONS_S):]
+        dearest_first = sorted(range(len(points)), key=lambda i: -_cost(points[i]))
+        futures = {i: pool.submit(_fresh, points[i]) for i in dearest_first}
+        measured = [futures[i].result() for i in range(len(points))]
+    people, sizes, durations = (measured[:len(people)], measured[len(people):len(people) + len(sizes)],
+                                measured[len(people) + len(sizes):])
     ratio = durations[-1]["peak_mib"] / durations[0]["peak_mib"]
     return {
         "value": round(ratio, 3),

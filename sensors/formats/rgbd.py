@@ -29,7 +29,7 @@ from typing import Iterator
 import numpy as np
 
 from sensors.errors import InputError
-from sensors.formats.png import decode_png, encode_png
+from sensors.formats.png import SIGNATURE as _PNG_SIGNATURE, decode_png, encode_png
 from sensors.records import CameraIntrinsics, Pose, RGBDFrame
 from sensors.validation import csv_rows, dataset_path, finite
 
@@ -82,7 +82,6 @@ def write_depth_png(path: str | Path, depth_m: np.ndarray) -> None:
 
 MAX_IMAGE_SIDE_PX = 16384
 """Largest accepted image width or height (px), in a manifest or a PNG header."""
-_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 def _check_png_header(path: Path, head: bytes, size: tuple[int, int] | None, what: str) -> None:

@@ -47,7 +47,7 @@ def motion_events(logs, rig, params, segmenter, label_method: str = "refit", wor
     logs = list(logs)
     if workers <= 1 or len(logs) < 2:
         return _motion_events(logs, rig, params, segmenter, label_method)
-    shares = max(1, min(len(logs), 4 * workers))          # a few shares per worker: they finish together
+    shares = min(len(logs), 4 * workers)          # a few shares per worker: they finish together
     chunks = [logs[j::shares] for j in range(shares)]
     parts = parallel_map(_motion_events, [(c, rig, params, segmenter, label_method) for c in chunks],
                          workers=workers)
