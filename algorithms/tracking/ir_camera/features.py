@@ -16,10 +16,17 @@ pixel at ``round(centre - size / 2)``; the part outside the image is ignored. Fo
    divided by their sum -- both are then distributions, as the Bhattacharyya coefficient needs.
 
 No Python loop runs over patches or pixels. Units: pixels; features are dimensionless.
+
+A patch's features do not depend on the region its integral images were taken over: every per-bin image is
+exact per pixel (the orientation channels are rounded to :data:`HOG_QUANTUM`, so their float64 integral
+sums are exact), which lets trackers stepping through the same frames share one frame's stacks
+(:func:`shared_frames`) without changing a single feature.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 from dataclasses import dataclass
 
 import cv2
@@ -30,6 +37,14 @@ from algorithms.tracking.ir_camera.params import IRCameraParams
 from algorithms.tracking.rgb import hsv_bins
 
 _EPS = 1e-6
+HOG_QUANTUM = 2.0 ** -12
+"""Orientation-channel values are rounded to multiples of this (grey levels per pixel): their float64 sums are
+then exact while below 2^41 grey levels (2^53 quanta, far above any image's total), so a cell's sum read
+from any region's integral image is the same number."""
+MIN_REGION_WIDTH_PX = 32
+"""Regions are at least this wide (px, the image permitting): OpenCV's vectorised ``cartToPolar`` computes
+the last pixels of rows narrower than its vector width another way, which would make a pixel's channel value
+depend on the region around it."""
 
 
 @dataclass(frozen=True)
@@ -83,13 +98,23 @@ def orientation_channels(gray_ext: np.ndarray, crop: tuple[int, int, int, int], 
     mag, ang = cv2.cartToPolar(gx[y0:y1, x0:x1], gy[y0:y1, x0:x1], angleInDegrees=True)
     pos = np.mod(ang, 180.0).ravel() * (n_bins / 180.0) - 0.5
     lo = np.floor(pos)
-    upper = mag.ravel() * (pos - lo)                                       # the share of the upper bin
+    shape = mag.shape
+    mag = _quantised(mag.ravel())
+    upper = _quantised(mag * (pos - lo))                                   # the share of the upper bin
     b0 = lo.astype(np.int64) % n_bins
     base = np.arange(0, mag.size * n_bins, n_bins, dtype=np.int64)
     out = np.zeros(mag.size * n_bins, dtype=np.float32)
-    out[base + b0] = mag.ravel() - upper
+    out[base + b0] = mag - upper                                           # exact: both are multiples of the quantum
     out[base + (b0 + 1) % n_bins] += upper                                 # one index per pixel: no clash
-    return out.reshape(*mag.shape, n_bins)
+    return out.reshape(*shape, n_bins)
+
+
+def _quantised(v: np.ndarray) -> np.ndarray:
+    """``v`` (float32) rounded to multiples of :data:`HOG_QUANTUM`, in place."""
+    v *= 1.0 / HOG_QUANTUM
+    np.rint(v, out=v)
+    v *= HOG_QUANTUM
+    return v
 
 
 def color_bins(image_rgb: np.ndarray, params: IRCameraParams) -> np.ndarray:
@@ -146,23 +171,102 @@ def _integral(stack: np.ndarray, sdepth: int) -> np.ndarray:
     return ii.reshape(ii.shape[0], ii.shape[1], -1)
 
 
+@dataclass(frozen=True)
+class FrameStacks:
+    """One frame's integral images over a region ``(x0, y0, x1, y1)`` (image px, end exclusive):
+    ``color`` ``(h+1, w+1, n_color_bins)`` int32 pixel counts per colour bin, ``hog`` ``(h+1, w+1, hog_bins)``
+    float64 orientation-channel sums."""
+
+    region: tuple[int, int, int, int]
+    color: np.ndarray
+    hog: np.ndarray
+
+    def covers(self, region) -> bool:
+        return (self.region[0] <= region[0] and self.region[1] <= region[1]
+                and region[2] <= self.region[2] and region[3] <= self.region[3])
+
+
+def frame_stacks(image_rgb: np.ndarray, region, params: IRCameraParams) -> FrameStacks:
+    """The integral stacks of ``image_rgb`` over ``region`` (x0, y0, x1, y1 px, inside the image), widened to
+    :data:`MIN_REGION_WIDTH_PX` where the image allows."""
+    height, width = image_rgb.shape[:2]
+    x0, y0, x1, y1 = (int(v) for v in region)
+    if x1 - x0 < MIN_REGION_WIDTH_PX:
+        x0 = max(0, min(x0, width - MIN_REGION_WIDTH_PX))
+        x1 = min(width, x0 + MIN_REGION_WIDTH_PX)
+    ex0, ey0, ex1, ey1 = max(x0 - 1, 0), max(y0 - 1, 0), min(x1 + 1, width), min(y1 + 1, height)
+    ext = np.ascontiguousarray(image_rgb[ey0:ey1, ex0:ex1])
+    crop = (x0 - ex0, y0 - ey0, x1 - ex0, y1 - ey0)
+    bins = color_bins(ext[crop[1]:crop[3], crop[0]:crop[2]], params)
+    onehot = (bins[..., None] == np.arange(params.n_color_bins, dtype=np.uint8)).view(np.uint8)
+    grey = cv2.cvtColor(ext, cv2.COLOR_RGB2GRAY)
+    hog_ch = orientation_channels(grey, crop, params.hog_bins)
+    return FrameStacks((x0, y0, x1, y1), _integral(onehot, cv2.CV_32S), _integral(hog_ch, cv2.CV_64F))
+
+
+class _FrameShare:
+    """The stacks of the last image asked about, per feature setting, for the trackers of a
+    :func:`shared_frames` block. The first request for an image computes them over its region joined with
+    every region asked about on the previous image (trackers move little between frames, so that union
+    usually holds the others' requests too), widened by the margin; a request outside it recomputes over
+    the union of the two."""
+
+    def __init__(self, margin_px: int):
+        self.margin_px = int(margin_px)
+        self.image: np.ndarray | None = None
+        self.stacks: dict[tuple, FrameStacks] = {}
+        self.asked: dict[tuple, tuple] = {}           # per setting: the union of this image's requests
+        self.before: dict[tuple, tuple] = {}          # ... and of the previous image's
+
+    def get(self, image_rgb: np.ndarray, region, params: IRCameraParams) -> FrameStacks:
+        if image_rgb is not self.image:
+            self.image, self.stacks, self.before, self.asked = image_rgb, {}, self.asked, {}
+        key = (params.hue_bins, params.sat_bins, params.val_bins, params.sat_min, params.val_min, params.hog_bins)
+        self.asked[key] = _union(region, self.asked.get(key))
+        have = self.stacks.get(key)
+        if have is not None and have.covers(region):
+            return have
+        target = _union(region, have.region if have is not None else self.before.get(key))
+        height, width = image_rgb.shape[:2]
+        m = self.margin_px
+        target = (max(target[0] - m, 0), max(target[1] - m, 0), min(target[2] + m, width), min(target[3] + m, height))
+        self.stacks[key] = frame_stacks(image_rgb, target, params)
+        return self.stacks[key]
+
+
+def _union(a, b):
+    return a if b is None else (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
+
+
+_SHARE: contextvars.ContextVar[_FrameShare | None] = contextvars.ContextVar("ir_camera_frame_share", default=None)
+
+
+@contextlib.contextmanager
+def shared_frames(margin_px: int = 8):
+    """Within the block, patch features of the same image *object* reuse its integral stacks: for trackers
+    stepped together through one sequence (each frame's image handed to all of them before the next).
+    Features are the same numbers either way (see the module's note); only the time changes. ``margin_px``
+    (px) widens the region a frame's stacks are computed over (:class:`_FrameShare`). The images must not change while the block runs -- a
+    source that reuses one buffer for every frame must not be read inside it."""
+    token = _SHARE.set(_FrameShare(margin_px))
+    try:
+        yield
+    finally:
+        _SHARE.reset(token)
+
+
 def patch_features(image_rgb: np.ndarray, centres_px, layout: PatchLayout) -> tuple[np.ndarray, np.ndarray]:
     """``(colour (M, Dc), hog (M, Dh))`` features of the patches centred on ``centres_px`` ``(M, 2)`` (x, y px)."""
     p = layout.params
     height, width = image_rgb.shape[:2]
     origins = layout.origins(centres_px)
-    x0, y0, x1, y1 = _roi(origins, layout, width, height)
-    ex0, ey0, ex1, ey1 = max(x0 - 1, 0), max(y0 - 1, 0), min(x1 + 1, width), min(y1 + 1, height)
-    ext = np.ascontiguousarray(image_rgb[ey0:ey1, ex0:ex1])
-    crop = (x0 - ex0, y0 - ey0, x1 - ex0, y1 - ey0)
-    bins = color_bins(ext[crop[1]:crop[3], crop[0]:crop[2]], p)
-    onehot = (bins[..., None] == np.arange(p.n_color_bins, dtype=np.uint8)).view(np.uint8)
-    grey = cv2.cvtColor(ext, cv2.COLOR_RGB2GRAY)
-    hog_ch = orientation_channels(grey, crop, p.hog_bins)
-    local = origins - np.array([x0, y0])
+    region = _roi(origins, layout, width, height)
+    share = _SHARE.get()
+    stacks = share.get(image_rgb, region, p) if share is not None else frame_stacks(image_rgb, region, p)
+    local = origins - np.array(stacks.region[:2])
     size = (layout.width_px, layout.height_px)
-    color_cells = _cell_sums(_integral(onehot, cv2.CV_32S), local, size, p.color_cells)
-    hog_cells = _cell_sums(_integral(hog_ch, cv2.CV_64F), local, size, p.hog_cells)
+    color_cells = _cell_sums(stacks.color, local, size, p.color_cells)
+    hog_cells = _cell_sums(stacks.hog, local, size, p.hog_cells)
     return color_feature(color_cells), hog_feature(hog_cells, p.hog_block_cells, p.hog_clip)
 
 

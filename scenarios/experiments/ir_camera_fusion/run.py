@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 from dataclasses import replace
@@ -32,35 +33,63 @@ def run_tracker(name: str, seq: Sequence, params=None, seed: int = 0, init=None)
     """One tracker on one sequence: its scores (when the sequence has truth) and per-frame outputs, from the
     start frame on. ``init``: ``(frame index, box_xyxy px, point (x, y) rig frame m)``; default: the target's
     truth box and point at ``seq.start()`` (the dissertation's user input)."""
+    return run_trackers(seq, [(name, params, seed)], init)[0]
+
+
+def run_trackers(seq: Sequence, specs, init=None) -> list[dict]:
+    """Several trackers stepped together through one sequence, one frame at a time: ``specs`` are
+    ``(name, params, seed)``, the outputs those of :func:`run_tracker` for each, in order. Stepped together,
+    their patch features share each frame's integral images (:func:`~algorithms.tracking.ir_camera.features.
+    shared_frames`), which gives the same features -- and so the same outputs -- as running them one by one,
+    at a fraction of the cost."""
+    from algorithms.tracking.ir_camera.features import shared_frames
+
     if init is None:
         k0 = seq.start()
         init = (k0, seq.images[k0].box_xyxy, seq.points[k0])
     k0, box0, point0 = init
-    tracker = make_tracker(name, seq.rig, params, seed, seq.camera)
-    tracker.init(seq.frames[k0], box0, point_rig_m=point0)
-    boxes, modes, status, ir_px, failures, restarts = [], [], [], [], [], []
-    prev_fail = prev_restart = 0
-    t_prev = seq.frames[k0].t
-    for k in range(k0 + 1, len(seq.frames)):
-        f = seq.frames[k]
-        s = tracker.update(f, seq.ir_between(t_prev, f.t))
-        t_prev = f.t
-        boxes.append(None if s.box_xyxy is None else [round(float(v), 2) for v in s.box_xyxy])
-        modes.append(getattr(s, "mode", None))
-        status.append(s.status)
-        p = getattr(s, "ir_point_px", None)
-        ir_px.append(None if p is None else [round(float(v), 1) for v in p])
-        if getattr(s, "failures", 0) > prev_fail:
-            failures.append(k)
-        if getattr(s, "restarts", 0) > prev_restart:
-            restarts.append(k)
-        prev_fail, prev_restart = getattr(s, "failures", 0), getattr(s, "restarts", 0)
+    runs = [_Recorder(make_tracker(name, seq.rig, params, seed, seq.camera)) for name, params, seed in specs]
+    with shared_frames() if len(runs) > 1 else contextlib.nullcontext():
+        for r in runs:
+            r.tracker.init(seq.frames[k0], box0, point_rig_m=point0)
+        t_prev = seq.frames[k0].t
+        for k in range(k0 + 1, len(seq.frames)):
+            f = seq.frames[k]
+            ir = seq.ir_between(t_prev, f.t)
+            t_prev = f.t
+            for r in runs:
+                r.add(k, r.tracker.update(f, ir))
     images = seq.images[k0 + 1:]
     times = [f.t for f in seq.frames[k0 + 1:]]
-    out = score(boxes, status, images, times, seq.fps, {"failures": failures, "restarts": restarts})
-    out.update(start_frame=k0, boxes=boxes, modes=modes, status=status, ir_point_px=ir_px,
-               error_curve=error_curve(boxes, images, seq.fps))
-    return out
+    return [r.result(k0, images, times, seq.fps) for r in runs]
+
+
+class _Recorder:
+    """One tracker of :func:`run_trackers` and what it reported frame by frame."""
+
+    def __init__(self, tracker):
+        self.tracker = tracker
+        self.boxes, self.modes, self.status, self.ir_px, self.failures, self.restarts = [], [], [], [], [], []
+        self.prev_fail = self.prev_restart = 0
+
+    def add(self, k: int, s) -> None:
+        self.boxes.append(None if s.box_xyxy is None else [round(float(v), 2) for v in s.box_xyxy])
+        self.modes.append(getattr(s, "mode", None))
+        self.status.append(s.status)
+        p = getattr(s, "ir_point_px", None)
+        self.ir_px.append(None if p is None else [round(float(v), 1) for v in p])
+        if getattr(s, "failures", 0) > self.prev_fail:
+            self.failures.append(k)
+        if getattr(s, "restarts", 0) > self.prev_restart:
+            self.restarts.append(k)
+        self.prev_fail, self.prev_restart = getattr(s, "failures", 0), getattr(s, "restarts", 0)
+
+    def result(self, k0: int, images, times, fps: float) -> dict:
+        out = score(self.boxes, self.status, images, times, fps, {"failures": self.failures,
+                                                                   "restarts": self.restarts})
+        out.update(start_frame=k0, boxes=self.boxes, modes=self.modes, status=self.status, ir_point_px=self.ir_px,
+                   error_curve=error_curve(self.boxes, images, fps))
+        return out
 
 
 def tune(seed: int, root: Path, workers: int, progress: bool = False) -> dict:
@@ -105,7 +134,7 @@ def _tuning_errors(ds_dir: str, name: str, tracker: str, params: tuple, seed: in
     """Mean track errors (px, ``None`` = no score) of ``tracker`` on one tuning sequence at each of ``params``
     (a worker's task)."""
     seq = load_sequence(Path(ds_dir), name)
-    return [run_tracker(tracker, seq, p, seed)["mean_track_error_px"] for p in params]
+    return [r["mean_track_error_px"] for r in run_trackers(seq, [(tracker, p, seed) for p in params])]
 
 
 def run(config: Config, progress: bool = True) -> dict:
@@ -145,27 +174,32 @@ def run(config: Config, progress: bool = True) -> dict:
 def _sequence_runs(ds_dir: str, name: str, trackers: tuple, params, seed: int, seed_trackers: tuple = (),
                    extra_seeds: tuple = ()) -> tuple[dict, dict, dict]:
     """Every tracker on one sequence (a worker's task): ``(scores by tracker, per-frame outputs by tracker and
-    the truth, {tracker: {seed: (mean track error px, success)}} of ``seed_trackers`` at ``extra_seeds``)``."""
+    the truth, {tracker: {seed: (mean track error px, success)}} of ``seed_trackers`` at ``extra_seeds``)``, all
+    of them stepped together (:func:`run_trackers`)."""
     seq = load_sequence(Path(ds_dir), name)
     res, per = {}, {}
-    for t in trackers:
-        ev = run_tracker(t, seq, params if t in ("fused", "camera_only", "ir_only") else None, seed)
+    specs = [(t, params if t in ("fused", "camera_only", "ir_only") else None, seed) for t in trackers]
+    reruns = [(t, params, s) for t in seed_trackers for s in extra_seeds]
+    evs = run_trackers(seq, specs + reruns)
+    for t, ev in zip(trackers, evs):
         per[t] = {**{k: ev.pop(k) for k in PER_FRAME_KEYS}, "start_frame": ev["start_frame"]}
         res[t] = ev
     per["truth"] = {"box_xyxy": [None if g is None or g.box_xyxy is None else list(g.box_xyxy) for g in seq.images],
                     "visible_fraction": [None if g is None else g.visible_fraction for g in seq.images],
                     "fps": seq.fps, "dataset": ds_dir}
-    return res, per, seed_scores(seq, seed_trackers, params, extra_seeds)
+    return res, per, _by_seed(seed_trackers, reruns, evs[len(specs):])
 
 
 def seed_scores(seq: Sequence, trackers, params, seeds) -> dict:
     """``{tracker: {seed: (mean track error px, success)}}`` of ``trackers`` on ``seq`` at each of ``seeds``."""
-    out = {}
-    for t in trackers:
-        out[t] = {}
-        for s in seeds:
-            ev = run_tracker(t, seq, params, s)
-            out[t][s] = (ev["mean_track_error_px"], ev["success"])
+    specs = [(t, params, s) for t in trackers for s in seeds]
+    return _by_seed(trackers, specs, run_trackers(seq, specs))
+
+
+def _by_seed(trackers, specs, evs) -> dict:
+    out = {t: {} for t in trackers}
+    for (t, _, s), ev in zip(specs, evs):
+        out[t][s] = (ev["mean_track_error_px"], ev["success"])
     return out
 
 

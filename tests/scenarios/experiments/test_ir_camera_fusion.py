@@ -116,6 +116,32 @@ def test_deterministic_for_a_seed(results):
     assert icf.run_tracker("fused", seq, None, 0)["boxes"] == res["fused"]["boxes"]
 
 
+def test_trackers_stepped_together_share_frames_and_give_each_ones_own_outputs(results, monkeypatch):
+    """run_trackers steps its trackers frame by frame with shared integral images: each output is the one the
+    tracker gives alone, while far fewer stacks are computed than patch-feature requests are made."""
+    from algorithms.tracking.ir_camera import features
+
+    seq, res = results
+    alone_seed1 = icf.run_tracker("fused", seq, None, 1)
+    computed, asked = [], []
+    real_stacks, real_features = features.frame_stacks, features.patch_features
+
+    def count_stacks(*a):
+        computed.append(1)
+        return real_stacks(*a)
+
+    monkeypatch.setattr(features, "frame_stacks", count_stacks)
+    from scenarios.experiments.ir_camera_fusion.run import run_trackers
+
+    specs = [("fused", None, 0), ("camera_only", None, 0), ("ir_only", None, 0), ("fused", None, 1)]
+    together = run_trackers(seq, specs)
+    assert together[0] == res["fused"] and together[1] == res["camera_only"] and together[2] == res["ir_only"]
+    assert together[3] == alone_seed1 and together[3]["boxes"] != together[0]["boxes"]
+    frames = len(seq.frames) - 1 - res["fused"]["start_frame"]
+    # three camera trackers a frame ask for features; one stack a frame (plus a few misses) serves them
+    assert frames <= len(computed) < 1.5 * frames
+
+
 def test_eq20_and_precision_against_hand_computed_values():
     full = [(0.0, 0.0, 10.0, 20.0)] * 6
     images = [ImageTruth(box_xyxy=b, visible_box_xyxy=b, visible_fraction=1.0) for b in full]
@@ -238,13 +264,13 @@ def test_tuning_stages_inherit_earlier_choices_and_pick_the_lowest_error(dataset
         ("fused", {"sigma_ir_px": (25.0, 50.0)}),
     ))
     seen = []
-    real = run_mod.run_tracker
+    real = run_mod.run_trackers
 
-    def spy(name, s, params=None, seed=0, init=None):
-        seen.append((name, params.ir_max_speed_mps, params.sigma_ir_px))
-        return real(name, s, params, seed, init)
+    def spy(s, specs, init=None):
+        seen.extend((name, params.ir_max_speed_mps, params.sigma_ir_px) for name, params, _ in specs)
+        return real(s, specs, init)
 
-    monkeypatch.setattr(run_mod, "run_tracker", spy)
+    monkeypatch.setattr(run_mod, "run_trackers", spy)
     tun = run_mod.tune(0, dataset.parent, 1)
     ir_stage, fused_stage = tun["stages"]
     assert [r["ir_max_speed_mps"] for r in ir_stage["grid"]] == [0.45, 1.5]

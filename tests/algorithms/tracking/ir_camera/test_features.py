@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from algorithms.tracking.ir_camera.features import (
+    HOG_QUANTUM,
     PatchLayout,
     Reference,
     color_bins,
@@ -15,6 +16,7 @@ from algorithms.tracking.ir_camera.features import (
     match_distance,
     orientation_channels,
     patch_features,
+    shared_frames,
 )
 from algorithms.tracking.ir_camera.params import IRCameraParams
 from tests.algorithms.tracking.ir_camera.scene import Walker, make_rig, render
@@ -113,3 +115,30 @@ def test_patch_layout_origins_contains_and_box():
     np.testing.assert_allclose(layout.centres(o[:1]), [[14.5, 29.5]])
     assert layout.contains([[15.0, 30.0]], (10.0, 20.0))[0] and not layout.contains([[15.0, 30.0]], (20.0, 20.0))[0]
     assert layout.box((15.0, 30.0)) == (10.0, 20.0, 20.0, 40.0)
+
+
+@pytest.mark.parametrize("margin", [0, 8, 200])
+def test_features_do_not_depend_on_the_region_their_integrals_cover(frame, margin):
+    """Shared frames reuse one frame's stacks over a region other patches asked for: exactly the same numbers
+    (orientation channels are quantised, so integral sums are exact), narrow regions included."""
+    _, box = frame
+    layout = PatchLayout.of_box(box, IRCameraParams())
+    rng = np.random.default_rng(1)
+    image = rng.integers(0, 256, (480, 640, 3), dtype=np.uint8)       # gradients of every size everywhere
+    sets = [np.column_stack([rng.uniform(0, 640, n), rng.uniform(0, 480, n)]) for n in (1, 5, 40)]
+    sets.append(np.array([[3.0, 240.0], [636.0, 10.0]]))                 # at the borders
+    # what makes it exact: every channel value a multiple of the quantum, so float64 sums never round
+    chans = orientation_channels(cv2.cvtColor(image, cv2.COLOR_RGB2GRAY), (0, 0, 640, 480), 9) / HOG_QUANTUM
+    assert np.array_equal(chans, np.rint(chans)) and chans.max() * 640 * 480 < 2.0 ** 53
+    alone = [patch_features(image, c, layout) for c in sets]
+    with shared_frames(margin):
+        for c, (colour, hog) in zip(sets[::-1], alone[::-1]):            # each after a different region
+            again = patch_features(image, c, layout)
+            assert np.array_equal(again[0], colour) and np.array_equal(again[1], hog)
+        first = patch_features(image, sets[0], layout)
+    assert np.array_equal(first[1], alone[0][1])
+    narrow = PatchLayout(3, 40, IRCameraParams())                          # a region narrower than SIMD rows
+    one = patch_features(image, [[320.0, 240.0]], narrow)
+    with shared_frames(margin):
+        patch_features(image, [[100.0, 100.0], [500.0, 400.0]], narrow)
+        assert np.array_equal(patch_features(image, [[320.0, 240.0]], narrow)[1], one[1])
