@@ -32,7 +32,6 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from algorithms.filters.likelihoods import bhattacharyya_distance
 from algorithms.tracking.ir_camera.params import IRCameraParams
 from algorithms.tracking.rgb import hsv_bins
 
@@ -125,24 +124,43 @@ def color_bins(image_rgb: np.ndarray, params: IRCameraParams) -> np.ndarray:
 
 def color_feature(cells: np.ndarray) -> np.ndarray:
     """``(M, D)`` colour features from ``(M, rows, cols, bins)`` cell counts: concatenated, summing to 1."""
-    flat = cells.reshape(len(cells), -1).astype(float)
-    total = flat.sum(axis=1, keepdims=True)
-    return np.divide(flat, total, out=np.zeros_like(flat), where=total > 0)
+    return _sum_to_one(cells.reshape(len(cells), -1).astype(float))
 
 
 def hog_feature(cells: np.ndarray, block: int, clip: float) -> np.ndarray:
     """``(M, D)`` HOG features from ``(M, rows, cols, bins)`` cell histograms: ``block`` x ``block`` blocks
     with stride one cell, each L2-Hys normalised (clipped at ``clip``), concatenated and summing to 1."""
-    m, ny, nx, _ = cells.shape
+    m, ny, nx, nb = cells.shape
     by, bx = ny - block + 1, nx - block + 1
-    parts = [cells[:, i:i + by, j:j + bx] for i in range(block) for j in range(block)]
-    v = np.concatenate(parts, axis=-1).astype(float)                      # (M, by, bx, block^2 bins)
-    v /= np.sqrt(np.sum(v * v, axis=-1, keepdims=True) + _EPS)
+    cells = np.asarray(cells, dtype=float)
+    offsets = [(i, j) for i in range(block) for j in range(block)]
+    v = np.empty((m, by, bx, len(offsets) * nb))                          # (M, by, bx, block^2 bins)
+    for k, (i, j) in enumerate(offsets):
+        v[..., k * nb:(k + 1) * nb] = cells[:, i:i + by, j:j + bx]
+    # a block's squared norm is the sum of its cells' (each cell's computed once, not once per block)
+    energy = np.einsum("...k,...k->...", cells, cells)
+    norm = sum(energy[:, i:i + by, j:j + bx] for i, j in offsets)
+    v *= _inverse_norm(norm)[..., None]
     np.minimum(v, clip, out=v)
-    v /= np.sqrt(np.sum(v * v, axis=-1, keepdims=True) + _EPS)
-    flat = v.reshape(m, -1)
-    total = flat.sum(axis=1, keepdims=True)
-    return np.divide(flat, total, out=np.zeros_like(flat), where=total > 0)
+    v *= _inverse_norm(np.einsum("...k,...k->...", v, v))[..., None]
+    return _sum_to_one(v.reshape(m, -1))
+
+
+def _inverse_norm(squared: np.ndarray) -> np.ndarray:
+    """``1 / sqrt(squared + eps)``, in place."""
+    squared += _EPS
+    np.sqrt(squared, out=squared)
+    return np.divide(1.0, squared, out=squared)
+
+
+def _sum_to_one(flat: np.ndarray) -> np.ndarray:
+    """Rows of ``flat`` (floats, changed in place) divided by their sums; rows summing to 0 become 0."""
+    total = np.add.reduce(flat, axis=1)
+    ok = total > 0
+    np.divide(1.0, total, out=total, where=ok)
+    total[~ok] = 0.0
+    flat *= total[:, None]
+    return flat
 
 
 def _cell_sums(integral: np.ndarray, origins: np.ndarray, size: tuple[int, int], cells: tuple[int, int]):
@@ -152,10 +170,13 @@ def _cell_sums(integral: np.ndarray, origins: np.ndarray, size: tuple[int, int],
     """
     hi, wi, c = integral.shape
     (w, h), (nx, ny) = size, cells
-    xs = np.clip(origins[:, :1] + (np.arange(nx + 1) * w) // nx, 0, wi - 1)     # (M, nx+1)
-    ys = np.clip(origins[:, 1:] + (np.arange(ny + 1) * h) // ny, 0, hi - 1)     # (M, ny+1)
+    xs = np.minimum(np.maximum(origins[:, :1] + (np.arange(nx + 1) * w) // nx, 0), wi - 1)     # (M, nx+1)
+    ys = np.minimum(np.maximum(origins[:, 1:] + (np.arange(ny + 1) * h) // ny, 0), hi - 1)     # (M, ny+1)
     s = np.take(integral.reshape(-1, c), ys[:, :, None] * wi + xs[:, None, :], axis=0)
-    return s[:, 1:, 1:] - s[:, :-1, 1:] - s[:, 1:, :-1] + s[:, :-1, :-1]
+    out = np.subtract(s[:, 1:, 1:], s[:, :-1, 1:])
+    out -= s[:, 1:, :-1]
+    out += s[:, :-1, :-1]
+    return out
 
 
 def _roi(origins: np.ndarray, layout: PatchLayout, width: int, height: int) -> tuple[int, int, int, int]:
@@ -286,7 +307,14 @@ class Reference:
     def distances(self, image_rgb: np.ndarray, centres_px, layout: PatchLayout) -> tuple[np.ndarray, np.ndarray]:
         """``(d_color (M,), d_hog (M,))`` Bhattacharyya distances of the patches to the reference."""
         c, h = patch_features(image_rgb, centres_px, layout)
-        return bhattacharyya_distance(c, self.color[None, :]), bhattacharyya_distance(h, self.hog[None, :])
+        return _bhattacharyya_to(c, self.color), _bhattacharyya_to(h, self.hog)
+
+
+def _bhattacharyya_to(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``(M,)`` Bhattacharyya distances ``sqrt(1 - sum sqrt(p q))`` of the rows of ``p`` (changed in place) to
+    ``q``: the coefficient as one matrix-vector product of the square roots."""
+    rho = np.sqrt(p, out=p) @ np.sqrt(q)
+    return np.sqrt(np.clip(1.0 - rho, 0.0, 1.0, out=rho), out=rho)
 
 
 def match_distance(d_color, d_hog) -> np.ndarray:
