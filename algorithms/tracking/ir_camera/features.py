@@ -227,36 +227,63 @@ def frame_stacks(image_rgb: np.ndarray, region, params: IRCameraParams) -> Frame
 
 class _FrameShare:
     """The stacks of the last image asked about, per feature setting, for the trackers of a
-    :func:`shared_frames` block. The first request for an image computes them over its region joined with
-    every region asked about on the previous image (trackers move little between frames, so that union
-    usually holds the others' requests too), widened by the margin; a request outside it recomputes over
-    the union of the two."""
+    :func:`shared_frames` block.
+
+    A request no stack covers computes one over its region joined with the previous image's requests that
+    overlapped it (trackers move little between frames, so that union usually holds the other trackers'
+    requests too), widened by the margin. Regions are only joined where that costs no more than computing
+    them apart (the union's area at most the sum of theirs): trackers far apart -- one of them lost -- get
+    stacks of their own instead of one stack spanning the space between them.
+    """
 
     def __init__(self, margin_px: int):
         self.margin_px = int(margin_px)
         self.image: np.ndarray | None = None
-        self.stacks: dict[tuple, FrameStacks] = {}
-        self.asked: dict[tuple, tuple] = {}           # per setting: the union of this image's requests
-        self.before: dict[tuple, tuple] = {}          # ... and of the previous image's
+        self.stacks: dict[tuple, list[list]] = {}     # per setting: [stacks, union of the requests they served]
+        self.before: dict[tuple, list[tuple]] = {}    # per setting: the previous image's request unions
 
     def get(self, image_rgb: np.ndarray, region, params: IRCameraParams) -> FrameStacks:
         if image_rgb is not self.image:
-            self.image, self.stacks, self.before, self.asked = image_rgb, {}, self.asked, {}
+            self.before = {k: [asked for _, asked in v] for k, v in self.stacks.items()}
+            self.image, self.stacks = image_rgb, {}
         key = (params.hue_bins, params.sat_bins, params.val_bins, params.sat_min, params.val_min, params.hog_bins)
-        self.asked[key] = _union(region, self.asked.get(key))
-        have = self.stacks.get(key)
-        if have is not None and have.covers(region):
-            return have
-        target = _union(region, have.region if have is not None else self.before.get(key))
+        entries = self.stacks.setdefault(key, [])
+        for entry in entries:
+            if entry[0].covers(region):
+                entry[1] = _union(region, entry[1])
+                return entry[0]
+        asked, target = region, region
+        for entry in list(entries):                  # a stack this request overlaps is replaced by a joint one
+            if _overlap(entry[1], region) and _cheap(region, entry[1]):
+                asked = _union(asked, entry[1])
+                entries.remove(entry)
+        target = asked
+        for before in self.before.get(key, ()):
+            if _overlap(before, asked) and _cheap(target, before):
+                target = _union(target, before)
         height, width = image_rgb.shape[:2]
         m = self.margin_px
-        target = (max(target[0] - m, 0), max(target[1] - m, 0), min(target[2] + m, width), min(target[3] + m, height))
-        self.stacks[key] = frame_stacks(image_rgb, target, params)
-        return self.stacks[key]
+        grown = (max(target[0] - m, 0), max(target[1] - m, 0), min(target[2] + m, width), min(target[3] + m, height))
+        stacks = frame_stacks(image_rgb, grown, params)
+        entries.append([stacks, asked])
+        return stacks
 
 
 def _union(a, b):
     return a if b is None else (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
+
+
+def _area(r) -> int:
+    return max(0, r[2] - r[0]) * max(0, r[3] - r[1])
+
+
+def _overlap(a, b) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def _cheap(a, b) -> bool:
+    """Whether one region over ``a`` and ``b`` costs no more than two."""
+    return _area(_union(a, b)) <= _area(a) + _area(b)
 
 
 _SHARE: contextvars.ContextVar[_FrameShare | None] = contextvars.ContextVar("ir_camera_frame_share", default=None)
