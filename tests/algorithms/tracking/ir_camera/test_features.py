@@ -142,3 +142,29 @@ def test_features_do_not_depend_on_the_region_their_integrals_cover(frame, margi
     with shared_frames(margin):
         patch_features(image, [[100.0, 100.0], [500.0, 400.0]], narrow)
         assert np.array_equal(patch_features(image, [[320.0, 240.0]], narrow)[1], one[1])
+
+
+def test_shared_frames_keep_far_apart_requests_in_stacks_of_their_own(frame, monkeypatch):
+    """Two trackers at opposite corners get a small stack each, not one spanning the image; a third request
+    next to the first reuses its stack, and the next frame plans from this frame's requests."""
+    from algorithms.tracking.ir_camera import features
+
+    image, _ = frame
+    layout = PatchLayout(40, 80, IRCameraParams())
+    areas = []
+    real = features.frame_stacks
+
+    def spy(img, region, params):
+        areas.append((region[2] - region[0]) * (region[3] - region[1]))
+        return real(img, region, params)
+
+    monkeypatch.setattr(features, "frame_stacks", spy)
+    with shared_frames(4):
+        patch_features(image, [[60.0, 60.0], [70.0, 65.0]], layout)
+        patch_features(image, [[590.0, 420.0]], layout)
+        patch_features(image, [[64.0, 62.0]], layout)
+        assert len(areas) == 2 and max(areas) < 0.1 * 640 * 480
+        nxt = image.copy()                                                # the next frame: another image
+        patch_features(nxt, [[61.0, 60.0]], layout)                       # planned from the first group's requests
+        patch_features(nxt, [[69.0, 66.0]], layout)
+        assert len(areas) == 3
