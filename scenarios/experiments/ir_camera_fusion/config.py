@@ -53,8 +53,9 @@ TARGET_SHARE_BETTER = 0.9
 TARGET_RATIO_CAMERA = 0.6
 """Target: the fused error is on average at most this times the camera-only error."""
 SEED_TRACKERS = ("fused", "camera_only")
-"""The trackers rerun at the extra tracker seeds (their comparison is the headline; each rerun costs ~3 s
-per sequence)."""
+"""The trackers rerun at the extra tracker seeds (their comparison is the headline). The reruns step through a
+sequence together with the first seed's trackers, sharing each frame's integral images
+(:func:`~scenarios.experiments.ir_camera_fusion.run.run_trackers`), so each costs a fraction of a lone run."""
 
 PAPER = {
     "fused_beats_both": "Fig. 17: the combined tracker performs better overall than either tracker alone",
