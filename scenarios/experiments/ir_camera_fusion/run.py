@@ -41,7 +41,8 @@ def run_trackers(seq: Sequence, specs, init=None) -> list[dict]:
     ``(name, params, seed)``, the outputs those of :func:`run_tracker` for each, in order. Stepped together,
     their patch features share each frame's integral images (:func:`~algorithms.tracking.ir_camera.features.
     shared_frames`), which gives the same features -- and so the same outputs -- as running them one by one,
-    at a fraction of the cost."""
+    at a fraction of the cost. (OpenCV's MIL shares nothing, but its output depends on the MIL trackers run
+    before it in the same process, stepped together or not: the experiment gives each sequence a fresh one.)"""
     from algorithms.tracking.ir_camera.features import shared_frames
 
     if init is None:
