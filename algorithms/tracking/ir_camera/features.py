@@ -100,11 +100,16 @@ def orientation_channels(gray_ext: np.ndarray, crop: tuple[int, int, int, int], 
     shape = mag.shape
     mag = _quantised(mag.ravel())
     upper = _quantised(mag * (pos - lo))                                   # the share of the upper bin
-    b0 = lo.astype(np.int64) % n_bins
-    base = np.arange(0, mag.size * n_bins, n_bins, dtype=np.int64)
+    lower_bin = lo.astype(np.intp)                                         # -1 .. n_bins - 1
+    upper_bin = lower_bin + 1                                              # 0 .. n_bins
+    lower_bin[lower_bin < 0] = n_bins - 1                                  # orientation wraps at 180 deg
+    upper_bin[upper_bin == n_bins] = 0
+    base = np.arange(0, mag.size * n_bins, n_bins, dtype=np.intp)
+    lower_bin += base
+    upper_bin += base
     out = np.zeros(mag.size * n_bins, dtype=np.float32)
-    out[base + b0] = mag - upper                                           # exact: both are multiples of the quantum
-    out[base + (b0 + 1) % n_bins] += upper                                 # one index per pixel: no clash
+    out[lower_bin] = mag - upper                                           # exact: both are multiples of the quantum
+    out[upper_bin] = upper                                                 # another bin of the same pixel
     return out.reshape(*shape, n_bins)
 
 
