@@ -92,6 +92,15 @@ def bhattacharyya_distance(p, q) -> np.ndarray:
     return np.sqrt(np.clip(1.0 - rho, 0.0, 1.0))
 
 
+def bhattacharyya_to(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``(M,)`` distances of :func:`bhattacharyya_distance` from the rows of ``p`` ``(M, D)`` (float, changed in
+    place) to one histogram ``q`` ``(D,)``, the coefficient as one matrix-vector product of square roots:
+    for many candidates against one reference several times faster (its sums round differently, so the two
+    are not interchangeable inside one tracker's results)."""
+    rho = np.sqrt(p, out=p) @ np.sqrt(q)
+    return np.sqrt(np.clip(1.0 - rho, 0.0, 1.0, out=rho), out=rho)
+
+
 class XZPositionLikelihood:
     """The particle-dependent factor of Eq. 26: ``exp(-d_Euc^2 / 2 sigma_3^2)`` in the x-z plane.
 

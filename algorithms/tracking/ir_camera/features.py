@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from algorithms.filters.likelihoods import bhattacharyya_to
 from algorithms.tracking.ir_camera.params import IRCameraParams
 from algorithms.tracking.rgb import hsv_bins
 
@@ -257,7 +258,7 @@ class _FrameShare:
             if entry[0].covers(region):
                 entry[1] = _union(region, entry[1])
                 return entry[0]
-        asked, target = region, region
+        asked = region
         for entry in list(entries):                  # a stack this request overlaps is replaced by a joint one
             if _overlap(entry[1], region) and _cheap(region, entry[1]):
                 asked = _union(asked, entry[1])
@@ -299,8 +300,8 @@ def shared_frames(margin_px: int = 8):
     """Within the block, patch features of the same image *object* reuse its integral stacks: for trackers
     stepped together through one sequence (each frame's image handed to all of them before the next).
     Features are the same numbers either way (see the module's note); only the time changes. ``margin_px``
-    (px) widens the region a frame's stacks are computed over (:class:`_FrameShare`). The images must not change while the block runs -- a
-    source that reuses one buffer for every frame must not be read inside it."""
+    (px) widens the region a frame's stacks are computed over (:class:`_FrameShare`). The images must not
+    change while the block runs -- a source that reuses one buffer for every frame must not be read inside it."""
     token = _SHARE.set(_FrameShare(margin_px))
     try:
         yield
@@ -339,14 +340,7 @@ class Reference:
     def distances(self, image_rgb: np.ndarray, centres_px, layout: PatchLayout) -> tuple[np.ndarray, np.ndarray]:
         """``(d_color (M,), d_hog (M,))`` Bhattacharyya distances of the patches to the reference."""
         c, h = patch_features(image_rgb, centres_px, layout)
-        return _bhattacharyya_to(c, self.color), _bhattacharyya_to(h, self.hog)
-
-
-def _bhattacharyya_to(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """``(M,)`` Bhattacharyya distances ``sqrt(1 - sum sqrt(p q))`` of the rows of ``p`` (changed in place) to
-    ``q``: the coefficient as one matrix-vector product of the square roots."""
-    rho = np.sqrt(p, out=p) @ np.sqrt(q)
-    return np.sqrt(np.clip(1.0 - rho, 0.0, 1.0, out=rho), out=rho)
+        return bhattacharyya_to(c, self.color), bhattacharyya_to(h, self.hog)
 
 
 def match_distance(d_color, d_hog) -> np.ndarray:

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from algorithms.filters.likelihoods import (HistogramBoxLikelihood, XZPositionLikelihood, bhattacharyya_distance,
-                                            box_histograms)
+                                            bhattacharyya_to, box_histograms)
 
 
 def test_bhattacharyya_distance():
@@ -10,6 +10,15 @@ def test_bhattacharyya_distance():
     assert bhattacharyya_distance(p, p) == pytest.approx(0.0, abs=1e-7)
     assert bhattacharyya_distance(p, np.array([0.0, 0.0, 1.0])) == pytest.approx(1.0)
     assert bhattacharyya_distance(np.stack([p, p]), p).shape == (2,)        # broadcasts
+
+
+def test_bhattacharyya_to_one_reference_is_the_same_distance():
+    rng = np.random.default_rng(0)
+    rows = rng.random((50, 36))
+    rows /= rows.sum(axis=1, keepdims=True)
+    q = rows[0].copy()
+    expected = bhattacharyya_distance(rows, q[None, :])
+    np.testing.assert_allclose(bhattacharyya_to(rows.copy(), q), expected, atol=1e-7)
 
 
 def test_xz_position_likelihood_is_eq26s_gaussian():
