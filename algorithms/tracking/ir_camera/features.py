@@ -8,9 +8,11 @@ pixel at ``round(centre - size / 2)``; the part outside the image is ignored. Fo
    (:func:`~algorithms.tracking.rgb.hsv_bins`) and the gradient magnitude shared between the two nearest
    unsigned orientation bins (:func:`orientation_channels`, [-1, 0, 1] derivatives of the grey image with
    replicated image borders);
-3. one integral image per bin (``cv2.integral`` on the whole stack);
+3. one integral image per bin (``cv2.integral`` on the whole stack; the colour bins in groups of four
+   channels -- each pixel's group one ``uint32`` of four one-hot bytes -- since OpenCV's integral has a
+   vectorised path for up to four channels and none for 36: three times faster);
 4. every patch's cells (the ``color_cells`` and ``hog_cells`` grids, cell edges ``origin + k size // n``) by
-   four look-ups per cell corner grid: ``(M, rows+1, cols+1)`` indices into the flattened integral stack;
+   four look-ups per cell corner grid: ``(M, rows+1, cols+1)`` indices into each group's flattened stack;
 5. normalisation (:func:`color_feature`, :func:`hog_feature`): the colour cells concatenated and divided by
    their sum; the HOG cells grouped into blocks, L2-Hys normalised (Dalal & Triggs), concatenated and
    divided by their sum -- both are then distributions, as the Bhattacharyya coefficient needs.
@@ -169,16 +171,24 @@ def _sum_to_one(flat: np.ndarray) -> np.ndarray:
     return flat
 
 
-def _cell_sums(integral: np.ndarray, origins: np.ndarray, size: tuple[int, int], cells: tuple[int, int]):
-    """``(M, rows, cols, C)`` sums of an ``(h+1, w+1, C)`` integral stack over every patch's cell grid.
+def _cell_sums(integral: np.ndarray, origins: np.ndarray, size: tuple[int, int], cells: tuple[int, int],
+               channels: int | None = None):
+    """``(M, rows, cols, C)`` sums of an integral stack over every patch's cell grid: ``integral`` is
+    ``(G, h+1, w+1, c)``, G groups of c channels, channel ``j`` of group ``g`` being channel ``g c + j`` of
+    the ``channels`` (default all ``G c``; the last group may be padded).
 
     ``origins`` ``(M, 2)`` patch top-left in ROI coordinates; ``size`` (w, h) px; ``cells`` (cols, rows).
     """
-    hi, wi, c = integral.shape
+    g, hi, wi, c = integral.shape
     (w, h), (nx, ny) = size, cells
     xs = np.minimum(np.maximum(origins[:, :1] + (np.arange(nx + 1) * w) // nx, 0), wi - 1)     # (M, nx+1)
     ys = np.minimum(np.maximum(origins[:, 1:] + (np.arange(ny + 1) * h) // ny, 0), hi - 1)     # (M, ny+1)
-    s = np.take(integral.reshape(-1, c), ys[:, :, None] * wi + xs[:, None, :], axis=0)
+    corner = ys[:, :, None] * wi + xs[:, None, :]                                              # in group 0
+    if g > 1:
+        corner = corner[..., None] + np.arange(0, g * hi * wi, hi * wi)
+    s = np.take(integral.reshape(-1, c), corner, axis=0).reshape(*corner.shape[:3], g * c)
+    if channels is not None and channels < g * c:
+        s = s[..., :channels]
     out = np.subtract(s[:, 1:, 1:], s[:, :-1, 1:])
     out -= s[:, 1:, :-1]
     out += s[:, :-1, :-1]
@@ -194,15 +204,37 @@ def _roi(origins: np.ndarray, layout: PatchLayout, width: int, height: int) -> t
 
 
 def _integral(stack: np.ndarray, sdepth: int) -> np.ndarray:
+    """``(1, h+1, w+1, C)``: the integral image of an ``(h, w, C)`` stack, as one group."""
     ii = cv2.integral(np.ascontiguousarray(stack), sdepth=sdepth)
-    return ii.reshape(ii.shape[0], ii.shape[1], -1)
+    return ii.reshape(1, ii.shape[0], ii.shape[1], -1)
+
+
+COLOR_GROUP = 4
+"""Colour bins per channel group of the colour integral (:func:`_color_integral`)."""
+
+
+def _color_integral(bins: np.ndarray, n_bins: int) -> np.ndarray:
+    """``(G, h+1, w+1, 4)`` int32 pixel counts of the one-hot colour bins ``bins`` (``(h, w)`` uint8 < n_bins)
+    in ``G = ceil(n_bins / 4)`` groups of four bins: per group, a pixel's four one-hot bytes are written as
+    one ``uint32`` (``1 << 8 (bin mod 4)`` in its own group, zero in the others), then integrated as a
+    four-channel image. The counts are those of the 36-channel integral, number for number."""
+    g = -(-n_bins // COLOR_GROUP)
+    h, w = bins.shape
+    codes = np.zeros((g, h * w), dtype="<u4")                   # byte k of a pixel = bin 4 g + k on any machine
+    b = bins.ravel()
+    byte = (b % COLOR_GROUP).astype(np.uint32)                  # the bin's byte in its group's uint32
+    codes[b // COLOR_GROUP, np.arange(h * w)] = np.left_shift(np.uint32(1), 8 * byte)
+    out = np.empty((g, h + 1, w + 1, COLOR_GROUP), dtype=np.int32)
+    for k in range(g):                            # a loop over groups (9), each one vectorised integral
+        cv2.integral(codes[k].view(np.uint8).reshape(h, w, COLOR_GROUP), sum=out[k], sdepth=cv2.CV_32S)
+    return out
 
 
 @dataclass(frozen=True)
 class FrameStacks:
     """One frame's integral images over a region ``(x0, y0, x1, y1)`` (image px, end exclusive):
-    ``color`` ``(h+1, w+1, n_color_bins)`` int32 pixel counts per colour bin, ``hog`` ``(h+1, w+1, hog_bins)``
-    float64 orientation-channel sums."""
+    ``color`` ``(G, h+1, w+1, 4)`` int32 pixel counts per colour bin in groups of four (:func:`_color_integral`),
+    ``hog`` ``(1, h+1, w+1, hog_bins)`` float64 orientation-channel sums."""
 
     region: tuple[int, int, int, int]
     color: np.ndarray
@@ -225,10 +257,9 @@ def frame_stacks(image_rgb: np.ndarray, region, params: IRCameraParams) -> Frame
     ext = np.ascontiguousarray(image_rgb[ey0:ey1, ex0:ex1])
     crop = (x0 - ex0, y0 - ey0, x1 - ex0, y1 - ey0)
     bins = color_bins(ext[crop[1]:crop[3], crop[0]:crop[2]], params)
-    onehot = (bins[..., None] == np.arange(params.n_color_bins, dtype=np.uint8)).view(np.uint8)
     grey = cv2.cvtColor(ext, cv2.COLOR_RGB2GRAY)
     hog_ch = orientation_channels(grey, crop, params.hog_bins)
-    return FrameStacks((x0, y0, x1, y1), _integral(onehot, cv2.CV_32S), _integral(hog_ch, cv2.CV_64F))
+    return FrameStacks((x0, y0, x1, y1), _color_integral(bins, params.n_color_bins), _integral(hog_ch, cv2.CV_64F))
 
 
 class _FrameShare:
@@ -319,7 +350,7 @@ def patch_features(image_rgb: np.ndarray, centres_px, layout: PatchLayout) -> tu
     stacks = share.get(image_rgb, region, p) if share is not None else frame_stacks(image_rgb, region, p)
     local = origins - np.array(stacks.region[:2])
     size = (layout.width_px, layout.height_px)
-    color_cells = _cell_sums(stacks.color, local, size, p.color_cells)
+    color_cells = _cell_sums(stacks.color, local, size, p.color_cells, p.n_color_bins)
     hog_cells = _cell_sums(stacks.hog, local, size, p.hog_cells)
     return color_feature(color_cells), hog_feature(hog_cells, p.hog_block_cells, p.hog_clip)
 

@@ -58,7 +58,8 @@ def _slow_features(image, centre, layout):
 
 
 @pytest.mark.parametrize("params", [IRCameraParams(), IRCameraParams(color_cells=(1, 1), hog_cells=(4, 8)),
-                                    IRCameraParams(color_cells=(2, 3), hog_cells=(2, 2), hog_bins=6)])
+                                    IRCameraParams(color_cells=(2, 3), hog_cells=(2, 2), hog_bins=6),
+                                    IRCameraParams(hue_bins=5, sat_bins=3, val_bins=2)])   # 17 bins: a padded group
 def test_vectorised_features_equal_per_patch_loops(frame, params):
     image, box = frame
     layout = PatchLayout.of_box(box, params)
@@ -71,6 +72,22 @@ def test_vectorised_features_equal_per_patch_loops(frame, params):
         np.testing.assert_allclose(hog[k], slow_h, rtol=1e-6, atol=1e-9)
     np.testing.assert_allclose(colour.sum(axis=1), 1.0)
     np.testing.assert_allclose(hog.sum(axis=1), 1.0)
+
+
+@pytest.mark.parametrize("n_bins", [1, 4, 17, 36])
+def test_grouped_colour_integral_counts_every_bin_as_a_one_hot_integral_would(n_bins):
+    """The colour integral packs four one-hot bins per 32-bit pixel; its counts are the plain integral's."""
+    from algorithms.tracking.ir_camera.features import COLOR_GROUP, _color_integral
+
+    bins = np.random.default_rng(n_bins).integers(0, n_bins, (37, 53)).astype(np.uint8)
+    bins[0, :n_bins] = np.arange(n_bins)                                  # every bin present, the last included
+    onehot = (bins[..., None] == np.arange(n_bins)).astype(np.uint8)
+    expected = cv2.integral(onehot, sdepth=cv2.CV_32S).reshape(38, 54, n_bins)
+    got = _color_integral(bins, n_bins)
+    assert got.shape == (-(-n_bins // COLOR_GROUP), 38, 54, COLOR_GROUP) and got.dtype == np.int32
+    flat = got.transpose(1, 2, 0, 3).reshape(38, 54, -1)
+    np.testing.assert_array_equal(flat[..., :n_bins], expected)
+    assert not flat[..., n_bins:].any()                                   # the padding bins stay empty
 
 
 def test_features_do_not_depend_on_the_other_patches(frame):
