@@ -74,6 +74,33 @@ def test_vectorised_features_equal_per_patch_loops(frame, params):
     np.testing.assert_allclose(hog.sum(axis=1), 1.0)
 
 
+def _plain_orientation_channels(grey, n_bins):
+    """The orientation channels written plainly: np.mod for the unsigned angle, a loop over bins."""
+    g = grey.astype(np.float32)
+    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=1, borderType=cv2.BORDER_REPLICATE)
+    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=1, borderType=cv2.BORDER_REPLICATE)
+    mag, ang = cv2.cartToPolar(gx, gy, angleInDegrees=True)
+    pos = np.mod(ang, 180.0) * (n_bins / 180.0) - 0.5
+    lo = np.floor(pos)
+    q = HOG_QUANTUM
+    mag = np.rint(mag / q) * q
+    upper = np.rint(mag * (pos - lo) / q) * q
+    out = np.zeros((*grey.shape, n_bins), np.float32)
+    for k in range(n_bins):
+        out[..., k] = np.where(lo.astype(int) % n_bins == k, mag - upper, 0) + np.where((lo.astype(int) + 1) % n_bins == k,
+                                                                                     upper, 0)
+    return out
+
+
+@pytest.mark.parametrize("n_bins", [6, 9])
+def test_orientation_channels_equal_the_plain_formula_bit_for_bit(n_bins):
+    rng = np.random.default_rng(n_bins)
+    grey = cv2.GaussianBlur(rng.integers(0, 256, (61, 87), dtype=np.uint8), (3, 3), 0)
+    grey[20:30, 40] = 255                                                  # exact 0 / 90 / 180 deg gradients
+    grey[40, 10:60] = 0
+    assert np.array_equal(orientation_channels(grey, (0, 0, 87, 61), n_bins), _plain_orientation_channels(grey, n_bins))
+
+
 @pytest.mark.parametrize("n_bins", [1, 4, 17, 36])
 def test_grouped_colour_integral_counts_every_bin_as_a_one_hot_integral_would(n_bins):
     """The colour integral packs four one-hot bins per 32-bit pixel; its counts are the plain integral's."""
