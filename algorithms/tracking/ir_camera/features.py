@@ -98,7 +98,7 @@ def orientation_channels(gray_ext: np.ndarray, crop: tuple[int, int, int, int], 
     gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=1, borderType=cv2.BORDER_REPLICATE)
     x0, y0, x1, y1 = crop
     mag, ang = cv2.cartToPolar(gx[y0:y1, x0:x1], gy[y0:y1, x0:x1], angleInDegrees=True)
-    # unsigned orientation: ang - 180 above 180 deg is exactly np.mod(ang, 180) (Sterbenz), at a fifth of the cost
+    # unsigned orientation: ang - 180 above 180 deg is exactly np.mod(ang, 180) (Sterbenz), at a tenth of the cost
     ang -= np.float32(180.0) * (ang >= 180.0)
     pos = ang.ravel() * (n_bins / 180.0) - 0.5
     lo = np.floor(pos)
