@@ -43,11 +43,18 @@ class ConstantVelocity:
         standard_normal(rng, a)
         s = self.accel_std
         np.multiply(a, s if isinstance(s, (float, int)) else np.asarray(s, dtype=float), out=a)
-        vel = p[..., 1::2]
+        if p.flags.c_contiguous:
+            # every (position, velocity) pair in a row of pairs: positions at the even elements of the flat
+            # array, velocities at the odd ones, in the noise buffer's (particle, axis) order -- 1-D views with
+            # one inner loop each, where the (N, axes) column views run numpy's inner loop 2 elements at a time
+            flat = p.reshape(-1)
+            pos, vel, a, step = flat[0::2], flat[1::2], a.reshape(-1), step.reshape(-1)
+        else:
+            pos, vel = p[..., 0::2], p[..., 1::2]
         np.multiply(a, 0.5 * dt, out=step)
         step += vel
         step *= dt
-        p[..., 0::2] += step                                   # x + v dt + a dt^2 / 2
+        pos += step                                            # x + v dt + a dt^2 / 2
         a *= dt
         vel += a
         return p

@@ -33,3 +33,20 @@ def test_scale_constant_velocity_walks_the_log_scale():
     ScaleConstantVelocity(0.0, 0.05).propagate(p, 0.5, np.random.default_rng(0))
     assert p[:, 0] == pytest.approx(105.0) and p[:, 2] == pytest.approx(50.0)
     assert p[:, 4].std() == pytest.approx(0.05, rel=0.1)
+
+
+@pytest.mark.parametrize("shape", [(500, 4), (3, 200, 4), (100, 6)])
+def test_constant_velocity_is_the_textbook_step_in_any_memory_layout(shape):
+    """x + v dt + a dt^2 / 2 and v + a dt with a = accel_std * N(0, 1), bit for bit, whether the particles are
+    C-contiguous (the flat even/odd views) or not (column views)."""
+    from algorithms.filters.motion import ConstantVelocity
+
+    p = np.random.default_rng(0).normal(size=shape)
+    dt, s = 0.1, 0.7
+    a = np.random.default_rng(5).standard_normal(shape[:-1] + (shape[-1] // 2,)) * s
+    expected = p.copy()
+    expected[..., 0::2] += (a * (0.5 * dt) + p[..., 1::2]) * dt
+    expected[..., 1::2] += a * dt
+    for particles in (p.copy(), np.asfortranarray(p.copy()), p.copy()[..., ::-1][..., ::-1]):
+        out = ConstantVelocity(s).propagate(particles, dt, np.random.default_rng(5))
+        assert np.array_equal(out, expected)
