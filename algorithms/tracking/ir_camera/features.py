@@ -247,6 +247,12 @@ class FrameStacks:
                 and region[2] <= self.region[2] and region[3] <= self.region[3])
 
 
+def _stacks_key(params: IRCameraParams) -> tuple:
+    """The settings :func:`frame_stacks` reads (:func:`color_bins` and the HOG bins): trackers whose keys are
+    equal can share a frame's stacks."""
+    return (params.hue_bins, params.sat_bins, params.val_bins, params.sat_min, params.val_min, params.hog_bins)
+
+
 def frame_stacks(image_rgb: np.ndarray, region, params: IRCameraParams) -> FrameStacks:
     """The integral stacks of ``image_rgb`` over ``region`` (x0, y0, x1, y1 px, inside the image), widened to
     :data:`MIN_REGION_WIDTH_PX` where the image allows."""
@@ -285,7 +291,7 @@ class _FrameShare:
         if image_rgb is not self.image:
             self.before = {k: [asked for _, asked in v] for k, v in self.stacks.items()}
             self.image, self.stacks = image_rgb, {}
-        key = (params.hue_bins, params.sat_bins, params.val_bins, params.sat_min, params.val_min, params.hog_bins)
+        key = _stacks_key(params)
         entries = self.stacks.setdefault(key, [])
         for entry in entries:
             if entry[0].covers(region):
