@@ -49,6 +49,7 @@ Velocities are those of the right-hand piece at a breakpoint (the velocity
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -229,8 +230,20 @@ RANDOM_WALK_TRIES = 20
 """How many random turns a random walk tries for a leg that stays inside its bounds before it aims home."""
 
 
+@functools.lru_cache(maxsize=64)
 def random_walk_knots(traj: "config.RandomWalk") -> tuple[np.ndarray, np.ndarray]:
-    """``(times (K,) s, points (K, 2) m)`` of a random walk's knots (see the module docstring)."""
+    """``(times (K,) s, points (K, 2) m)`` of a random walk's knots (see the module docstring), read-only.
+
+    Cached per process (the frozen trajectory is the key): a dataset is made in chunks of frames and each
+    chunk builds its scene afresh, so without the cache a walk's knots were drawn again from its start for
+    every chunk -- O(duration^2) per dataset, 16 of the 64 s of a 10-minute 256x212 dataset."""
+    times, points = _random_walk_knots(traj)
+    times.flags.writeable = False
+    points.flags.writeable = False
+    return times, points
+
+
+def _random_walk_knots(traj: "config.RandomWalk") -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(int(traj.seed) & 0xFFFFFFFFFFFFFFFF)
     t = float(traj.start_time_s)
     t_end = t + float(traj.duration_s)

@@ -7,7 +7,7 @@ import pydantic
 import pytest
 
 from sim.indoor import config
-from sim.indoor.trajectory import compile_trajectory
+from sim.indoor.trajectory import _random_walk_knots, compile_trajectory, random_walk_knots
 
 _TA = pydantic.TypeAdapter(config.Trajectory)
 
@@ -170,3 +170,20 @@ def test_random_walk_is_seeded_erratic_and_stays_in_its_bounds():
         config.RandomWalk(kind="random_walk", start_m=(5.0, 3.0), bounds_m=((-1.0, 1.0), (2.0, 4.5)))
     with pytest.raises(Exception):
         config.RandomWalk(kind="random_walk", start_m=(0.0, 3.0), speed_mps=(1.0, 0.5))
+
+
+def test_random_walk_knots_are_drawn_once_per_walk_and_read_only():
+    # a dataset's chunks each build their scene: the knots of one walk must not be drawn again per chunk
+    walk = config.RandomWalk(kind="random_walk", start_m=(0.0, 3.0), bounds_m=((-1.0, 1.0), (2.0, 4.5)),
+                             duration_s=300.0, seed=7)
+    same = config.RandomWalk(kind="random_walk", start_m=(0.0, 3.0), bounds_m=((-1.0, 1.0), (2.0, 4.5)),
+                             duration_s=300.0, seed=7)
+    times, points = random_walk_knots(walk)
+    assert random_walk_knots(same)[0] is times               # equal settings: the cached knots
+    fresh_t, fresh_p = _random_walk_knots(walk)
+    assert np.array_equal(times, fresh_t) and np.array_equal(points, fresh_p)
+    assert times[-1] == pytest.approx(300.0) and len(times) > 100
+    assert not times.flags.writeable and not points.flags.writeable
+    assert random_walk_knots(walk.model_copy(update={"seed": 8}))[0] is not times
+    t = np.linspace(0.0, 300.0, 1001)
+    assert np.array_equal(compile_trajectory(walk).position(t), compile_trajectory(same).position(t))
