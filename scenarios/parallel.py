@@ -209,18 +209,25 @@ def _pool_pass(fn, items, todo, results, workers, on_result, advance, fresh: boo
 def local_cluster(workers: int):
     """A Dask ``LocalCluster`` of ``workers`` single-threaded worker processes on this machine, closed on exit.
 
-    Two of Dask's defaults are undone. Its nannies write their pre-spawn environment into the process that
+    Four of Dask's defaults are undone. Its nannies write their pre-spawn environment into the process that
     starts them -- this one -- so every later subprocess (a benchmark's fresh interpreter, a worker pool)
     inherited it; the environment is put back as it was. And that environment's ``MALLOC_TRIM_THRESHOLD_``
     (65536, to hand memory back to the OS) switches off glibc's adaptive mmap threshold: every frame-sized
     array then costs a fresh mmap and its page faults, and generating RGB-D frames ran 2.5x slower with it
-    (17 against 45 frames/s in one process); our workers go without it."""
+    (17 against 45 frames/s in one process); our workers go without it. And each worker's statistical profiler
+    (a thread sampling the task's stack every 10 ms) is off: its profiles are only shown on the dashboard,
+    which this cluster does not start, and with every core running a task the sampler takes its time from
+    them. And the event loops' latency probe (``tick``, a warning when a loop was blocked for 3 s) wakes every
+    second instead of every 20 ms: in this process, which runs the scheduler, it was 40 % of the CPU the
+    cluster's bookkeeping took while a batch of datasets ran."""
     import dask
     from dask.distributed import LocalCluster
 
     saved = dict(os.environ)
     try:
-        with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                              "distributed.worker.profile.enabled": False,
+                              "distributed.admin.tick.interval": "1s"}):
             cluster = LocalCluster(n_workers=max(1, int(workers)), threads_per_worker=1, processes=True,
                                    dashboard_address=None)
     finally:

@@ -153,4 +153,13 @@ def test_local_cluster_leaves_this_process_environment_and_its_workers_malloc_al
         assert dict(os.environ) == before
         with Client(cluster) as client:
             assert list(client.run(_worker_malloc_setting).values()) == [None]
+            # no stack sampler (its profiles go only to the dashboard, which is not started), a slow latency probe
+            assert list(client.run(_worker_bookkeeping).values()) == [(False, False, 1.0)]
     assert dict(os.environ) == before
+
+
+def _worker_bookkeeping(dask_worker):
+    import dask
+
+    return (dask.config.get("distributed.worker.profile.enabled"), "profile" in dask_worker.periodic_callbacks,
+            dask_worker._tick_interval)
