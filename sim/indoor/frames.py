@@ -53,18 +53,36 @@ def job_key(factory: Callable, scenario, rig, *rest) -> tuple:
 @contextlib.contextmanager
 def cached_renderer(factory: Callable, args: tuple, key: tuple, items, cache: bool) -> Iterator:
     """``factory(*args)`` planned for the ``(index, t)`` frames ``items``: a fresh one, closed on exit
-    (``cache=False``), or the worker process's cached one, rebuilt only when ``key`` changes."""
-    if not cache:
-        r = factory(*args)
-    else:
-        if _WORKER_RENDERER.get("key") != key:
-            if "r" in _WORKER_RENDERER:
-                _WORKER_RENDERER["r"].close()
-            _WORKER_RENDERER.update(key=key, r=factory(*args))
-        r = _WORKER_RENDERER["r"]
-    try:
-        r.plan([t for _, t in items])
-        yield r
-    finally:
+    (``cache=False``), or the worker process's cached one, rebuilt only when ``key`` changes; OpenCV runs
+    single-threaded meanwhile (:func:`opencv_threads`)."""
+    with opencv_threads(1):
         if not cache:
-            r.close()
+            r = factory(*args)
+        else:
+            if _WORKER_RENDERER.get("key") != key:
+                if "r" in _WORKER_RENDERER:
+                    _WORKER_RENDERER["r"].close()
+                _WORKER_RENDERER.update(key=key, r=factory(*args))
+            r = _WORKER_RENDERER["r"]
+        try:
+            r.plan([t for _, t in items])
+            yield r
+        finally:
+            if not cache:
+                r.close()
+
+
+@contextlib.contextmanager
+def opencv_threads(n: int) -> Iterator[None]:
+    """OpenCV's native thread pool at ``n`` threads inside the block, as it was after it. A chunk of frames is
+    one worker's task, and each worker is given one core: OpenCV's own pool (one thread per core by default)
+    would run the frames' colour conversions on the cores the other workers are using -- on two busy cores
+    it took 2-3 % of the CPU time a dataset worker spent. The results do not depend on the thread count."""
+    import cv2
+
+    before = cv2.getNumThreads()
+    cv2.setNumThreads(int(n))
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(before)
