@@ -4,12 +4,13 @@ Measured in one run on this machine: the same batch -- :data:`DATASETS`
 (:data:`DURATION_S` s) copies of the section 3 scenario ``fig21_short_full`` at
 different seeds, 512x424 RGB-D at 30 Hz -- made by
 :func:`scenarios.datasets.batch.run_batch` on a ``LocalCluster`` of one
-single-threaded worker process and then on one of two (:func:`scenarios.parallel.local_cluster`, as
-``generate --scheduler local`` starts them). The clusters are started
+single-threaded worker process and on one of two (:func:`scenarios.parallel.local_cluster`, as
+``generate --scheduler local`` starts them), in the order :data:`ORDER` (1, 2, 2, 1: a drift of the shared
+machine's speed during the run weighs on both alike). The clusters are started
 before the clock starts (a user's cluster is already running); each worker
-imports the simulator on its first task, in both runs alike. ``ratio`` = the
-one-worker wall time over the two-worker one (the value); the datasets of the
-two runs must be identical or the benchmark fails.
+imports the simulator on its first task, in every run alike. ``ratio`` = the
+one-worker runs' total wall time over the two-worker runs' (the value); every
+run's datasets must be identical to the first's or the benchmark fails.
 """
 
 from __future__ import annotations
@@ -20,11 +21,14 @@ import tempfile
 import time
 from pathlib import Path
 
-DATASETS = 4
-"""Datasets in the batch (seeds 0..DATASETS-1)."""
-DURATION_S = 5.0
-"""Simulated seconds per dataset (150 RGB-D frames each: the scenario's own length). With the ray-cast camera a
-1-s dataset was mostly fixed costs (building the scene, writing the manifest), not the generation a batch is for."""
+DATASETS = 6
+"""Datasets in the batch (seeds 0..DATASETS-1): three per worker of the two-worker cluster, so that one slow
+dataset unbalances the two workers less than with two each."""
+DURATION_S = 2.0
+"""Simulated seconds per dataset (60 RGB-D frames each). The fixed costs of a dataset (building the scene,
+writing the manifest) are a few per cent of it; with 1-s datasets they were most of it."""
+ORDER = (1, 2, 2, 1)
+"""The clusters' sizes, in the order they run."""
 TARGET = 1.8
 
 
@@ -51,25 +55,30 @@ def generate_batch_speedup() -> dict:
         scen = tmp / "short.toml"
         scen.write_text(text.replace("duration_s = 5.0", f"duration_s = {DURATION_S}"), encoding="utf-8")
         tasks = [Task(scen, seed, f"short-seed{seed}") for seed in range(DATASETS)]
-        wall = {}
-        for n in (1, 2):
+        wall: dict[int, list[float]] = {1: [], 2: []}
+        outs = []
+        for k, n in enumerate(ORDER):
             with local_cluster(n) as c:          # the project's workers, as `generate --scheduler local` starts them
                 t0 = time.perf_counter()
-                run_batch(tasks, tmp / f"w{n}", scheduler=c.scheduler_address, progress=False)
-                wall[n] = time.perf_counter() - t0
-        same = all(_same(tmp / "w1" / t.name, tmp / "w2" / t.name) for t in tasks)
+                run_batch(tasks, tmp / f"run{k}", scheduler=c.scheduler_address, progress=False)
+                wall[n].append(time.perf_counter() - t0)
+            outs.append(tmp / f"run{k}")
+        same = all(_same(outs[0] / t.name, o / t.name) for o in outs[1:] for t in tasks)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    ratio = wall[1] / wall[2]
+    ratio = sum(wall[1]) / sum(wall[2])
     frames = DATASETS * DURATION_S * 30
+    runs = "; ".join(f"{n} worker{'s' if n > 1 else ''} " + ", ".join(f"{w:.1f}" for w in wall[n]) + " s"
+                     for n in (1, 2))
     return {
         "value": float(ratio),
         "unit": "x",
         "target": f">= {TARGET}",
         "meets_target": bool(same and ratio >= TARGET),
         "ratio": float(ratio),
-        "note": (f"{DATASETS} RGB-D datasets of {DURATION_S:g} s (512x424, {frames:.0f} frames): 1 Dask worker "
-                 f"{wall[1]:.1f} s, 2 workers {wall[2]:.1f} s; datasets identical: {'yes' if same else 'NO'}"),
+        "note": (f"{DATASETS} RGB-D datasets of {DURATION_S:g} s (512x424, {frames:.0f} frames) on Dask clusters "
+                 f"of {', '.join(map(str, ORDER))} workers in turn: {runs}; ratio = total one-worker time over "
+                 f"total two-worker time; datasets identical: {'yes' if same else 'NO'}"),
     }
 
 

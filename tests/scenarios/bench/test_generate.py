@@ -6,6 +6,7 @@ from scenarios.bench import generate as bench
 def test_generate_batch_speedup_reports_a_ratio_of_identical_batches(monkeypatch):
     monkeypatch.setattr(bench, "DATASETS", 2)
     monkeypatch.setattr(bench, "DURATION_S", 0.2)
+    monkeypatch.setattr(bench, "ORDER", (2, 1))
     r = bench.generate_batch_speedup()
     assert r["unit"] == "x" and r["value"] == r["ratio"] > 0
     assert "datasets identical: yes" in r["note"]
