@@ -119,7 +119,7 @@ class ForwardCamera:
         area = np.zeros(len(truths))  # silhouette area inside the image (px^2)
         full_area = np.zeros(len(truths))  # whole silhouette, inside the image or not (px^2)
         frame_rect = np.array([[[0, 0]], [[w, 0]], [[w, h]], [[0, h]]], dtype=np.float32)
-        shift = 4
+        windows: list = [None] * len(truths)  # pixel bounds of what each vehicle's fill can have painted
         for i in np.argsort(-dist):  # farthest first; nearer vehicles overwrite them
             if not ok[i]:
                 continue
@@ -127,23 +127,13 @@ class ForwardCamera:
             full_area[i] = cv2.contourArea(hull)
             inter, _ = cv2.intersectConvexConvex(hull, frame_rect)
             area[i] = max(float(inter), 0.0)
-            pts = np.round(hull.reshape(-1, 2) * (1 << shift)).astype(np.int32)
+            pts = np.round(hull.reshape(-1, 2) * (1 << FILL_SHIFT)).astype(np.int32)
             # limit coordinates to keep cv2's fixed-point arithmetic safe for huge hulls
             pts = np.clip(pts, -(1 << 26), 1 << 26)
-            cv2.fillConvexPoly(labels, pts, int(i + 1), lineType=cv2.LINE_8, shift=shift)
+            cv2.fillConvexPoly(labels, pts, int(i + 1), lineType=cv2.LINE_8, shift=FILL_SHIFT)
+            windows[i] = fill_window(pts, w, h)
         counts = np.bincount(labels.ravel(), minlength=len(truths) + 1)[1:]
-        ys, xs = np.nonzero(labels)
-        ids = labels[ys, xs] - 1
-        vis_box = np.full((len(truths), 4), np.nan)
-        if ids.size:
-            order = np.argsort(ids, kind="stable")
-            ids_s, xs_s, ys_s = ids[order], xs[order], ys[order]
-            starts = np.flatnonzero(np.r_[True, ids_s[1:] != ids_s[:-1]])
-            u = ids_s[starts]
-            vis_box[u, 0] = np.minimum.reduceat(xs_s, starts)
-            vis_box[u, 1] = np.minimum.reduceat(ys_s, starts)
-            vis_box[u, 2] = np.maximum.reduceat(xs_s, starts) + 1
-            vis_box[u, 3] = np.maximum.reduceat(ys_s, starts) + 1
+        vis_box = visible_boxes(labels, windows, counts)
         out = []
         for i, g in enumerate(truths):
             box = None
@@ -180,6 +170,37 @@ class ForwardCamera:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+FILL_SHIFT = 4
+"""Fractional bits of the silhouettes' vertex coordinates given to ``cv2.fillConvexPoly``."""
+
+
+def fill_window(pts: np.ndarray, width: int, height: int) -> tuple[int, int, int, int] | None:
+    """``(x0, y0, x1, y1)`` (px, end exclusive, inside the image) holding every pixel ``cv2.fillConvexPoly``
+    can paint for the ``(k, 2)`` fixed-point vertices ``pts`` (:data:`FILL_SHIFT` fractional bits): their
+    bounding box widened by a pixel on each side; ``None`` when that misses the image."""
+    lo, hi = pts.min(axis=0) >> FILL_SHIFT, pts.max(axis=0) >> FILL_SHIFT
+    x0, y0 = max(int(lo[0]) - 1, 0), max(int(lo[1]) - 1, 0)
+    x1, y1 = min(int(hi[0]) + 2, width), min(int(hi[1]) + 2, height)
+    return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else None
+
+
+def visible_boxes(labels: np.ndarray, windows, counts) -> np.ndarray:
+    """``(n, 4)`` boxes ``(x0, y0, x1, y1)`` (px, end exclusive) of each vehicle's pixels in ``labels``
+    (``i + 1`` = vehicle ``i``), NaN where it has none: ``windows[i]`` bounds every pixel vehicle ``i`` may
+    have (:func:`fill_window`, or ``None``), ``counts[i]`` its number of pixels. Only the windows are read, not
+    the whole image."""
+    out = np.full((len(windows), 4), np.nan)
+    for i, win in enumerate(windows):
+        if win is None or counts[i] == 0:
+            continue
+        x0, y0, x1, y1 = win
+        mine = labels[y0:y1, x0:x1] == i + 1
+        cols = np.flatnonzero(mine.any(axis=0))
+        rows = np.flatnonzero(mine.any(axis=1))
+        out[i] = (x0 + cols[0], y0 + rows[0], x0 + cols[-1] + 1, y0 + rows[-1] + 1)
+    return out
 
 
 def detections_from_truth(truths: list[GroundTruth]) -> tuple[Detection, ...]:

@@ -77,3 +77,35 @@ def test_rendered_frame_shows_the_vehicle_where_it_projects(camera):
     above = img[max(y0 - 15, 0):y0 - 3, x0:x1].reshape(-1, 3).astype(float)
     assert (above[:, 2] > above[:, 0] + 40).mean() < 0.05
     assert frame.intrinsics == camera.intrinsics
+
+
+def test_visible_boxes_read_from_the_fill_windows_equal_a_scan_of_the_whole_image():
+    """Each vehicle's visible box is read from the window its fill can paint (:func:`fill_window`); on random
+    overlapping silhouettes -- inside, across the border, far outside, huge -- it is the box of all of its
+    label's pixels in the image."""
+    import cv2
+
+    from sim.highway.camera import FILL_SHIFT, fill_window, visible_boxes
+
+    rng = np.random.default_rng(4)
+    w, h = 160, 120
+    for _ in range(200):
+        n = int(rng.integers(1, 8))
+        labels = np.zeros((h, w), dtype=np.int32)
+        windows = []
+        for i in range(n):
+            centre = rng.uniform([-60, -60], [w + 60, h + 60])
+            size = rng.choice([0.4, 3.0, 30.0, 400.0])
+            quad = centre + rng.uniform(-size, size, (4, 2))
+            hull = cv2.convexHull(quad.astype(np.float32))
+            pts = np.clip(np.round(hull.reshape(-1, 2) * (1 << FILL_SHIFT)).astype(np.int32), -(1 << 26), 1 << 26)
+            cv2.fillConvexPoly(labels, pts, i + 1, lineType=cv2.LINE_8, shift=FILL_SHIFT)
+            windows.append(fill_window(pts, w, h))
+        counts = np.bincount(labels.ravel(), minlength=n + 1)[1:]
+        got = visible_boxes(labels, windows, counts)
+        for i in range(n):
+            ys, xs = np.nonzero(labels == i + 1)
+            if xs.size == 0:
+                assert np.isnan(got[i]).all()
+            else:
+                assert got[i].tolist() == [xs.min(), ys.min(), xs.max() + 1, ys.max() + 1]
