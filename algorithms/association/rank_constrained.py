@@ -102,7 +102,7 @@ def prepare(radar_ranges_m, boxes_xyxy, size_const, where, depth_m=None):
     b = check.boxes(boxes_xyxy, where)
     if depth_m is not None:
         v = check.per_box(depth_m, b.shape[0], where, "depth_m", "depth (m)", "depths")
-        if not np.all(np.isfinite(v)) or np.any(v <= 0):
+        if not np.isfinite(v).all() or (v <= 0).any():
             raise InputError(where, "depth_m", "expected finite depths > 0 m")
         return r, b, v
     c = check.size_const(size_const, where)
@@ -280,7 +280,7 @@ def associate_rank_constrained(radar_ranges_m, boxes_xyxy, size_const, *, skip_c
 def _fit_scale(v_sorted, r_sorted, lam, kind="squared", n_grid: int = 41):
     """``(scale, match, cost)`` of the best scale of ``v`` found by a log grid of ``n_grid`` candidate
     scales, each refined by alternating the DP with the closed-form scale of its assignment."""
-    if v_sorted.size == 0 or r_sorted.size == 0 or not np.any(r_sorted > 0):
+    if v_sorted.size == 0 or r_sorted.size == 0 or not (r_sorted > 0).any():
         match, total = order_preserving_dp(v_sorted, r_sorted, lam, kind)
         return 1.0, match, total
     pos = r_sorted[r_sorted > 0]

@@ -31,7 +31,7 @@ def apparent_rcs_db(amplitudes, ranges_m) -> np.ndarray:
     r = check.ranges(ranges_m, where, "ranges_m")
     if a.shape != r.shape:
         raise InputError(where, "amplitudes", f"expected one amplitude per range ({r.size}), got {a.size}")
-    if not np.all(np.isfinite(a)) or np.any(a <= 0):
+    if not np.isfinite(a).all() or (a <= 0).any():
         raise InputError(where, "amplitudes", "expected finite amplitudes > 0")
     return 20.0 * np.log10(a) + 40.0 * np.log10(np.maximum(r, 0.5))
 

@@ -42,9 +42,9 @@ def per_box(values, n: int, where: str, name: str, one: str, many: str, per: str
 def ranges(values, where: str, name: str = "radar_ranges_m") -> np.ndarray:
     """Radar ranges (m): finite and >= 0."""
     r = as_1d(values, where, name, "ranges (m)")
-    if not np.all(np.isfinite(r)):
+    if not np.isfinite(r).all():
         raise InputError(where, name, "expected finite ranges (m), got NaN or infinity")
-    if np.any(r < 0):
+    if (r < 0).any():
         raise InputError(where, name, f"expected ranges >= 0 m, got {float(r[r < 0][0])!r}")
     return r
 
@@ -61,9 +61,9 @@ def boxes(values, where: str, name: str = "boxes_xyxy") -> np.ndarray:
         b = b.reshape(1, 4)
     if b.ndim != 2 or b.shape[1] != 4:
         raise InputError(where, name, f"expected an (n, 4) array of boxes (x0, y0, x1, y1) in pixels, got shape {b.shape}")
-    if not np.all(np.isfinite(b)):
+    if not np.isfinite(b).all():
         raise InputError(where, name, "expected finite box coordinates (px), got NaN or infinity")
-    if np.any(b[:, 2] <= b[:, 0]) or np.any(b[:, 3] <= b[:, 1]):
+    if (b[:, 2] <= b[:, 0]).any() or (b[:, 3] <= b[:, 1]).any():
         bad = int(np.flatnonzero((b[:, 2] <= b[:, 0]) | (b[:, 3] <= b[:, 1]))[0])
         raise InputError(where, f"{name}[{bad}]", f"expected x1 > x0 and y1 > y0, got {tuple(b[bad].tolist())}")
     return b
@@ -72,7 +72,7 @@ def boxes(values, where: str, name: str = "boxes_xyxy") -> np.ndarray:
 def positive(values, where: str, name: str) -> np.ndarray:
     """A 1-D float array of finite values > 0."""
     a = as_1d(values, where, name, "numbers")
-    if not np.all(np.isfinite(a)) or np.any(a <= 0):
+    if not np.isfinite(a).all() or (a <= 0).any():
         raise InputError(where, name, "expected finite values > 0")
     return a
 
@@ -128,7 +128,7 @@ def sigma(sigma_m, kind: str, n: int, where: str):
     if sigma_m is None:
         raise InputError(where, "sigma_m", "cost='normalized' needs one st. dev. (m) per detection")
     sg = per_box(sigma_m, n, where, "sigma_m", "st. dev. (m)", "st. devs", per="detection")
-    if not np.all(np.isfinite(sg)) or np.any(sg <= 0):
+    if not np.isfinite(sg).all() or (sg <= 0).any():
         raise InputError(where, "sigma_m", "expected finite st. devs > 0 m")
     return sg
 
@@ -145,7 +145,7 @@ def pair_cost(values, n: int, m: int, where: str):
         return np.zeros((n, m))
     if pc.shape != (n, m):
         raise InputError(where, "pair_cost", f"expected shape ({n}, {m}) (detections x returns), got {pc.shape}")
-    if not np.all(np.isfinite(pc)) or np.any(pc < 0):
+    if not np.isfinite(pc).all() or (pc < 0).any():
         raise InputError(where, "pair_cost", "expected finite costs >= 0")
     return pc
 
@@ -170,6 +170,6 @@ def point3(value, where: str, name: str = "radar_position_m") -> np.ndarray:
         p = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         p = np.zeros(0)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
+    if p.shape != (3,) or not np.isfinite(p).all():
         raise InputError(where, name, f"expected 3 finite numbers (m, rig frame), got {value!r}")
     return p
