@@ -59,23 +59,33 @@ def ground_plane_depths(boxes: np.ndarray, size_const: float, intrinsics, extrin
 
 
 def extension_kwargs(par: dict, depth: np.ndarray, boxes: np.ndarray, returns, intrinsics, extrinsics,
-                     rcs_prior=None) -> dict:
+                     rcs_prior=None, memo: dict | None = None) -> dict:
     """Keyword arguments of ``associate_rank_constrained`` for extension parameters ``par`` (a ``GP_GRID``
     entry) given the cue's depths ``depth`` (m) and the ``returns`` (``(ranges_m, amplitudes)``); the
     amplitude cue (``amp_weight`` > 0) needs ``rcs_prior`` (an ``RcsPrior`` or its ``to_dict()``), learned on
-    calibration scenes."""
+    calibration scenes. ``memo``: a dict kept by a caller that scores many candidates on one scene (the same
+    boxes, returns and prior): the depth st. devs and the amplitude cue's pair costs, which depend on a few of
+    a candidate's parameters only, are then computed once per scene."""
+    memo = {} if memo is None else memo
     kw = {"depth_m": depth, "rank_by": par["rank_by"], "cost": par["cost"], "skip_cost": par["skip_cost"]}
     if par["cost"] == "normalized":
-        kw["sigma_m"] = ground_plane_sigma(depth, intrinsics, float(extrinsics.position_m[2]),
+        key = ("sigma_m", par["cue"], par["sigma_px"], par["sigma_0_m"])
+        if key not in memo:
+            memo[key] = ground_plane_sigma(depth, intrinsics, float(extrinsics.position_m[2]),
                                            sigma_px=par["sigma_px"], sigma_0_m=par["sigma_0_m"])
+        kw["sigma_m"] = memo[key]
     w = par.get("amp_weight") or 0.0
     if w > 0:
         if rcs_prior is None:
             raise ValueError("the amplitude cue (amp_weight > 0) needs a fitted RcsPrior")
-        prior = rcs_prior if isinstance(rcs_prior, RcsPrior) else RcsPrior.from_dict(rcs_prior)
         ranges, amps = returns
-        kw["pair_cost"] = (w * prior.pair_cost(boxes, ranges, amps, intrinsics.fy) if len(boxes) and len(ranges)
-                           else np.zeros((len(boxes), len(ranges))))
+        if not (len(boxes) and len(ranges)):
+            kw["pair_cost"] = np.zeros((len(boxes), len(ranges)))
+        else:
+            if "pair_cost" not in memo:
+                prior = rcs_prior if isinstance(rcs_prior, RcsPrior) else RcsPrior.from_dict(rcs_prior)
+                memo["pair_cost"] = prior.pair_cost(boxes, ranges, amps, intrinsics.fy)
+            kw["pair_cost"] = w * memo["pair_cost"]
     return kw
 
 

@@ -126,9 +126,11 @@ class GridScore:
         gp = {c: ground_plane_depths(boxes, size_const, intrinsics, extrinsics, radar_position_m, c)
               for c in {c for c, _ in GP_CUES}}
         returns = scene_returns(scene)
+        memo: dict = {}                       # what the candidates share on this scene (see extension_kwargs)
         for g, par in enumerate(self.grid):
             a = associate_rank_constrained(ranges, boxes, None, **extension_kwargs(
-                {**GP_DEFAULTS, **par}, gp[par["cue"]], boxes, returns, intrinsics, extrinsics, self.rcs_prior))
+                {**GP_DEFAULTS, **par}, gp[par["cue"]], boxes, returns, intrinsics, extrinsics, self.rcs_prior,
+                memo))
             self.correct[g] += int(np.sum((np.asarray(a.detection_to_return, dtype=int) == want) & real))
 
     def best(self, selected_on: str, n_scenes: int, seconds: float) -> dict:

@@ -54,3 +54,30 @@ def test_rcs_prior_is_learned_on_calibration_scenes_and_recovers_the_class_table
     assert fl["sigma_db"] > 3.0
     # the labelled returns it was learned on travel with the result, per radar model
     assert {(0, 1), (1, 1), (1, 4)} <= set(small_run.artefacts["rcs_samples"])
+
+
+def test_a_scene_memo_gives_every_candidate_the_arguments_it_gets_alone():
+    """GridScore scores every GP_GRID candidate on a scene with one memo of the st. devs and amplitude pair
+    costs: each candidate's keyword arguments must equal those computed afresh."""
+    from sim.highway.config import default_rig
+    from sim.highway.camera import ForwardCamera
+    from scenarios.experiments.radar_vision.config import GP_DEFAULTS
+    from scenarios.experiments.radar_vision.scoring import extension_kwargs
+
+    rng = np.random.default_rng(2)
+    prior = RcsPrior().fit(rng.uniform(1.0, 3.5, 60), rng.normal(10.0, 3.0, 60))
+    cam = ForwardCamera(default_rig().camera[0])
+    x0, y0 = rng.uniform(100, 500, 4), rng.uniform(250, 300, 4)
+    boxes = np.column_stack([x0, y0, x0 + rng.uniform(20, 90, 4), y0 + rng.uniform(20, 70, 4)])
+    returns = (np.sort(rng.uniform(8.0, 90.0, 5)), rng.uniform(0.5, 3.0, 5))
+    depths = {"depth": rng.uniform(8.0, 90.0, 4), "range": rng.uniform(8.0, 90.0, 4)}
+    memo: dict = {}
+    for par in rv.GP_GRID:
+        par = {**GP_DEFAULTS, **par}
+        args = (par, depths[par["cue"]], boxes, returns, cam.intrinsics, cam.extrinsics, prior)
+        shared, alone = extension_kwargs(*args, memo), extension_kwargs(*args)
+        assert shared.keys() == alone.keys()
+        for k in alone:
+            assert np.array_equal(shared[k], alone[k]) if isinstance(alone[k], np.ndarray) else shared[k] == alone[k]
+    assert any(k[0] == "sigma_m" for k in memo if isinstance(k, tuple)) and "pair_cost" in memo
+    cam.close()
