@@ -149,8 +149,15 @@ class _Buffers:
 class RayCaster:
     """Renders a PyBullet client's scene by ray casting its visual primitives (see the module docstring)."""
 
-    def __init__(self, client: int):
+    def __init__(self, client: int, light_direction=LIGHT_DIRECTION):
+        """``light_direction``: towards the light, world frame (normalised here; PyBullet's default light
+        unless the scene's renderer was given another, as the highway camera's is)."""
         self.client = client
+        if light_direction is LIGHT_DIRECTION:     # already a unit vector: kept bit for bit
+            self._light = LIGHT_DIRECTION
+        else:
+            light = np.asarray(light_direction, dtype=np.float64)
+            self._light = light / np.linalg.norm(light)
         self._prims: dict[int, list[_Prim]] = {}
         self._jointed: dict[int, bool] = {}
         self._last_sig: dict[int, tuple] = {}
@@ -213,8 +220,8 @@ class RayCaster:
 
     def _draw(self, buf: _Buffers, prims, geom) -> None:
         world_to_cam, intr, near, far = geom
-        # the light direction and the world's up axis in the optical frame (for the shading)
-        light = np.stack([world_to_cam[:3, :3] @ LIGHT_DIRECTION, world_to_cam[:3, 2]])
+        # the light direction and the world's up axis in the optical frame, and the light's world z (shading)
+        light = _Light(np.stack([world_to_cam[:3, :3] @ self._light, world_to_cam[:3, 2]]), float(self._light[2]))
         for q, poses in prims:
             pos, orn = poses[q.link]
             to_cam = world_to_cam @ _matrix(pos, orn) @ q.local  # primitive -> optical frame
@@ -289,15 +296,24 @@ def _commit(buf: _Buffers, win, z: np.ndarray, hit: np.ndarray, q: _Prim, shade)
             np.copyto(buf.rgb[v0:v1, u0:u1], col, where=m[:, :, None])
 
 
-def _shade(n_dot_l, n_z):
+@dataclass(frozen=True)
+class _Light:
+    """A render's light: ``frame`` (2, 3) the light direction and the world's up axis in the optical frame,
+    ``z`` the light direction's world z."""
+
+    frame: np.ndarray
+    z: float
+
+
+def _shade(n_dot_l, n_z, light_z: float):
     """TinyRenderer's Phong factor from ``n . l`` and the normal's world z (its specular term is the world-z
-    component of the reflected light direction, to the power :data:`SHININESS`)."""
-    reflected_z = 2.0 * n_dot_l * n_z - LIGHT_DIRECTION[2]
+    component of the reflected light direction, ``light_z`` that of the light, to the power :data:`SHININESS`)."""
+    reflected_z = 2.0 * n_dot_l * n_z - light_z
     return AMBIENT + DIFFUSE * np.maximum(0.0, n_dot_l) + SPECULAR * np.maximum(0.0, reflected_z) ** SHININESS
 
 
 # --- primitives ------------------------------------------------------------------------------------------
-def _draw_box(buf, q: _Prim, to_cam: np.ndarray, light: np.ndarray, intr, near, far) -> None:
+def _draw_box(buf, q: _Prim, to_cam: np.ndarray, light: _Light, intr, near, far) -> None:
     """The front faces of a box: per face, the plane hit and the test that it lies inside the face."""
     R, t = to_cam[:3, :3], to_cam[:3, 3]
     o = -R.T @ t  # camera centre in the box frame
@@ -323,11 +339,11 @@ def _draw_box(buf, q: _Prim, to_cam: np.ndarray, light: np.ndarray, intr, near, 
                 hit = (z >= near) & (z <= far)
                 hit &= np.abs(o[j] + z * d(j)) <= a[j]
                 hit &= np.abs(o[l] + z * d(l)) <= a[l]
-            n_l, n_up = s * (light @ R[:, k])
-            _commit(buf, win, z, hit, q, _shade(float(n_l), float(n_up)))
+            n_l, n_up = s * (light.frame @ R[:, k])
+            _commit(buf, win, z, hit, q, _shade(float(n_l), float(n_up), light.z))
 
 
-def _draw_round(buf, q: _Prim, to_cam: np.ndarray, light: np.ndarray, intr, near, far) -> None:
+def _draw_round(buf, q: _Prim, to_cam: np.ndarray, light: _Light, intr, near, far) -> None:
     """A sphere or a capped cylinder (axis = the primitive's z): the ray's entry point, if at ``z >= near``."""
     R, t = to_cam[:3, :3], to_cam[:3, 3]
     o = -R.T @ t
@@ -362,5 +378,6 @@ def _draw_round(buf, q: _Prim, to_cam: np.ndarray, light: np.ndarray, intr, near
             ny = np.where(side, (o[1] + z * dy) / r, 0.0)
             nz = np.where(side, 0.0, -np.sign(dz))
         hit = (disc >= 0) & (z >= near) & (z <= far)
-    lw, up = light @ R  # the light and the up axis in the primitive frame
-    _commit(buf, win, z, hit, q, _shade(nx * lw[0] + ny * lw[1] + nz * lw[2], nx * up[0] + ny * up[1] + nz * up[2]))
+    lw, up = light.frame @ R  # the light and the up axis in the primitive frame
+    _commit(buf, win, z, hit, q, _shade(nx * lw[0] + ny * lw[1] + nz * lw[2], nx * up[0] + ny * up[1] + nz * up[2],
+                                        light.z))
