@@ -23,8 +23,8 @@ camera 640x480, 60 deg, and radar 1.5 m ahead of the ego's centre):
 * ``camera_boxes`` -- ``(max_boxes, 4)`` float32 image boxes ``x0, y0, x1, y1`` (px) of the vehicles the
   camera sees (projected 3-D boxes, visible fraction > 0; :meth:`sim.highway.camera.ForwardCamera.observe`),
   nearest first, zero rows after ``camera_boxes_count``;
-* with ``image=True`` ``image``: the camera's TinyRenderer colour image (uint8 HxWx3; a straight road of
-  ``lanes`` lanes, highway-env's highway geometry).
+* with ``image=True`` ``image``: the camera's colour image (uint8 HxWx3, :meth:`ForwardCamera.render`; a
+  straight road of ``lanes`` lanes, highway-env's highway geometry).
 
 Randomness: the radar noise comes from a generator seeded, at every reset (highway-env rebuilds the
 observation then), from the state of the env's ``np_random`` without drawing from it -- a ``reset(seed=...)``

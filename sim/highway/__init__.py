@@ -5,7 +5,8 @@
 * :mod:`sim.highway.traffic`  -- :class:`HighwayTraffic`, a road + vehicles stepped with
   highway-env's kinematics and IDM behaviour, emitting :class:`sensors.GroundTruth`;
 * :mod:`sim.highway.camera`   -- projection of the 3-D boxes into the forward camera,
-  visible fractions (occlusion), and a PyBullet TinyRenderer colour image;
+  visible fractions (occlusion), and a colour image of a PyBullet scene (ray cast; TinyRenderer as the
+  reference, ``params.renderer``);
 * :mod:`sim.highway.ego`      -- :class:`EgoSensors`, the rig's camera and radar model (from
   :mod:`sim.physics.radar`) and what the radar sees of each vehicle;
 * :mod:`sim.highway.source`   -- :class:`HighwaySource`, all of it as a :class:`sensors.Source`

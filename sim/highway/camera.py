@@ -7,9 +7,14 @@
   (convex hull of the corners, the part inside the image) that is not hidden by a
   nearer vehicle, from a painter's-algorithm label image (nearest vehicle drawn last);
   truncation by the image border is reported apart, as ``in_image_fraction``.
-* :meth:`ForwardCamera.render` -- a colour image from PyBullet's TinyRenderer:
-  grey road with white lane markings on grass, box-shaped vehicles (body, cabin,
-  dark windows, wheels, red tail lights, coloured by class) at highway-env's poses.
+* :meth:`ForwardCamera.render` -- a colour image of a PyBullet scene: grey road
+  with white lane markings on grass, box-shaped vehicles (body, cabin, dark windows,
+  wheels, red tail lights, coloured by class) at highway-env's poses. The camera's
+  ``params.renderer`` draws it: ``"raycast"`` (the default) with the indoor scene's
+  numpy ray caster (:class:`sim.indoor.raycast.RayCaster`, every face of every box
+  exactly; the scene is all boxes), ``"tiny"`` with PyBullet's TinyRenderer, the
+  reference the ray caster is tested against (``tests/sim/highway/test_camera.py``
+  bounds their difference). Both light the scene from :data:`LIGHT_DIRECTION`.
 
 Coordinate frames: see :mod:`sim.highway`. Pixel coordinates: x right, y down,
 (0, 0) the centre of the top-left pixel.
@@ -33,6 +38,11 @@ NEAR_M = 0.3
 
 LANE_WIDTH_M = 4.0
 """highway-env's StraightLane.DEFAULT_WIDTH (m)."""
+
+LIGHT_DIRECTION = (-0.3, 0.4, 1.0)
+"""Towards the light, world frame (unnormalised): the sun of the rendered images."""
+NEAR_CLIP_M, FAR_CLIP_M = 0.2, 400.0
+"""The renderers' near and far clip planes (m)."""
 
 
 def box_corners_world(truths: list[GroundTruth]) -> np.ndarray:
@@ -79,6 +89,14 @@ class ForwardCamera:
         self.spec = spec
         self.intrinsics: CameraIntrinsics = spec.intrinsics
         self.extrinsics: Pose = spec.extrinsics  # optical -> rig
+        from sim.indoor.camera_base import DEFAULT_RENDERER, RENDERERS
+
+        self.renderer = spec.params.get("renderer", DEFAULT_RENDERER)
+        if self.renderer not in RENDERERS:
+            from sensors.errors import InputError
+
+            raise InputError(f"camera {spec.name!r}", "params.renderer",
+                             f"expected one of {', '.join(map(repr, RENDERERS))}, got {self.renderer!r}")
         self._renderer: _Renderer | None = None
 
     # ---------------------------------------------------------------- geometry
@@ -155,13 +173,13 @@ class ForwardCamera:
 
     # --------------------------------------------------------------- rendering
     def render(self, truths: list[GroundTruth], ego_pose: Pose, t: float, lanes: int) -> CameraFrame:
-        """A :class:`CameraFrame` rendered with PyBullet's TinyRenderer.
+        """A :class:`CameraFrame` rendered by the camera's renderer (``params.renderer``).
 
         ``lanes`` is the road's lane count; lane ``i``'s centre is at world
         ``y = -4 i`` m (highway-env's lane 0 is the leftmost).
         """
         if self._renderer is None:
-            self._renderer = _Renderer()
+            self._renderer = _Renderer(self.renderer)
         image = self._renderer.render(self, truths, ego_pose, lanes)
         return CameraFrame(t=float(t), sensor=self.spec.name, image=image, intrinsics=self.intrinsics,
                            extrinsics=self.extrinsics, detections=detections_from_truth(truths))
@@ -268,11 +286,16 @@ class _Renderer:
     DASH_PERIOD_M = 12.0
     VIEW_M = 220.0
 
-    def __init__(self):
+    def __init__(self, renderer: str = "raycast"):
         from sim._pybullet import p
 
         self.p = p
         self.cid = p.connect(p.DIRECT)
+        self.caster = None
+        if renderer == "raycast":
+            from sim.indoor.raycast import RayCaster
+
+            self.caster = RayCaster(self.cid, light_direction=LIGHT_DIRECTION)
         self._pool: dict[str, list[int]] = {c: [] for c in CLASS_SPECS}
         self._vis_cache: dict[str, tuple] = {}
         self._road_lanes = None
@@ -336,6 +359,7 @@ class _Renderer:
             p.resetBasePositionAndOrientation(body, [base + j * self.DASH_PERIOD_M, y, 0.002], [0, 0, 0, 1],
                                               physicsClientId=self.cid)
         used = {c: 0 for c in CLASS_SPECS}
+        parked = []
         for g in truths:
             if abs(g.position_m[0] - ex) > self.VIEW_M:
                 continue
@@ -349,16 +373,22 @@ class _Renderer:
         for c, pool in self._pool.items():
             for body in pool[used[c]:]:
                 p.resetBasePositionAndOrientation(body, [0, 0, -50], [0, 0, 0, 1], physicsClientId=self.cid)
+                parked.append(body)
         k = cam.intrinsics
         cam_to_world = ego_pose.matrix @ cam.extrinsics.matrix
+        if self.caster is not None:
+            # the camera moves every frame: no static layer to keep; the parked vehicles (under the road) are
+            # left out rather than cast and hidden
+            rgb, _, _ = self.caster.render(cam_to_world, k, NEAR_CLIP_M, FAR_CLIP_M, exclude=parked, layer=False)
+            return rgb
         eye = cam_to_world[:3, 3]
         fwd = cam_to_world[:3, 2]
         up = -cam_to_world[:3, 1]
         view = p.computeViewMatrix(eye.tolist(), (eye + fwd).tolist(), up.tolist(), physicsClientId=self.cid)
-        proj = _projection_from_intrinsics(k, near=0.2, far=400.0)
+        proj = _projection_from_intrinsics(k, near=NEAR_CLIP_M, far=FAR_CLIP_M)
         _, _, rgba, _, _ = p.getCameraImage(k.width, k.height, view, proj, renderer=p.ER_TINY_RENDERER,
                                             flags=p.ER_NO_SEGMENTATION_MASK, shadow=0,
-                                            lightDirection=[-0.3, 0.4, 1.0], physicsClientId=self.cid)
+                                            lightDirection=list(LIGHT_DIRECTION), physicsClientId=self.cid)
         img = np.asarray(rgba, dtype=np.uint8).reshape(k.height, k.width, 4)[:, :, :3]
         return np.ascontiguousarray(img)
 

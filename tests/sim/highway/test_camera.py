@@ -109,3 +109,46 @@ def test_visible_boxes_read_from_the_fill_windows_equal_a_scan_of_the_whole_imag
                 assert np.isnan(got[i]).all()
             else:
                 assert got[i].tolist() == [xs.min(), ys.min(), xs.max() + 1, ys.max() + 1]
+
+
+def test_ray_cast_and_tiny_renderer_images_agree_on_highway_scenes():
+    """The default renderer (the ray caster) against TinyRenderer, the reference, on scenes of every shipped
+    highway scenario: the same colours up to the edges of the boxes (the two rasterise a box's outline a
+    pixel apart here and there)."""
+    from pathlib import Path
+
+    from sim.highway.config import load_scenario
+    from sim.highway.scenes import SceneSimulator
+    from tests.conftest import REPO
+
+    paths = sorted((REPO / "scenarios" / "highway").glob("*.toml"))
+    sim = SceneSimulator({p.stem: load_scenario(p) for p in paths}, np.random.default_rng(8))
+    spec = sim.camera.spec
+    cams = {r: ForwardCamera(spec.model_copy(update={"params": {**spec.params, "renderer": r}}))
+            for r in ("raycast", "tiny")}
+    try:
+        assert sim.camera.renderer == "raycast" and cams["tiny"].renderer == "tiny"
+        for k in range(2 * len(paths)):
+            scene = sim.next_scene(paths[k % len(paths)].stem)
+            a, b = (cams[r].render(scene.truths, scene.ego_pose, 0.0, scene.lanes).image.astype(int)
+                    for r in ("raycast", "tiny"))
+            d = np.abs(a - b).max(axis=2)
+            assert np.median(d) == 0 and d.mean() < 2.0            # levels of 255
+            assert (d > 40).mean() < 0.015                           # outline pixels only
+            for g in scene.truths:      # each near, well-visible vehicle's colours (on a far car a sub-pixel
+                if g.image.box_xyxy is not None and g.image.visible_fraction > 0.9:     # shift is most of it)
+                    x0, y0, x1, y1 = (int(round(v)) for v in g.image.box_xyxy)
+                    if (x1 - x0) * (y1 - y0) >= 900:
+                        assert np.abs(a[y0:y1, x0:x1].mean((0, 1)) - b[y0:y1, x0:x1].mean((0, 1))).max() < 6.0
+    finally:
+        for c in cams.values():
+            c.close()
+        sim.close()
+
+
+def test_an_unknown_renderer_is_one_line_naming_the_field():
+    from sensors.errors import InputError
+
+    spec = default_rig().camera[0]
+    with pytest.raises(InputError, match="params.renderer"):
+        ForwardCamera(spec.model_copy(update={"params": {"renderer": "opengl"}}))
