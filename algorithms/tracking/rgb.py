@@ -23,6 +23,8 @@ sampling of every box (one ``np.bincount``).
 
 from __future__ import annotations
 
+import functools
+
 import cv2
 import numpy as np
 
@@ -35,13 +37,38 @@ from sensors.records import RGBDFrame
 
 def hsv_bins(color_rgb: np.ndarray, h_bins: int = 10, s_bins: int = 10, v_bins: int = 10,
              s_min: float = 0.1, v_min: float = 0.2) -> np.ndarray:
-    """Per-pixel bin index of the Pérez HSV histogram (``h_bins*s_bins + v_bins`` bins)."""
+    """Per-pixel bin index of the Pérez HSV histogram (``h_bins*s_bins + v_bins`` bins): uint8 when the bins
+    fit in a byte, else int32. A pixel with saturation ``>= s_min`` and value ``>= v_min`` (fractions of 255)
+    is chromatic, bin ``h_bin * s_bins + s_bin``; any other gets ``h_bins * s_bins + v_bin``."""
     hsv = cv2.cvtColor(np.ascontiguousarray(color_rgb), cv2.COLOR_RGB2HSV)   # H 0..179, S, V 0..255
+    lut = _hsv_lut(int(h_bins), int(s_bins), int(v_bins), float(s_min), float(v_min))
+    if lut is not None:
+        # each channel mapped by its own table in one pass: H to h_bin * s_bins, S and V to their bins with
+        # bit 7 set at or above their minimum -- then byte arithmetic decides each pixel's bin
+        a, b, c = cv2.split(cv2.LUT(hsv, lut))
+        chromatic = cv2.bitwise_and(b, c) >= 128
+        return np.where(chromatic, cv2.add(a, cv2.bitwise_and(b, 127)),
+                        cv2.add(cv2.bitwise_and(c, 127), h_bins * s_bins))
     h = np.minimum(hsv[..., 0].astype(np.int32) * h_bins // 180, h_bins - 1)
     s = np.minimum(hsv[..., 1].astype(np.int32) * s_bins // 256, s_bins - 1)
     v = np.minimum(hsv[..., 2].astype(np.int32) * v_bins // 256, v_bins - 1)
     chromatic = (hsv[..., 1] >= s_min * 255) & (hsv[..., 2] >= v_min * 255)
     return np.where(chromatic, h * s_bins + s, h_bins * s_bins + v)
+
+
+@functools.lru_cache(maxsize=8)
+def _hsv_lut(h_bins: int, s_bins: int, v_bins: int, s_min: float, v_min: float) -> np.ndarray | None:
+    """The ``(1, 256, 3)`` uint8 table of :func:`hsv_bins`'s one-pass path (the same integer formulas as its
+    numpy path, value by value), or ``None`` when the bins do not fit in a byte."""
+    if h_bins * s_bins + v_bins > 256 or s_bins > 128 or v_bins > 128:
+        return None
+    x = np.arange(256)
+    lut = np.zeros((1, 256, 3), dtype=np.uint8)
+    lut[0, :, 0] = np.minimum(x * h_bins // 180, h_bins - 1) * s_bins
+    lut[0, :, 1] = np.minimum(x * s_bins // 256, s_bins - 1) + 128 * (x >= s_min * 255)
+    lut[0, :, 2] = np.minimum(x * v_bins // 256, v_bins - 1) + 128 * (x >= v_min * 255)
+    lut.flags.writeable = False
+    return lut
 
 
 def box_to_xz(depth_m: np.ndarray, intrinsics, box) -> tuple[float, float] | None:

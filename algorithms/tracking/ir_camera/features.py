@@ -129,7 +129,7 @@ def _quantised(v: np.ndarray) -> np.ndarray:
 def color_bins(image_rgb: np.ndarray, params: IRCameraParams) -> np.ndarray:
     """``(H, W)`` uint8 Pérez HSV bin of every pixel (``params.n_color_bins`` bins)."""
     return hsv_bins(image_rgb, params.hue_bins, params.sat_bins, params.val_bins, params.sat_min,
-                    params.val_min).astype(np.uint8)
+                    params.val_min).astype(np.uint8, copy=False)
 
 
 def color_feature(cells: np.ndarray) -> np.ndarray:

@@ -18,6 +18,29 @@ def test_hsv_bins_range(walk):
     assert b.shape == frames[0].color.shape[:2] and b.min() >= 0 and b.max() < 110
 
 
+def _hsv_bins_formula(rgb, h_bins, s_bins, v_bins, s_min, v_min):
+    """The Pérez bins written out in numpy, pixel by pixel the definition :func:`hsv_bins` must keep."""
+    import cv2
+
+    hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV).astype(np.int64)
+    h = np.minimum(hsv[..., 0] * h_bins // 180, h_bins - 1)
+    s = np.minimum(hsv[..., 1] * s_bins // 256, s_bins - 1)
+    v = np.minimum(hsv[..., 2] * v_bins // 256, v_bins - 1)
+    chromatic = (hsv[..., 1] >= s_min * 255) & (hsv[..., 2] >= v_min * 255)
+    return np.where(chromatic, h * s_bins + s, h_bins * s_bins + v)
+
+
+@pytest.mark.parametrize("bins", [(10, 10, 10, 0.1, 0.2), (4, 4, 4, 0.15, 0.25), (8, 4, 4, 0.0, 0.0),
+                                  (16, 16, 16, 0.1, 0.2)])
+def test_hsv_bins_equal_the_formula_on_every_24_bit_colour(bins):
+    """Every RGB colour (a 4096 x 4096 image of all 2^24), through the table path (bins fitting a byte) and the
+    plain path (16 x 16 + 16 = 272 bins)."""
+    rgb = np.arange(1 << 24, dtype=np.uint32).view(np.uint8).reshape(4096, 4096, 4)[:, :, :3]
+    got = hsv_bins(rgb, *bins)
+    assert got.dtype == (np.uint8 if bins[0] * bins[1] + bins[2] <= 256 else np.int32)
+    assert np.array_equal(got, _hsv_bins_formula(rgb, *bins))
+
+
 def test_color_pf_tracks_unoccluded_walk(walk):
     frames, truth = walk
     tr = ColorHistogramPF(seed=0).init(frames[0], truth[0][0].image.box_xyxy)
