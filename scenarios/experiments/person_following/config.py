@@ -25,7 +25,7 @@ TARGET_SUCCESS = 0.9
 episodes of the unoccluded kinds."""
 DEFAULT_EPISODES = 50
 """Episodes per kind by default (the issue's 50): 900 closed-loop episodes at 320 px, plus the 720 development
-episodes of the settings' selection (``select_episodes``; 12 settings) before them -- 1,184 s in all with 2
+episodes of the settings' selection (``select_episodes``; 12 settings) before them -- 971 s in all with 2
 workers on the 2-core machine in the reference run (the IR-only follower's episodes render no camera)."""
 
 
