@@ -56,14 +56,15 @@ def generate_batch_speedup() -> dict:
         scen.write_text(text.replace("duration_s = 5.0", f"duration_s = {DURATION_S}"), encoding="utf-8")
         tasks = [Task(scen, seed, f"short-seed{seed}") for seed in range(DATASETS)]
         wall: dict[int, list[float]] = {1: [], 2: []}
-        outs = []
+        same = True
         for k, n in enumerate(ORDER):
             with local_cluster(n) as c:          # the project's workers, as `generate --scheduler local` starts them
                 t0 = time.perf_counter()
                 run_batch(tasks, tmp / f"run{k}", scheduler=c.scheduler_address, progress=False)
                 wall[n].append(time.perf_counter() - t0)
-            outs.append(tmp / f"run{k}")
-        same = all(_same(outs[0] / t.name, o / t.name) for o in outs[1:] for t in tasks)
+            if k:                                # compared with the first run's, then removed (~28 MB a dataset)
+                same = same and all(_same(tmp / "run0" / t.name, tmp / f"run{k}" / t.name) for t in tasks)
+                shutil.rmtree(tmp / f"run{k}", ignore_errors=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     ratio = sum(wall[1]) / sum(wall[2])
