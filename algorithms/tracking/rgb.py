@@ -41,7 +41,7 @@ def hsv_bins(color_rgb: np.ndarray, h_bins: int = 10, s_bins: int = 10, v_bins: 
     fit in a byte, else int32. A pixel with saturation ``>= s_min`` and value ``>= v_min`` (fractions of 255)
     is chromatic, bin ``h_bin * s_bins + s_bin``; any other gets ``h_bins * s_bins + v_bin``."""
     hsv = cv2.cvtColor(np.ascontiguousarray(color_rgb), cv2.COLOR_RGB2HSV)   # H 0..179, S, V 0..255
-    lut = _hsv_lut(int(h_bins), int(s_bins), int(v_bins), float(s_min), float(v_min))
+    bins, ok, lut = _hsv_tables(int(h_bins), int(s_bins), int(v_bins), float(s_min), float(v_min))
     if lut is not None:
         # each channel mapped by its own table in one pass: H to h_bin * s_bins, S and V to their bins with
         # bit 7 set at or above their minimum -- then byte arithmetic decides each pixel's bin
@@ -49,26 +49,27 @@ def hsv_bins(color_rgb: np.ndarray, h_bins: int = 10, s_bins: int = 10, v_bins: 
         chromatic = cv2.bitwise_and(b, c) >= 128
         return np.where(chromatic, cv2.add(a, cv2.bitwise_and(b, 127)),
                         cv2.add(cv2.bitwise_and(c, 127), h_bins * s_bins))
-    h = np.minimum(hsv[..., 0].astype(np.int32) * h_bins // 180, h_bins - 1)
-    s = np.minimum(hsv[..., 1].astype(np.int32) * s_bins // 256, s_bins - 1)
-    v = np.minimum(hsv[..., 2].astype(np.int32) * v_bins // 256, v_bins - 1)
-    chromatic = (hsv[..., 1] >= s_min * 255) & (hsv[..., 2] >= v_min * 255)
-    return np.where(chromatic, h * s_bins + s, h_bins * s_bins + v)
+    h, s, v = hsv[..., 0], hsv[..., 1], hsv[..., 2]
+    return np.where(ok[s, 0] & ok[v, 1], bins[h, 0] + bins[s, 1], h_bins * s_bins + bins[v, 2])
 
 
 @functools.lru_cache(maxsize=8)
-def _hsv_lut(h_bins: int, s_bins: int, v_bins: int, s_min: float, v_min: float) -> np.ndarray | None:
-    """The ``(1, 256, 3)`` uint8 table of :func:`hsv_bins`'s one-pass path (the same integer formulas as its
-    numpy path, value by value), or ``None`` when the bins do not fit in a byte."""
-    if h_bins * s_bins + v_bins > 256 or s_bins > 128 or v_bins > 128:
-        return None
+def _hsv_tables(h_bins: int, s_bins: int, v_bins: int, s_min: float, v_min: float):
+    """:func:`hsv_bins`'s tables over the 256 values of a channel: ``(256, 3)`` int32 ``h_bin * s_bins`` (of H),
+    ``s_bin`` (of S) and ``v_bin`` (of V); ``(256, 2)`` bool ``S >= s_min``, ``V >= v_min``; and the same packed as
+    one ``(1, 256, 3)`` uint8 ``cv2.LUT`` table (the flags in bit 7), or ``None`` when the bins do not fit a byte."""
     x = np.arange(256)
-    lut = np.zeros((1, 256, 3), dtype=np.uint8)
-    lut[0, :, 0] = np.minimum(x * h_bins // 180, h_bins - 1) * s_bins
-    lut[0, :, 1] = np.minimum(x * s_bins // 256, s_bins - 1) + 128 * (x >= s_min * 255)
-    lut[0, :, 2] = np.minimum(x * v_bins // 256, v_bins - 1) + 128 * (x >= v_min * 255)
-    lut.flags.writeable = False
-    return lut
+    bins = np.stack([np.minimum(x * h_bins // 180, h_bins - 1) * s_bins, np.minimum(x * s_bins // 256, s_bins - 1),
+                     np.minimum(x * v_bins // 256, v_bins - 1)], axis=1).astype(np.int32)
+    ok = np.stack([x >= s_min * 255, x >= v_min * 255], axis=1)
+    lut = None
+    if h_bins * s_bins + v_bins <= 256 and s_bins <= 128 and v_bins <= 128:
+        lut = bins.astype(np.uint8)[None].copy()
+        lut[0, :, 1:] += 128 * ok.astype(np.uint8)
+        lut.flags.writeable = False
+    for t in (bins, ok):
+        t.flags.writeable = False
+    return bins, ok, lut
 
 
 def box_to_xz(depth_m: np.ndarray, intrinsics, box) -> tuple[float, float] | None:

@@ -34,14 +34,11 @@ def _steps_per_s(env, steps: int, action) -> float:
 
 def env_person_following_step(ir_steps: int = 600, camera_steps: int = 90) -> dict:
     """IR-only and 640x480-camera steps/s of PersonFollowing-v0 (see the module docstring)."""
-    import cv2
-
+    from sim.indoor.frames import opencv_threads
     from sim.envs.person_following import PersonFollowingEnv
 
-    threads = cv2.getNumThreads()
-    cv2.setNumThreads(1)
     action = np.array([0.3, 0.1], np.float32)
-    try:
+    with opencv_threads(1):
         with_ir = PersonFollowingEnv()
         try:
             ir = _steps_per_s(with_ir, ir_steps, action)
@@ -55,8 +52,6 @@ def env_person_following_step(ir_steps: int = 600, camera_steps: int = 90) -> di
             finally:
                 with_cam.close()
         cam, cam_small = rates
-    finally:
-        cv2.setNumThreads(threads)
     return {
         "value": ir, "unit": "steps/s", "target": f">= {TARGET_IR_STEPS_S:g} (IR only), >= {TARGET_CAMERA_STEPS_S:g} "
                                                    "(640x480 camera)",

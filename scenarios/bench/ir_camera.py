@@ -91,22 +91,17 @@ def synthetic_inputs(n_frames: int = 180, seed: int = 0):
 
 
 def ir_camera_tracker_frame(n_frames: int = 180, repeats: int = 3) -> dict:
-    import cv2
-
+    from sim.indoor.frames import opencv_threads
     from algorithms.tracking.ir_camera import IRCameraTracker
 
     rig, frames, readings, box, point = synthetic_inputs(n_frames)
-    threads = cv2.getNumThreads()
-    cv2.setNumThreads(1)
-    try:
+    with opencv_threads(1):
         best, modes = float("inf"), []
         for r in range(repeats):
             tr = IRCameraTracker(rig, "c920", seed=r).init(frames[0], box, point)
             t0 = time.perf_counter()
             modes = [tr.update(f, ir).mode for f, ir in zip(frames[1:], readings)]
             best = min(best, time.perf_counter() - t0)
-    finally:
-        cv2.setNumThreads(threads)
     fps = (len(frames) - 1) / best
     share = {m: modes.count(m) for m in sorted(set(modes))}
     return {

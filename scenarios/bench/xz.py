@@ -18,16 +18,13 @@ TARGET_FPS = 30.0
 
 
 def xz_tracker_frame(n_frames: int = 90, repeats: int = 3) -> dict:
-    import cv2
-
+    from sim.indoor.frames import opencv_threads
     from sim.synthetic.xz_scene import occlusion_sequence
     from algorithms.tracking.xz import XZTracker
 
     frames, truth = occlusion_sequence(n_frames, rng=np.random.default_rng(0))
     box0 = truth[0][0].image.box_xyxy
-    threads = cv2.getNumThreads()
-    cv2.setNumThreads(1)
-    try:
+    with opencv_threads(1):
         best = float("inf")
         for r in range(repeats):
             tr = XZTracker(seed=r).init(frames[0], box0)
@@ -35,8 +32,6 @@ def xz_tracker_frame(n_frames: int = 90, repeats: int = 3) -> dict:
             for f in frames[1:]:
                 tr.update(f)
             best = min(best, time.perf_counter() - t0)
-    finally:
-        cv2.setNumThreads(threads)
     fps = (len(frames) - 1) / best
     return {
         "value": fps,

@@ -89,14 +89,9 @@ class ForwardCamera:
         self.spec = spec
         self.intrinsics: CameraIntrinsics = spec.intrinsics
         self.extrinsics: Pose = spec.extrinsics  # optical -> rig
-        from sim.indoor.camera_base import DEFAULT_RENDERER, RENDERERS
+        from sim.indoor.camera_base import DEFAULT_RENDERER, check_renderer
 
-        self.renderer = spec.params.get("renderer", DEFAULT_RENDERER)
-        if self.renderer not in RENDERERS:
-            from sensors.errors import InputError
-
-            raise InputError(f"camera {spec.name!r}", "params.renderer",
-                             f"expected one of {', '.join(map(repr, RENDERERS))}, got {self.renderer!r}")
+        self.renderer = check_renderer(spec.params.get("renderer", DEFAULT_RENDERER), spec.name)
         self._renderer: _Renderer | None = None
 
     # ---------------------------------------------------------------- geometry
@@ -295,7 +290,8 @@ class _Renderer:
         if renderer == "raycast":
             from sim.indoor.raycast import RayCaster
 
-            self.caster = RayCaster(self.cid, light_direction=LIGHT_DIRECTION)
+            light = np.asarray(LIGHT_DIRECTION, dtype=np.float64)
+            self.caster = RayCaster(self.cid, light_direction=light / np.linalg.norm(light))
         self._pool: dict[str, list[int]] = {c: [] for c in CLASS_SPECS}
         self._vis_cache: dict[str, tuple] = {}
         self._road_lanes = None

@@ -91,6 +91,15 @@ MIN_FPS, MAX_FPS = 0.1, 240.0
 RENDERERS = ("raycast", "tiny")
 """Values of a camera's ``params.renderer``: the numpy ray caster (the default) or PyBullet's TinyRenderer."""
 DEFAULT_RENDERER = RENDERERS[0]
+
+
+def check_renderer(value, camera: str) -> str:
+    """``value`` if it is one of :data:`RENDERERS`, else a one-line ``InputError`` naming camera ``camera``'s
+    ``params.renderer``."""
+    if value not in RENDERERS:
+        raise InputError(f"camera {camera!r}", "params.renderer",
+                         f"expected one of {', '.join(map(repr, RENDERERS))}, got {value!r}")
+    return value
 MIN_NEAR_M, MAX_FAR_M = 0.01, 1000.0
 """Closest near and farthest far clip plane (m, ``params.near_m`` / ``params.far_m``): a near plane at 0 leaves
 no depth resolution (every depth reads 0)."""
@@ -187,10 +196,7 @@ class RenderedCamera:
             raise InputError(f"camera {spec.name!r}", "params.fps",
                              f"expected {MIN_FPS} <= fps <= {MAX_FPS} (Hz), got {fps}")
         self.period_s = 1.0 / fps
-        self.renderer = self.params["renderer"]
-        if self.renderer not in RENDERERS:
-            raise InputError(f"camera {spec.name!r}", "params.renderer",
-                             f"expected one of {', '.join(map(repr, RENDERERS))}, got {self.renderer!r}")
+        self.renderer = check_renderer(self.params["renderer"], spec.name)
         self._casters: dict = {}
         self.lighting = LightingSchedule.from_params(self.params["lighting"], where=f"camera {spec.name!r}")
         self._proj = _gl(projection_matrix(self.intrinsics, self.near, self.far))

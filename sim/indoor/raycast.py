@@ -149,15 +149,11 @@ class _Buffers:
 class RayCaster:
     """Renders a PyBullet client's scene by ray casting its visual primitives (see the module docstring)."""
 
-    def __init__(self, client: int, light_direction=LIGHT_DIRECTION):
-        """``light_direction``: towards the light, world frame (normalised here; PyBullet's default light
-        unless the scene's renderer was given another, as the highway camera's is)."""
+    def __init__(self, client: int, light_direction: np.ndarray = LIGHT_DIRECTION):
+        """``light_direction``: unit vector towards the light, world frame (PyBullet's default light unless the
+        scene's renderer was given another, as the highway camera's is)."""
         self.client = client
-        if light_direction is LIGHT_DIRECTION:     # already a unit vector: kept bit for bit
-            self._light = LIGHT_DIRECTION
-        else:
-            light = np.asarray(light_direction, dtype=np.float64)
-            self._light = light / np.linalg.norm(light)
+        self._light = np.asarray(light_direction, dtype=np.float64)
         self._prims: dict[int, list[_Prim]] = {}
         self._jointed: dict[int, bool] = {}
         self._last_sig: dict[int, tuple] = {}
